@@ -1,0 +1,30 @@
+// Fixed-size Eigen aliases and scalar helpers shared by the firmware core.
+// The scalar S is a template parameter everywhere (double, float; fixed point later):
+// only +, -, *, /, comparisons, sqrt, sin and cos are used, each found by ADL through
+// the fw::math wrappers below so a fixed-point type can supply its own.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+
+namespace flexarm::fw {
+
+template <class S> using Vec2 = Eigen::Matrix<S, 2, 1>;
+template <class S> using Vec3 = Eigen::Matrix<S, 3, 1>;
+template <class S> using Row3 = Eigen::Matrix<S, 1, 3>;
+template <class S> using Mat2 = Eigen::Matrix<S, 2, 2>;
+template <class S> using Mat3 = Eigen::Matrix<S, 3, 3>;
+template <class S> using Mat23 = Eigen::Matrix<S, 2, 3>;
+template <class S> using Mat32 = Eigen::Matrix<S, 3, 2>;
+
+namespace math {
+template <class S> S sin(S x) { using std::sin; return sin(x); }
+template <class S> S cos(S x) { using std::cos; return cos(x); }
+template <class S> S sqrt(S x) { using std::sqrt; return sqrt(x); }
+template <class S> S abs(S x) { return x < S(0) ? -x : x; }
+template <class S> bool isfinite(S x) { using std::isfinite; return isfinite(x); }
+template <class S> S clamp(S x, S lo, S hi) { return x < lo ? lo : (hi < x ? hi : x); }
+template <class S> S sign(S x) { return x < S(0) ? S(-1) : S(1); }
+}  // namespace math
+
+}  // namespace flexarm::fw

@@ -1,0 +1,11 @@
+// Explicit instantiations for the scalar types the firmware ships with: compiling them
+// here, with -fno-exceptions -fno-rtti and EIGEN_NO_MALLOC, checks the embedded rules
+// on every build (host and Cortex-M4F).
+#include "flexarm/fw/model.hpp"
+
+namespace flexarm::fw {
+template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<double>&,
+                                          const Vec3<double>&);
+template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&,
+                                         const Vec3<float>&);
+}  // namespace flexarm::fw

@@ -1,0 +1,71 @@
+// CAN frame and CAN port interface: the only view of the bus the firmware has.
+// Heap-free, OS-free. One CanFrame type covers classical CAN and CAN FD (len <= 64).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+namespace flexarm::hal {
+
+/// Classical CAN / CAN FD frame, 11-bit identifiers (CANopen predefined connection set).
+struct CanFrame {
+  static constexpr std::size_t kMaxClassicalLen = 8;
+  static constexpr std::size_t kMaxFdLen = 64;
+
+  std::uint32_t id = 0;          ///< 11-bit identifier (COB-ID)
+  std::uint8_t len = 0;          ///< payload length in bytes (DLC decoded)
+  bool fd = false;               ///< CAN FD frame (len may exceed 8)
+  bool rtr = false;              ///< remote transmission request
+  std::array<std::uint8_t, kMaxFdLen> data{};
+
+  friend bool operator==(const CanFrame&, const CanFrame&) = default;
+};
+
+/// A received frame with the time it was taken off the bus (port's clock, ns).
+struct RxFrame {
+  CanFrame frame;
+  std::uint64_t t_ns = 0;
+};
+
+/// Error state of a CAN controller (ISO 11898-1 fault confinement) or its interface.
+enum class CanBusState : std::uint8_t {
+  kErrorActive,
+  kErrorWarning,
+  kErrorPassive,
+  kBusOff,
+  kInterfaceDown,
+};
+
+/// Counters every port keeps; never reset implicitly.
+struct CanPortCounters {
+  std::uint64_t tx_frames = 0;
+  std::uint64_t rx_frames = 0;
+  std::uint64_t tx_dropped = 0;      ///< send refused (buffer full, interface down)
+  std::uint64_t rx_filtered = 0;     ///< frames dropped by the (user-space) filter
+  std::uint64_t error_frames = 0;    ///< error frames / controller error reports seen
+};
+
+/// The CAN port the firmware talks through. Implementations: in-memory (unit tests),
+/// SocketCAN (can_bridge/), the target board's CAN peripheral (later).
+/// Non-blocking: send() and receive() never wait.
+class CanPort {
+ public:
+  CanPort() = default;
+  CanPort(const CanPort&) = delete;
+  CanPort& operator=(const CanPort&) = delete;
+  CanPort(CanPort&&) = delete;
+  CanPort& operator=(CanPort&&) = delete;
+  virtual ~CanPort() = default;
+
+  /// Queue frames for transmission; returns how many were accepted (the rest are
+  /// dropped and counted, never queued for later).
+  virtual std::size_t send(std::span<const CanFrame> frames) = 0;
+  /// Move up to out.size() received frames into out; returns how many.
+  virtual std::size_t receive(std::span<RxFrame> out) = 0;
+  [[nodiscard]] virtual CanBusState bus_state() const = 0;
+  [[nodiscard]] virtual CanPortCounters counters() const = 0;
+};
+
+}  // namespace flexarm::hal
