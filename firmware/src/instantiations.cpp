@@ -1,6 +1,7 @@
 // Explicit instantiations for the scalar types the firmware ships with: compiling them
 // here, with -fno-exceptions -fno-rtti and EIGEN_NO_MALLOC, checks the embedded rules
 // on every build (host and Cortex-M4F).
+#include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/model.hpp"
 
 namespace flexarm::fw {
@@ -8,4 +9,9 @@ template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<d
                                           const Vec3<double>&);
 template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&,
                                          const Vec3<float>&);
+template ControlOutput<double> control_step(const ArmParams<double>&, const ControlParams<double>&,
+                                            ControllerState<double>&, const Measurement<double>&,
+                                            double);
+template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
+                                           ControllerState<float>&, const Measurement<float>&, float);
 }  // namespace flexarm::fw

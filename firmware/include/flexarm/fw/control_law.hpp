@@ -1,0 +1,330 @@
+// THE CONTROL LAW (Hara et al., eqs. (12)-(18)). One pure step function:
+//   measurement + time in -> joint torques + status out.
+// No I/O, no clock reads, no globals; all memory is the caller's ControllerState.
+//
+// Outside the singularity neighbourhood (and everywhere for Strategy::kVibrationSuppressionOn):
+//   qdd_r = J_e^+ (vdot_e^r - Jdot_e qdot - vdot_b) + beta n,            eq. (13)
+//   vdot_e^r = vdot_e^d + K_d (v_e^d - v_e) + K_p (x_e^d - x_e),         eq. (14)
+//   n = k (w_m^r - hdot_bm qdot - h_bm J_e^+ u),  k spans ker J_e        (docs: "null vector")
+//   w_m^r = g_b v_b - k_l h_bm qdot                                      eq. (11) + bleed
+// Inside, Strategy::kVibrationSuppressionOff: beta = 0.
+// Inside, Strategy::kMomentumConservation:                               eqs. (15)-(18)
+//   qdd_r = J^+ ([vdot_ey^r; vdot_cx^r] - Jdot qdot),  J = [J_ey; h_bm / m_tot]
+//   vdot_cx^r = vdot_cx^ff + k_m (v_cx^ref - v_cx), tip x free: s = s(x_ex).
+// Torque, eq. (12): tau = H_m qdd_r + h_bm^T vdot_bx + D_m qdot + c_m, where vdot_bx is
+// either the measured base acceleration or the closed form of the algebraic loop
+// H_b vdot_bx + d_b v_b + k_b x_b + h_bm qdd_r + hdot_bm qdot = 0 (qdd_r affine in vdot_bx).
+#pragma once
+
+#include <cstdint>
+
+#include "flexarm/fw/model.hpp"
+#include "flexarm/fw/params.hpp"
+#include "flexarm/fw/trajectory.hpp"
+#include "flexarm/fw/types.hpp"
+
+namespace flexarm::fw {
+
+/// Measured (or estimated) state handed to the control law each cycle.
+template <class S>
+struct Measurement {
+  Vec3<S> q_rad = Vec3<S>::Zero();
+  Vec3<S> qd_rad_s = Vec3<S>::Zero();
+  S base_deflection_m = S(0);
+  S base_velocity_m_s = S(0);
+  S base_accel_m_s2 = S(0);   ///< used by the entry test (and eq. (12) if kMeasured)
+};
+
+enum class Mode : std::uint8_t {
+  kVibrationSuppression = 0,  ///< outside the neighbourhood: eq. (13), beta ~ 1/det A
+  kNeighbourhood = 1,         ///< inside: strategy-dependent
+  kFault = 2,                 ///< latched; torque is zero
+};
+
+enum class Fault : std::uint8_t {
+  kNone = 0,
+  kNonFiniteInput,
+  kJointSpeedLimit,
+  kBaseDeflectionLimit,
+  kTorqueLimit,
+  kKinematicSingularity,
+  kAlgebraicLoopSingular,
+  kNonFiniteOutput,
+};
+
+constexpr const char* fault_message(Fault f) {
+  switch (f) {
+    case Fault::kNone: return "none";
+    case Fault::kNonFiniteInput: return "measurement is not finite";
+    case Fault::kJointSpeedLimit: return "joint speed limit exceeded";
+    case Fault::kBaseDeflectionLimit: return "base deflection limit exceeded";
+    case Fault::kTorqueLimit: return "torque limit exceeded";
+    case Fault::kKinematicSingularity: return "kinematic singularity (J_e J_e^T singular)";
+    case Fault::kAlgebraicLoopSingular: return "base-acceleration loop singular";
+    case Fault::kNonFiniteOutput: return "computed torque is not finite";
+  }
+  return "unknown";
+}
+
+/// Status flags (bit set).
+namespace flag {
+inline constexpr std::uint32_t kEnteredOnAccel = 1U << 0;   ///< entry test fired on |a_b|
+inline constexpr std::uint32_t kEnteredOnBeta = 1U << 1;    ///< entry test fired on |beta|
+inline constexpr std::uint32_t kExitArmed = 1U << 2;        ///< |beta| passed exit threshold inside
+inline constexpr std::uint32_t kReplanned = 1U << 3;        ///< trajectory re-planned at exit
+inline constexpr std::uint32_t kMotionDone = 1U << 4;       ///< planned motion finished
+inline constexpr std::uint32_t kBetaLimited = 1U << 5;      ///< beta regularised (|1/det A| > beta_max)
+}  // namespace flag
+
+/// Everything the control law remembers between cycles.
+template <class S>
+struct ControllerState {
+  ScenarioParams<S> scenario{};
+  LinePath<S> path{};
+  Quintic<S> plan{};        ///< active time scaling (original, then re-planned)
+  S plan_end_s = S(0);      ///< end time of the original plan
+  Mode mode = Mode::kVibrationSuppression;
+  Fault fault = Fault::kNone;
+  std::uint32_t flags = 0;
+  S t_in_s = S(-1);
+  S t_out_s = S(-1);
+  S det_a_at_entry = S(0);
+  S vcx_in_m_s = S(0);      ///< v_cx(t_in)
+  S vcx_hold_m_s = S(0);    ///< v_cx_bar
+  Vec2<S> last_tip_accel_m_s2 = Vec2<S>::Zero();
+  std::uint32_t entries = 0;
+};
+
+/// Output of one step: torques and everything the paper's figures plot.
+template <class S>
+struct ControlOutput {
+  Vec3<S> tau_Nm = Vec3<S>::Zero();
+  Mode mode = Mode::kVibrationSuppression;
+  Fault fault = Fault::kNone;
+  std::uint32_t flags = 0;
+  S det_a = S(0);
+  S beta = S(0);
+  S com_speed_m_s = S(0);       ///< v_cx relative to the base (l_m / m_tot)
+  S base_accel_used_m_s2 = S(0);
+  Vec2<S> tip_m = Vec2<S>::Zero();       ///< absolute tip position
+  Vec2<S> tip_v_m_s = Vec2<S>::Zero();
+  Vec2<S> tip_desired_m = Vec2<S>::Zero();
+  S s = S(0);
+  Vec3<S> qdd_ref_rad_s2 = Vec3<S>::Zero();
+};
+
+/// Initialise at t = 0 from the first measurement: the path starts at the current tip.
+template <class S>
+ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc,
+                                const Measurement<S>& m0) {
+  ControllerState<S> st{};
+  st.scenario = sc;
+  st.path.start_m = tip_position(arm, m0.q_rad) + Vec2<S>(m0.base_deflection_m, S(0));
+  st.path.length_m = sc.path_length_m;
+  st.plan = quintic_to_rest(S(0), sc.duration_s, S(0), S(0), S(0), S(1));
+  st.plan_end_s = sc.duration_s;
+  return st;
+}
+
+/// beta outside the neighbourhood: 1/det A, regularised to |beta| <= beta_max as
+/// det A / (det A^2 + lambda^2), lambda = 1 / (2 beta_max), smooth through det A = 0.
+template <class S>
+constexpr S vibration_suppression_beta(S det_a, S beta_max) {
+  if (!(S(0) < beta_max)) return det_a == S(0) ? S(0) : S(1) / det_a;
+  const S lam = S(1) / (S(2) * beta_max);
+  return det_a / (det_a * det_a + lam * lam);
+}
+
+/// The joint reference acceleration, affine in the base acceleration:
+/// qdd_r = qdd0 + a_b * qdd1.
+template <class S>
+struct AffineAccel {
+  Vec3<S> qdd0;
+  Vec3<S> qdd1;
+};
+
+/// Eq. (13) with the null vector n = k (w_m^r - hdot_bm qdot - h_bm J_e^+ u).
+template <class S>
+AffineAccel<S> eq13_reference(const ModelTerms<S>& m, const Mat32<S>& je_pinv,
+                              const Vec2<S>& vdot_e_ref, S beta, S wm_ref_N) {
+  const Vec2<S> u0 = vdot_e_ref - m.je_dot_qd;
+  const Vec2<S> ex(S(1), S(0));
+  const Vec3<S> p0 = je_pinv * u0;
+  const Vec3<S> p1 = -(je_pinv * ex);
+  AffineAccel<S> r{};
+  r.qdd0 = p0 + (beta * (wm_ref_N - m.h_bm_dot_qd - m.h_bm.dot(p0.transpose()))) * m.kernel;
+  r.qdd1 = p1 - (beta * m.h_bm.dot(p1.transpose())) * m.kernel;
+  return r;
+}
+
+/// Eq. (18): tip y and CoM x accelerations; independent of the base acceleration.
+template <class S>
+bool eq18_reference(const ModelTerms<S>& m, S vdot_ey_ref, S vdot_cx_ref, Vec3<S>& qdd) {
+  Mat23<S> j;
+  j.row(0) = m.je.row(1);
+  j.row(1) = m.h_bm / m.m_tot;
+  Mat32<S> jp;
+  if (!right_pinv(j, jp)) return false;
+  const Vec2<S> rhs(vdot_ey_ref - m.je_dot_qd.y(), vdot_cx_ref - m.h_bm_dot_qd / m.m_tot);
+  qdd = jp * rhs;
+  return true;
+}
+
+/// v_cx_bar sized for passage: at the fold h_bm = a J_ex + b J_ey, so the tip's x speed
+/// is m_tot / a times the CoM speed; hold the CoM speed that carries the planned tip speed.
+template <class S>
+S passage_com_speed(const ModelTerms<S>& m, const Mat32<S>& je_pinv, S planned_tip_vx_m_s) {
+  const Eigen::Matrix<S, 1, 2> ab = m.h_bm * je_pinv;
+  return ab(0, 0) * planned_tip_vx_m_s / m.m_tot;
+}
+
+template <class S>
+ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> out) {
+  if (st.fault == Fault::kNone) st.fault = f;
+  st.mode = Mode::kFault;
+  out.tau_Nm.setZero();
+  out.mode = Mode::kFault;
+  out.fault = st.fault;
+  out.flags = st.flags;
+  return out;
+}
+
+/// One control cycle at time t_s.
+template <class S>
+ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
+                              ControllerState<S>& st, const Measurement<S>& meas, S t_s) {
+  ControlOutput<S> out{};
+  if (st.mode == Mode::kFault) return fault_output(st, st.fault, out);
+
+  bool finite = math::isfinite(meas.base_deflection_m) && math::isfinite(meas.base_velocity_m_s) &&
+                math::isfinite(meas.base_accel_m_s2) && math::isfinite(t_s);
+  for (int i = 0; i < 3; ++i) finite = finite && math::isfinite(meas.q_rad[i]) && math::isfinite(meas.qd_rad_s[i]);
+  if (!finite) return fault_output(st, Fault::kNonFiniteInput, out);
+  for (int i = 0; i < 3; ++i) {
+    if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i])) return fault_output(st, Fault::kJointSpeedLimit, out);
+  }
+  if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m)) return fault_output(st, Fault::kBaseDeflectionLimit, out);
+
+  const ModelTerms<S> m = compute_model(arm, meas.q_rad, meas.qd_rad_s);
+  Mat32<S> je_pinv;
+  if (!right_pinv(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
+
+  const S xb = meas.base_deflection_m;
+  const S vb = meas.base_velocity_m_s;
+  const Vec2<S> tip = m.tip_m + Vec2<S>(xb, S(0));
+  const Vec2<S> tip_v = m.je * meas.qd_rad_s + Vec2<S>(vb, S(0));
+  const S vcx = m.coupling_momentum_Ns / m.m_tot;
+  const S beta_vs = vibration_suppression_beta(m.det_a, cp.beta_max_inv_kgm3);
+  const S inv_det = m.det_a == S(0) ? S(0) : S(1) / m.det_a;
+  if (S(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;
+
+  const Strategy strategy = st.scenario.strategy;
+
+  // --- neighbourhood entry / exit (paper Sec. III, thresholds a_max, d_max) -----------
+  if (st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s && t_s < st.plan_end_s) {
+    const bool on_accel = cp.entry_base_accel_m_s2 <= math::abs(meas.base_accel_m_s2);
+    const bool on_beta = S(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
+    if (on_accel || on_beta) {
+      st.mode = Mode::kNeighbourhood;
+      st.flags |= on_accel ? flag::kEnteredOnAccel : flag::kEnteredOnBeta;
+      st.flags &= ~flag::kExitArmed;
+      st.t_in_s = t_s;
+      st.t_out_s = S(-1);
+      st.det_a_at_entry = m.det_a;
+      st.vcx_in_m_s = vcx;
+      ++st.entries;
+      if (cp.hold_speed == HoldSpeed::kPassage) {
+        const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
+        st.vcx_hold_m_s = cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x());
+      } else {
+        st.vcx_hold_m_s = vcx;
+      }
+    }
+  } else if (st.mode == Mode::kNeighbourhood) {
+    const bool beyond = cp.exit_beta_inv_kgm3 < math::abs(inv_det);
+    if (beyond) st.flags |= flag::kExitArmed;
+    if ((st.flags & flag::kExitArmed) != 0U && !beyond) {
+      st.mode = Mode::kVibrationSuppression;
+      st.t_out_s = t_s;
+      if (strategy == Strategy::kMomentumConservation) {
+        // Re-plan from the nonzero state at t_out to the stationary end (Sec. IV.C).
+        const PathPoint<S> now = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
+        S dur = st.plan_end_s - t_s;
+        if (dur < cp.replan_min_s) dur = cp.replan_min_s;
+        st.plan = quintic_to_rest(t_s, dur, now.s, now.sd_1_s, now.sdd_1_s2, S(1));
+        st.plan_end_s = t_s + dur;
+        st.flags |= flag::kReplanned;
+      }
+    }
+  }
+  if (st.plan.t0_s + st.plan.duration_s <= t_s) st.flags |= flag::kMotionDone;
+
+  // --- reference joint acceleration --------------------------------------------------
+  const bool inside = st.mode == Mode::kNeighbourhood;
+  AffineAccel<S> ref{};
+  S beta = beta_vs;
+  PathPoint<S> pp = evaluate(st.plan, t_s);
+  TipTarget<S> des = tip_target(st.path, pp);
+  if (inside && strategy == Strategy::kMomentumConservation) {
+    // Reparameterisation s = s(x_ex): the tip's x is free, y tracks the line.
+    pp = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
+    des = tip_target(st.path, pp);
+    const S vdot_ey = des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) +
+                      cp.kp_y_1_s2 * (des.x_m.y() - tip.y());
+    S vref = st.vcx_hold_m_s;
+    S vff = S(0);
+    if (S(0) < cp.hold_ramp_s) {
+      S sig = S(0);
+      S dsig = S(0);
+      smoothstep5((t_s - st.t_in_s) / cp.hold_ramp_s, sig, dsig);
+      vref = st.vcx_in_m_s + (st.vcx_hold_m_s - st.vcx_in_m_s) * sig;
+      vff = (st.vcx_hold_m_s - st.vcx_in_m_s) * dsig / cp.hold_ramp_s;
+    }
+    const S vdot_cx = vff + cp.km_1_s * (vref - vcx);
+    if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0)) return fault_output(st, Fault::kKinematicSingularity, out);
+    ref.qdd1.setZero();
+    beta = S(0);
+  } else {
+    if (inside && strategy == Strategy::kVibrationSuppressionOff) beta = S(0);
+    const Vec2<S> vdot_e(
+        des.a_m_s2.x() + cp.kd_x_1_s * (des.v_m_s.x() - tip_v.x()) + cp.kp_x_1_s2 * (des.x_m.x() - tip.x()),
+        des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) + cp.kp_y_1_s2 * (des.x_m.y() - tip.y()));
+    const S wm_ref = cp.gb_Ns_m * vb - cp.momentum_bleed_1_s * m.coupling_momentum_Ns;
+    ref = eq13_reference(m, je_pinv, vdot_e, beta, wm_ref);
+  }
+
+  // --- base acceleration for eq. (12) -------------------------------------------------
+  S ab = meas.base_accel_m_s2;
+  if (cp.base_accel_source == BaseAccelSource::kModel) {
+    const S den = m.hb + m.h_bm.dot(ref.qdd1.transpose());
+    if (!(math::abs(den) > S(1e-6) * m.hb)) return fault_output(st, Fault::kAlgebraicLoopSingular, out);
+    ab = -(arm.base_stiffness_N_m * xb + arm.base_damping_Ns_m * vb + m.h_bm.dot(ref.qdd0.transpose()) +
+           m.h_bm_dot_qd) / den;
+  }
+  const Vec3<S> qdd = ref.qdd0 + ab * ref.qdd1;
+
+  // --- eq. (12) ----------------------------------------------------------------------
+  Vec3<S> dq;
+  for (int i = 0; i < 3; ++i) dq[i] = arm.joint_damping_Nms_rad[i] * meas.qd_rad_s[i];
+  out.tau_Nm = m.hm * qdd + ab * m.h_bm.transpose() + dq + m.cm;
+
+  st.last_tip_accel_m_s2 = m.je * qdd + m.je_dot_qd + Vec2<S>(ab, S(0));
+  out.mode = st.mode;
+  out.flags = st.flags;
+  out.det_a = m.det_a;
+  out.beta = beta;
+  out.com_speed_m_s = vcx;
+  out.base_accel_used_m_s2 = ab;
+  out.tip_m = tip;
+  out.tip_v_m_s = tip_v;
+  out.tip_desired_m = des.x_m;
+  out.s = pp.s;
+  out.qdd_ref_rad_s2 = qdd;
+  for (int i = 0; i < 3; ++i) {
+    if (!math::isfinite(out.tau_Nm[i])) return fault_output(st, Fault::kNonFiniteOutput, out);
+    if (cp.torque_limit_Nm < math::abs(out.tau_Nm[i])) return fault_output(st, Fault::kTorqueLimit, out);
+  }
+  return out;
+}
+
+}  // namespace flexarm::fw
