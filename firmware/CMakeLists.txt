@@ -8,3 +8,6 @@ target_include_directories(flexarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(flexarm_firmware
   PUBLIC flexarm_hal Eigen3::Eigen
   PRIVATE flexarm_embedded flexarm_warnings)
+if(CMAKE_CROSSCOMPILING)
+  add_subdirectory(board/cortex_m4f)
+endif()

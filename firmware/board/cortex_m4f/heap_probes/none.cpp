@@ -1,0 +1,11 @@
+// Heap probe (control): no allocation. Must link with the image's flags and linker
+// script, so a failure of the other probes is due to the heap and nothing else.
+#include <Eigen/Core>
+
+volatile float g_probe_sink = 0.0F;
+
+int main() {
+  Eigen::Matrix3f m = Eigen::Matrix3f::Identity() * g_probe_sink;
+  g_probe_sink = m.sum();
+  return 0;
+}
