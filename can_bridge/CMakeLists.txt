@@ -1,1 +1,16 @@
-# can_bridge: see README.md
+# can_bridge: host-side bridges between the hal CanPort interface and real buses.
+#   flexarm_socketcan  SocketCAN (Linux raw PF_CAN socket) implementation of hal::CanPort.
+#   protocol/          (another component) added when it has a CMakeLists.txt.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_library(flexarm_socketcan STATIC src/socketcan_port.cpp)
+  add_library(flexarm::socketcan ALIAS flexarm_socketcan)
+  target_include_directories(flexarm_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(flexarm_socketcan PUBLIC flexarm_hal PRIVATE flexarm_warnings)
+  target_compile_features(flexarm_socketcan PUBLIC cxx_std_20)
+else()
+  message(STATUS "can_bridge: not Linux, flexarm_socketcan (SocketCAN) not built")
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/protocol/CMakeLists.txt)
+  add_subdirectory(protocol)
+endif()

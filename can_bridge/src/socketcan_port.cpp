@@ -1,0 +1,519 @@
+// SocketCAN port: raw PF_CAN socket, batched I/O, kernel or user-space filtering.
+#include "flexarm/can_bridge/socketcan_port.hpp"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if_arp.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <utility>
+
+namespace flexarm::can_bridge {
+namespace {
+
+using hal::CanBusState;
+using hal::CanFrame;
+using hal::RxFrame;
+
+constexpr std::size_t kBatch = 32;         // frames per sendmmsg / recvmmsg
+constexpr int kMaxRecvCallsPerReceive = 16;  // bound the work of one receive()
+constexpr std::uint64_t kIfCheckPeriodNs = 100'000'000;  // SIOCGIFFLAGS poll while up
+
+std::uint64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ULL +
+         static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+std::int64_t ts_to_ns(const timespec& ts) {
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
+std::string errno_text(int err) {
+  std::string s = std::strerror(err);
+  s += " (errno ";
+  s += std::to_string(err);
+  s += ")";
+  return s;
+}
+
+bool valid_fd_len(std::uint8_t len) {
+  if (len <= 8) return true;
+  switch (len) {
+    case 12: case 16: case 20: case 24: case 32: case 48: case 64: return true;
+    default: return false;
+  }
+}
+
+bool fill_ifreq(ifreq& ifr, const std::string& name) {
+  std::memset(&ifr, 0, sizeof ifr);
+  if (name.size() >= sizeof ifr.ifr_name) return false;
+  std::memcpy(ifr.ifr_name, name.data(), name.size());
+  return true;
+}
+
+// Interface flags via SIOCGIFFLAGS on any socket; returns -errno on failure.
+int if_flags(int fd, const std::string& name) {
+  ifreq ifr{};
+  if (!fill_ifreq(ifr, name)) return -ENAMETOOLONG;
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) return -errno;
+  return ifr.ifr_flags;
+}
+
+template <typename T>
+int set_opt(int fd, int level, int name, const T& value) {
+  return ::setsockopt(fd, level, name, &value, static_cast<socklen_t>(sizeof value));
+}
+
+}  // namespace
+
+const char* to_string(CanBusState state) noexcept {
+  switch (state) {
+    case CanBusState::kErrorActive: return "error-active";
+    case CanBusState::kErrorWarning: return "error-warning";
+    case CanBusState::kErrorPassive: return "error-passive";
+    case CanBusState::kBusOff: return "bus-off";
+    case CanBusState::kInterfaceDown: return "interface-down";
+  }
+  return "unknown";
+}
+
+SocketCanPort::SocketCanPort(std::string ifname, SocketCanOptions options)
+    : ifname_(std::move(ifname)), options_(std::move(options)) {}
+
+SocketCanPort::~SocketCanPort() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+SocketCanOpenResult SocketCanPort::open(const char* ifname, const SocketCanOptions& options) {
+  SocketCanOpenResult r;
+  if (ifname == nullptr || *ifname == '\0') {
+    r.error = "SocketCAN: no CAN interface name given (set e.g. FLEXARM_CAN_IF=vcan0)";
+    r.error_code = EINVAL;
+    return r;
+  }
+  const std::string name(ifname);
+  if (name.size() >= IFNAMSIZ) {
+    r.error = "SocketCAN: interface name '" + name + "' is too long (at most " +
+              std::to_string(IFNAMSIZ - 1) + " characters)";
+    r.error_code = ENAMETOOLONG;
+    return r;
+  }
+  for (const auto& f : options.filters) {
+    if ((f.id & ~0x7FFU) != 0 || (f.mask & ~0x7FFU) != 0) {
+      r.error = "SocketCAN '" + name + "': filter id/mask outside the 11-bit range";
+      r.error_code = EINVAL;
+      return r;
+    }
+  }
+  std::unique_ptr<SocketCanPort> port(new SocketCanPort(name, options));
+  int err = 0;
+  std::string msg = port->setup_socket(&err);
+  if (!msg.empty()) {
+    r.error = std::move(msg);
+    r.error_code = err;
+    return r;
+  }
+  r.port = std::move(port);
+  return r;
+}
+
+std::string SocketCanPort::setup_socket(int* error_code) {
+  const std::string where = "cannot open CAN interface '" + ifname_ + "': ";
+  auto fail = [&](int err, const std::string& what) {
+    *error_code = err;
+    if (fd_ >= 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+    return where + what;
+  };
+  notes_.clear();
+
+  fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd_ < 0) {
+    const int e = errno;
+    switch (e) {
+      case EAFNOSUPPORT:
+        return fail(e, "this kernel has no SocketCAN support: socket(PF_CAN) failed with "
+                       "EAFNOSUPPORT (address family not supported by protocol). Load the "
+                       "'can' and 'can-raw' modules, or run under tools/with-vcan, which "
+                       "boots a user-mode-linux guest with vcan");
+      case EPROTONOSUPPORT:
+        return fail(e, "raw CAN sockets are not available: socket(PF_CAN, SOCK_RAW, CAN_RAW) "
+                       "failed with EPROTONOSUPPORT (load the 'can-raw' module)");
+      case EACCES: case EPERM:
+        return fail(e, "permission denied creating a PF_CAN socket (" + errno_text(e) + ")");
+      default:
+        return fail(e, "socket(PF_CAN) failed: " + errno_text(e));
+    }
+  }
+
+  ifreq ifr{};
+  fill_ifreq(ifr, ifname_);
+  if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
+    const int e = errno;
+    if (e == ENODEV) return fail(e, "no such network interface (ip link show " + ifname_ + ")");
+    return fail(e, "SIOCGIFINDEX failed: " + errno_text(e));
+  }
+  ifindex_ = ifr.ifr_ifindex;
+
+  fill_ifreq(ifr, ifname_);
+  if (::ioctl(fd_, SIOCGIFHWADDR, &ifr) == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+    return fail(ENODEV, "not a CAN interface (link type " +
+                            std::to_string(ifr.ifr_hwaddr.sa_family) + ", CAN is " +
+                            std::to_string(ARPHRD_CAN) + ")");
+  }
+
+  int mtu = CAN_MTU;
+  fill_ifreq(ifr, ifname_);
+  if (::ioctl(fd_, SIOCGIFMTU, &ifr) == 0) mtu = ifr.ifr_mtu;
+
+  // Filters: kernel if possible, else user space (qemu-user: ENOPROTOOPT).
+  kernel_filtering_ = false;
+  if (!options_.filters.empty() && options_.kernel_filter) {
+    std::vector<can_filter> kf;
+    kf.reserve(options_.filters.size());
+    for (const auto& f : options_.filters) {
+      // EFF flag in the mask: extended frames never match an 11-bit filter.
+      kf.push_back(can_filter{f.id, f.mask | CAN_EFF_FLAG});
+    }
+    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, kf.data(),
+                     static_cast<socklen_t>(kf.size() * sizeof(can_filter))) == 0) {
+      kernel_filtering_ = true;
+    } else if (errno == ENOPROTOOPT) {
+      notes_ += "CAN_RAW_FILTER refused (ENOPROTOOPT, e.g. qemu-user): filtering in user space; ";
+    } else {
+      return fail(errno, "setting CAN_RAW_FILTER failed: " + errno_text(errno));
+    }
+  }
+
+  if (options_.error_frames) {
+    const can_err_mask_t mask = CAN_ERR_MASK;
+    if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, mask) != 0) {
+      notes_ += "CAN_RAW_ERR_FILTER refused (" + errno_text(errno) + "): no error frames; ";
+    }
+  }
+
+  {
+    const int own = options_.receive_own ? 1 : 0;
+    if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, own) != 0 && options_.receive_own) {
+      notes_ += "CAN_RAW_RECV_OWN_MSGS refused (" + errno_text(errno) + "); ";
+    }
+  }
+
+  fd_enabled_ = false;
+  if (options_.want_fd) {
+    if (mtu != CANFD_MTU) {
+      notes_ += "interface MTU " + std::to_string(mtu) + " is not CAN FD (72): classical CAN only; ";
+    } else {
+      const int on = 1;
+      if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, on) == 0) {
+        fd_enabled_ = true;
+      } else {
+        notes_ += "CAN_RAW_FD_FRAMES refused (" + errno_text(errno) + "): classical CAN only; ";
+      }
+    }
+  }
+
+  // Small send buffer: the kernel clamps 0 to its minimum (SOCK_MIN_SNDBUF).
+  {
+    const int v = std::max(options_.sndbuf_bytes, 0);
+    if (set_opt(fd_, SOL_SOCKET, SO_SNDBUF, v) != 0) {
+      notes_ += "SO_SNDBUF refused (" + errno_text(errno) + "); ";
+    }
+    int eff = 0;
+    socklen_t len = sizeof eff;
+    if (::getsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &eff, &len) == 0) sndbuf_bytes_ = eff;
+  }
+  if (options_.rcvbuf_bytes > 0 && set_opt(fd_, SOL_SOCKET, SO_RCVBUF, options_.rcvbuf_bytes) != 0) {
+    notes_ += "SO_RCVBUF refused (" + errno_text(errno) + "); ";
+  }
+
+  ts_source_ = RxTimestampSource::kUserSpace;
+  if (options_.kernel_timestamps) {
+    const int on = 1;
+    if (set_opt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, on) == 0) {
+      ts_source_ = RxTimestampSource::kKernel;
+    } else {
+      notes_ += "SO_TIMESTAMPNS refused (" + errno_text(errno) + "): user-space timestamps; ";
+    }
+  }
+  {
+    const int on = 1;
+    (void)set_opt(fd_, SOL_SOCKET, SO_RXQ_OVFL, on);  // optional: kernel drop counter
+    have_ovfl_raw_ = false;
+  }
+
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifindex_;
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    const int e = errno;
+    if (e == ENODEV) return fail(e, "bind failed: not a CAN interface or it disappeared (ENODEV)");
+    return fail(e, "bind failed: " + errno_text(e));
+  }
+
+  const int flags = if_flags(fd_, ifname_);
+  state_ = (flags >= 0 && (flags & IFF_UP) == 0) ? CanBusState::kInterfaceDown
+                                                : CanBusState::kErrorActive;
+  controller_state_ = CanBusState::kErrorActive;
+  need_reopen_ = false;
+  return {};
+}
+
+bool SocketCanPort::accepted(std::uint32_t id) const {
+  if (options_.filters.empty()) return true;
+  return std::any_of(options_.filters.begin(), options_.filters.end(),
+                     [id](const CanIdFilter& f) { return (id & f.mask) == (f.id & f.mask); });
+}
+
+void SocketCanPort::note_os_error(int err, const char* what) const {
+  last_error_ = std::string(what) + " on '" + ifname_ + "': " + errno_text(err);
+  if (err == ENETDOWN || err == ENODEV || err == ENXIO) {
+    state_ = CanBusState::kInterfaceDown;
+    if (err != ENETDOWN) need_reopen_ = true;  // unregistered: binding is gone
+  }
+}
+
+void SocketCanPort::try_recover() const {
+  if (fd_ < 0) return;
+  const int flags = if_flags(fd_, ifname_);
+  if (flags < 0) {
+    if (-flags == ENODEV) need_reopen_ = true;
+    return;
+  }
+  if ((flags & IFF_UP) == 0) {
+    state_ = CanBusState::kInterfaceDown;
+    return;
+  }
+  if (need_reopen_) return;  // up again, but send()/receive() must re-create the socket
+  if (state_ == CanBusState::kInterfaceDown) {
+    controller_state_ = CanBusState::kErrorActive;  // down/up restarts the controller
+    state_ = controller_state_;
+  }
+}
+
+CanBusState SocketCanPort::bus_state() const {
+  const std::uint64_t now = mono_ns();
+  if (state_ == CanBusState::kInterfaceDown || now - last_if_check_ns_ >= kIfCheckPeriodNs) {
+    last_if_check_ns_ = now;
+    try_recover();
+  }
+  return state_;
+}
+
+hal::CanPortCounters SocketCanPort::counters() const { return counters_; }
+
+bool SocketCanPort::wait_readable(int timeout_ms) const {
+  if (fd_ < 0) return false;
+  pollfd p{fd_, POLLIN, 0};
+  return ::poll(&p, 1, timeout_ms) > 0 && (p.revents & (POLLIN | POLLERR)) != 0;
+}
+
+void SocketCanPort::handle_error_frame(std::uint32_t can_id, const std::uint8_t* d,
+                                       std::uint8_t len) {
+  ++counters_.error_frames;
+  CanBusState s = controller_state_;
+  if ((can_id & CAN_ERR_RESTARTED) != 0) s = CanBusState::kErrorActive;
+  if ((can_id & CAN_ERR_CRTL) != 0 && len > 1) {
+    const std::uint8_t c = d[1];
+    if ((c & CAN_ERR_CRTL_ACTIVE) != 0) s = CanBusState::kErrorActive;
+    if ((c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) != 0) s = CanBusState::kErrorWarning;
+    if ((c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) s = CanBusState::kErrorPassive;
+  } else if ((can_id & CAN_ERR_CNT) != 0 && len > 7) {
+    const unsigned worst = std::max<unsigned>(d[6], d[7]);
+    s = worst >= 128 ? CanBusState::kErrorPassive
+                     : (worst >= 96 ? CanBusState::kErrorWarning : CanBusState::kErrorActive);
+  }
+  if ((can_id & CAN_ERR_BUSOFF) != 0) s = CanBusState::kBusOff;
+  controller_state_ = s;
+  if (state_ != CanBusState::kInterfaceDown) state_ = s;
+}
+
+std::size_t SocketCanPort::send(std::span<const CanFrame> frames) {
+  if (need_reopen_) {
+    int err = 0;
+    if (::if_nametoindex(ifname_.c_str()) != 0) (void)setup_socket(&err);
+  }
+  if (state_ == CanBusState::kInterfaceDown) try_recover();
+  if (state_ == CanBusState::kInterfaceDown || fd_ < 0) {
+    counters_.tx_dropped += frames.size();
+    return 0;
+  }
+
+  std::array<canfd_frame, kBatch> buf{};
+  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch> msgs{};
+  std::size_t accepted = 0;
+  std::size_t i = 0;
+  bool stop = false;
+  while (i < frames.size() && !stop) {
+    std::size_t n = 0;
+    for (; i < frames.size() && n < kBatch; ++i) {
+      const CanFrame& f = frames[i];
+      const bool ok = f.id <= CAN_SFF_MASK &&
+                      (f.fd ? (fd_enabled_ && !f.rtr && f.len <= CanFrame::kMaxFdLen &&
+                               valid_fd_len(f.len))
+                            : f.len <= CanFrame::kMaxClassicalLen);
+      if (!ok) {
+        ++counters_.tx_dropped;
+        continue;
+      }
+      canfd_frame& c = buf[n];
+      c = canfd_frame{};
+      c.can_id = f.id | (f.rtr ? CAN_RTR_FLAG : 0U);
+      c.len = f.len;
+      if (f.fd) c.flags = CANFD_BRS;
+      if (!f.rtr) std::memcpy(c.data, f.data.data(), f.len);
+      iov[n].iov_base = &c;
+      iov[n].iov_len = f.fd ? CANFD_MTU : CAN_MTU;
+      msgs[n] = mmsghdr{};
+      msgs[n].msg_hdr.msg_iov = &iov[n];
+      msgs[n].msg_hdr.msg_iovlen = 1;
+      ++n;
+    }
+    std::size_t done = 0;
+    while (done < n) {
+      const int r = ::sendmmsg(fd_, msgs.data() + done, static_cast<unsigned>(n - done),
+                               MSG_DONTWAIT);
+      if (r > 0) {
+        done += static_cast<std::size_t>(r);
+        continue;
+      }
+      const int e = errno;
+      if (r < 0 && e == EINTR) continue;
+      if (r < 0) note_os_error(e, "send");
+      stop = true;  // buffer full (EAGAIN/ENOBUFS) or interface gone: drop the rest
+      break;
+    }
+    accepted += done;
+    counters_.tx_dropped += n - done;
+  }
+  // Frames never looked at because we stopped early are dropped too (never queued).
+  if (i < frames.size()) counters_.tx_dropped += frames.size() - i;
+  counters_.tx_frames += accepted;
+  return accepted;
+}
+
+int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored) {
+  // Storage for one recvmmsg call.
+  struct Slot {
+    canfd_frame frame;
+    alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t)) + 64> ctrl;
+  };
+  std::array<Slot, kBatch> slots;
+  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch> msgs{};
+  const std::size_t want = std::min(out.size(), kBatch);
+  for (std::size_t k = 0; k < want; ++k) {
+    iov[k].iov_base = &slots[k].frame;
+    iov[k].iov_len = sizeof(canfd_frame);
+    msgs[k] = mmsghdr{};
+    msgs[k].msg_hdr.msg_iov = &iov[k];
+    msgs[k].msg_hdr.msg_iovlen = 1;
+    msgs[k].msg_hdr.msg_control = slots[k].ctrl.data();
+    msgs[k].msg_hdr.msg_controllen = slots[k].ctrl.size();
+  }
+  int r = -1;
+  do {
+    r = ::recvmmsg(fd_, msgs.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
+  } while (r < 0 && errno == EINTR);
+  if (r < 0) {
+    const int e = errno;
+    if (e != EAGAIN && e != EWOULDBLOCK) note_os_error(e, "receive");
+    return -1;  // nothing more now
+  }
+
+  // Kernel stamps are CLOCK_REALTIME: map them onto CLOCK_MONOTONIC.
+  timespec mono{}, real{};
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  clock_gettime(CLOCK_REALTIME, &real);
+  const std::int64_t mono_now = ts_to_ns(mono);
+  const std::int64_t offset = mono_now - ts_to_ns(real);
+
+  std::size_t n = 0;
+  for (int k = 0; k < r; ++k) {
+    const msghdr& h = msgs[static_cast<std::size_t>(k)].msg_hdr;
+    const canfd_frame& c = slots[static_cast<std::size_t>(k)].frame;
+    const unsigned bytes = msgs[static_cast<std::size_t>(k)].msg_len;
+    std::int64_t t = mono_now;
+    for (cmsghdr* cm = CMSG_FIRSTHDR(&h); cm != nullptr;
+         cm = CMSG_NXTHDR(const_cast<msghdr*>(&h), cm)) {
+      if (cm->cmsg_level != SOL_SOCKET) continue;
+      if (cm->cmsg_type == SCM_TIMESTAMPNS && cm->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(cm), sizeof ts);
+        if (ts.tv_sec != 0 || ts.tv_nsec != 0) t = std::min(ts_to_ns(ts) + offset, mono_now);
+      } else if (cm->cmsg_type == SO_RXQ_OVFL && cm->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+        std::uint32_t drops = 0;
+        std::memcpy(&drops, CMSG_DATA(cm), sizeof drops);
+        if (have_ovfl_raw_) rx_overflow_ += drops - last_ovfl_raw_;  // wraps correctly
+        else rx_overflow_ += drops;
+        last_ovfl_raw_ = drops;
+        have_ovfl_raw_ = true;
+      }
+    }
+    if (bytes != CAN_MTU && bytes != CANFD_MTU) continue;  // not a CAN frame we know
+    if ((c.can_id & CAN_ERR_FLAG) != 0) {
+      handle_error_frame(c.can_id, c.data, std::min<std::uint8_t>(c.len, 8));
+      continue;
+    }
+    if ((c.can_id & CAN_EFF_FLAG) != 0) {
+      ++rx_extended_;
+      ++counters_.rx_filtered;
+      continue;
+    }
+    const std::uint32_t id = c.can_id & CAN_SFF_MASK;
+    if (!kernel_filtering_ && !accepted(id)) {
+      ++counters_.rx_filtered;
+      continue;
+    }
+    RxFrame& o = out[n++];
+    o.frame = CanFrame{};
+    o.frame.id = id;
+    o.frame.fd = bytes == CANFD_MTU;
+    o.frame.rtr = !o.frame.fd && (c.can_id & CAN_RTR_FLAG) != 0;
+    const std::uint8_t max_len = o.frame.fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN;
+    o.frame.len = std::min(c.len, max_len);
+    if (!o.frame.rtr) std::memcpy(o.frame.data.data(), c.data, o.frame.len);
+    o.t_ns = static_cast<std::uint64_t>(t);
+    ++counters_.rx_frames;
+  }
+  *stored = n;
+  return r;
+}
+
+std::size_t SocketCanPort::receive(std::span<RxFrame> out) {
+  if (need_reopen_) {
+    int err = 0;
+    if (::if_nametoindex(ifname_.c_str()) != 0) (void)setup_socket(&err);
+  }
+  // While down, still read: that consumes the socket's pending ENETDOWN and any frames
+  // queued before the interface went down.
+  if (state_ == CanBusState::kInterfaceDown) try_recover();
+  if (fd_ < 0) return 0;
+  std::size_t got = 0;
+  for (int call = 0; call < kMaxRecvCallsPerReceive && got < out.size(); ++call) {
+    const std::size_t want = std::min(out.size() - got, kBatch);
+    std::size_t stored = 0;
+    const int r = recv_batch(out.subspan(got), &stored);
+    if (r < 0) break;
+    got += stored;
+    if (static_cast<std::size_t>(r) < want) break;  // queue drained
+  }
+  return got;
+}
+
+}  // namespace flexarm::can_bridge
