@@ -7,7 +7,9 @@ volatile float g_probe_sink = 0.0F;
 volatile int g_probe_n = 4;
 
 int main() {
-  Eigen::MatrixXf m = Eigen::MatrixXf::Constant(g_probe_n, g_probe_n, g_probe_sink);
+  const int n = g_probe_n;
+  const float v = g_probe_sink;
+  const Eigen::MatrixXf m = Eigen::MatrixXf::Constant(n, n, v);
   g_probe_sink = m.sum();
   return 0;
 }

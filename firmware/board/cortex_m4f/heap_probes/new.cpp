@@ -1,10 +1,9 @@
 // Heap probe: operator new[] (libstdc++ -> malloc). Must FAIL to link (undefined __wrap_malloc).
-volatile int g_probe_sink = 0;
+// The pointer escapes into a volatile global: otherwise GCC elides the new/delete pair
+// (allowed since C++14) and the probe would link without testing anything.
+int* volatile g_probe_ptr = nullptr;
 
 int main() {
-  int* p = new int[4];
-  p[0] = g_probe_sink;
-  g_probe_sink = p[0];
-  delete[] p;
+  g_probe_ptr = new int[4];
   return 0;
 }

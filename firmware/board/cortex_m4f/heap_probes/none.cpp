@@ -5,7 +5,8 @@
 volatile float g_probe_sink = 0.0F;
 
 int main() {
-  Eigen::Matrix3f m = Eigen::Matrix3f::Identity() * g_probe_sink;
+  const float v = g_probe_sink;
+  const Eigen::Matrix3f m = Eigen::Matrix3f::Identity() * v;
   g_probe_sink = m.sum();
   return 0;
 }

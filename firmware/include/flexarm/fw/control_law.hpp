@@ -6,11 +6,12 @@
 //   qdd_r = J_e^+ (vdot_e^r - Jdot_e qdot - vdot_b) + beta n,            eq. (13)
 //   vdot_e^r = vdot_e^d + K_d (v_e^d - v_e) + K_p (x_e^d - x_e),         eq. (14)
 //   n = k (w_m^r - hdot_bm qdot - h_bm J_e^+ u),  k spans ker J_e        (docs: "null vector")
-//   w_m^r = g_b v_b - k_l h_bm qdot                                      eq. (11) + bleed
+//   w_m^r = g_b v_b + m_tot (vdot_cx^ref + k_l (v_cx^ref - v_cx))        eq. (11) + bleed
 // Inside, Strategy::kVibrationSuppressionOff: beta = 0.
 // Inside, Strategy::kMomentumConservation:                               eqs. (15)-(18)
 //   qdd_r = J^+ ([vdot_ey^r; vdot_cx^r] - Jdot qdot),  J = [J_ey; h_bm / m_tot]
-//   vdot_cx^r = vdot_cx^ff + k_m (v_cx^ref - v_cx), tip x free: s = s(x_ex).
+//   vdot_cx^r = vdot_cx^ref + k_m (v_cx^ref - v_cx), tip x free: s = s(x_ex).
+// v_cx^ref(t) is 0, or a smooth ramp: to v_cx_bar before/at entry, back to 0 after exit.
 // Torque, eq. (12): tau = H_m qdd_r + h_bm^T vdot_bx + D_m qdot + c_m, where vdot_bx is
 // either the measured base acceleration or the closed form of the algebraic loop
 // H_b vdot_bx + d_b v_b + k_b x_b + h_bm qdd_r + hdot_bm qdot = 0 (qdd_r affine in vdot_bx).
@@ -91,6 +92,7 @@ struct ControllerState {
   S det_a_at_entry = S(0);
   S vcx_in_m_s = S(0);      ///< v_cx(t_in)
   S vcx_hold_m_s = S(0);    ///< v_cx_bar
+  SpeedRamp<S> com_ref{};   ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
   Vec2<S> last_tip_accel_m_s2 = Vec2<S>::Zero();
   std::uint32_t entries = 0;
 };
@@ -170,12 +172,19 @@ bool eq18_reference(const ModelTerms<S>& m, S vdot_ey_ref, S vdot_cx_ref, Vec3<S
   return true;
 }
 
-/// v_cx_bar sized for passage: at the fold h_bm = a J_ex + b J_ey, so the tip's x speed
-/// is m_tot / a times the CoM speed; hold the CoM speed that carries the planned tip speed.
+/// gamma = (h_bm J_e^+)_x / m_tot: CoM x speed per tip x speed for motion without
+/// self-motion (qdot = J_e^+ v_e). At the fold h_bm = a J_ex + b J_ey exactly, so there
+/// gamma = a / m_tot is the only possible ratio (notes: tip speed ~ 8.7 x CoM speed).
+template <class S>
+S com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<S>& je_pinv) {
+  const Eigen::Matrix<S, 1, 2> ab = m.h_bm * je_pinv;
+  return ab(0, 0) / m.m_tot;
+}
+
+/// v_cx_bar sized for passage: the CoM speed that carries the planned tip speed.
 template <class S>
 S passage_com_speed(const ModelTerms<S>& m, const Mat32<S>& je_pinv, S planned_tip_vx_m_s) {
-  const Eigen::Matrix<S, 1, 2> ab = m.h_bm * je_pinv;
-  return ab(0, 0) * planned_tip_vx_m_s / m.m_tot;
+  return com_tip_speed_ratio(m, je_pinv) * planned_tip_vx_m_s;
 }
 
 template <class S>
@@ -221,7 +230,15 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   const Strategy strategy = st.scenario.strategy;
 
   // --- neighbourhood entry / exit (paper Sec. III, thresholds a_max, d_max) -----------
-  if (st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s && t_s < st.plan_end_s) {
+  const bool momentum = strategy == Strategy::kMomentumConservation;
+  auto hold_speed = [&]() {
+    if (cp.hold_speed == HoldSpeed::kSampled) return vcx;
+    const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
+    return cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x());
+  };
+  const bool may_enter = st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s &&
+                         t_s < st.plan_end_s && S(st.entries) < cp.max_entries;
+  if (may_enter) {
     const bool on_accel = cp.entry_base_accel_m_s2 <= math::abs(meas.base_accel_m_s2);
     const bool on_beta = S(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
     if (on_accel || on_beta) {
@@ -229,15 +246,12 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
       st.flags |= on_accel ? flag::kEnteredOnAccel : flag::kEnteredOnBeta;
       st.flags &= ~flag::kExitArmed;
       st.t_in_s = t_s;
-      st.t_out_s = S(-1);
       st.det_a_at_entry = m.det_a;
       st.vcx_in_m_s = vcx;
       ++st.entries;
-      if (cp.hold_speed == HoldSpeed::kPassage) {
-        const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
-        st.vcx_hold_m_s = cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x());
-      } else {
-        st.vcx_hold_m_s = vcx;
+      if (momentum) {
+        st.vcx_hold_m_s = hold_speed();
+        st.com_ref = {t_s, cp.hold_ramp_s, vcx, st.vcx_hold_m_s};
       }
     }
   } else if (st.mode == Mode::kNeighbourhood) {
@@ -246,7 +260,9 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     if ((st.flags & flag::kExitArmed) != 0U && !beyond) {
       st.mode = Mode::kVibrationSuppression;
       st.t_out_s = t_s;
-      if (strategy == Strategy::kMomentumConservation) {
+      // Return the coupling momentum to zero smoothly (robust) or by the bleed alone.
+      st.com_ref = {t_s, cp.release_ramp_s, S(0) < cp.release_ramp_s ? vcx : S(0), S(0)};
+      if (momentum) {
         // Re-plan from the nonzero state at t_out to the stationary end (Sec. IV.C).
         const PathPoint<S> now = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
         S dur = st.plan_end_s - t_s;
@@ -271,15 +287,9 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     des = tip_target(st.path, pp);
     const S vdot_ey = des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) +
                       cp.kp_y_1_s2 * (des.x_m.y() - tip.y());
-    S vref = st.vcx_hold_m_s;
+    S vref = S(0);
     S vff = S(0);
-    if (S(0) < cp.hold_ramp_s) {
-      S sig = S(0);
-      S dsig = S(0);
-      smoothstep5((t_s - st.t_in_s) / cp.hold_ramp_s, sig, dsig);
-      vref = st.vcx_in_m_s + (st.vcx_hold_m_s - st.vcx_in_m_s) * sig;
-      vff = (st.vcx_hold_m_s - st.vcx_in_m_s) * dsig / cp.hold_ramp_s;
-    }
+    evaluate(st.com_ref, t_s, vref, vff);
     const S vdot_cx = vff + cp.km_1_s * (vref - vcx);
     if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0)) return fault_output(st, Fault::kKinematicSingularity, out);
     ref.qdd1.setZero();
@@ -289,7 +299,16 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     const Vec2<S> vdot_e(
         des.a_m_s2.x() + cp.kd_x_1_s * (des.v_m_s.x() - tip_v.x()) + cp.kp_x_1_s2 * (des.x_m.x() - tip.x()),
         des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) + cp.kp_y_1_s2 * (des.x_m.y() - tip.y()));
-    const S wm_ref = cp.gb_Ns_m * vb - cp.momentum_bleed_1_s * m.coupling_momentum_Ns;
+    S vref = S(0);
+    S vff = S(0);
+    if (momentum && S(0) < cp.com_anticipation_gain && !inside) {
+      const S gamma = cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv);
+      vref = gamma * des.v_m_s.x();
+      vff = gamma * des.a_m_s2.x();
+    } else {
+      evaluate(st.com_ref, t_s, vref, vff);
+    }
+    const S wm_ref = cp.gb_Ns_m * vb + m.m_tot * (vff + cp.momentum_bleed_1_s * (vref - vcx));
     ref = eq13_reference(m, je_pinv, vdot_e, beta, wm_ref);
   }
 

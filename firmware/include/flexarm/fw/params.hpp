@@ -59,25 +59,41 @@ struct ControlParams {
   S km_1_s = S(200.0);
   // Injected base damping g_b = 10 Ns/m, Sec. IV.C.
   S gb_Ns_m = S(10.0);
-  // Bleed of residual coupling momentum under vibration suppression (robust only):
-  // w_m^r = g_b v_b - k_l h_bm qdot. 0 in the paper.
+  // Coupling-momentum feedback under vibration suppression (robust only):
+  // w_m^r = g_b v_b + m_tot (vdot_cx^ref + k_l (v_cx^ref - v_cx)); v_cx^ref = 0 except
+  // during the ramps below, so by default it bleeds residual momentum. 0 in the paper.
   S momentum_bleed_1_s = S(1.0);
   // Neighbourhood entry: |base acceleration| >= a_max (paper: 0.2 m/s^2), or (robust
   // backup) |beta| >= beta_entry. beta_entry = 0 disables the backup test.
   S entry_base_accel_m_s2 = S(0.01);
   S entry_beta_inv_kgm3 = S(3.0e4);
   // Neighbourhood exit: |beta| <= beta_exit once |beta| exceeded it inside. Paper prints
-  // d_max = 1.5e3 on det(A A^T); read as |beta| <= 1.5e4 (docs/interpretation.md).
-  S exit_beta_inv_kgm3 = S(1.5e4);
+  // d_max = 1.5e3 on det(A A^T), never reachable; robust exits at |det A| >= 3.3e-5
+  // (docs/interpretation.md, "exit threshold").
+  S exit_beta_inv_kgm3 = S(3.0e4);
   // |beta| clamp (robust): beta = 1/det A unclamped explodes at the crossing.
   // 0 disables the clamp (paper).
   S beta_max_inv_kgm3 = S(3.0e4);
+  // How many neighbourhoods one run may enter (paths longer than ~35 mm meet several
+  // folds; docs/results.md). Stored as a scalar so every parameter has one type.
+  S max_entries = S(1);
   // No entry test before this time (start-up transient), s.
   S entry_guard_s = S(0.1);
   // Momentum conservation: held CoM speed choice and its smooth ramp (robust).
-  HoldSpeed hold_speed = HoldSpeed::kPassage;
+  HoldSpeed hold_speed = HoldSpeed::kSampled;
   S hold_speed_gain = S(1.0);        // scales the passage speed
-  S hold_ramp_s = S(0.0);            // ramp time to v_cx_bar; 0: step (paper)
+  // Smooth (quintic) ramp of the CoM speed to v_cx_bar, s; 0: step through k_m (paper).
+  S hold_ramp_s = S(0.5);
+  // Anticipation (robust, momentum strategy only): outside the neighbourhood the CoM
+  // speed reference is v_cx^ref = c * gamma(q) * v_ex^d(t), gamma = (h_bm J_e^+)_x / m_tot
+  // (the CoM/tip speed ratio of motion without self-motion, which is the only ratio
+  // possible at the fold). The CoM then already moves consistently when the
+  // neighbourhood is entered, and the base sees only the smooth force
+  // m_tot d/dt(v_cx^ref). 0 disables (paper: v_cx^ref = 0 outside).
+  S com_anticipation_gain = S(0.3);
+  // After exit, ramp the CoM speed reference from v_cx(t_out) to 0 over this time, s;
+  // 0: plain bleed through k_l.
+  S release_ramp_s = S(1.5);
   // Re-plan after exit: minimum duration of the quintic from the exit state to rest, s.
   S replan_min_s = S(0.5);
   BaseAccelSource base_accel_source = BaseAccelSource::kModel;
@@ -109,6 +125,8 @@ constexpr ControlParams<S> paper_profile() {
   p.beta_max_inv_kgm3 = S(0.0);         // unclamped
   p.hold_speed = HoldSpeed::kSampled;   // v_cx_bar = v_cx(t_in)
   p.hold_ramp_s = S(0.0);
+  p.com_anticipation_gain = S(0.0);
+  p.release_ramp_s = S(0.0);
   return p;
 }
 
@@ -130,8 +148,11 @@ constexpr void visit_params(ControlParams<S>& p, F&& f) {
   f("exit_beta", p.exit_beta_inv_kgm3, 0.0, 1e9, "1/(kg m^3)");
   f("beta_max", p.beta_max_inv_kgm3, 0.0, 1e12, "1/(kg m^3)");
   f("entry_guard", p.entry_guard_s, 0.0, 100.0, "s");
+  f("max_entries", p.max_entries, 1.0, 100.0, "count");
   f("hold_speed_gain", p.hold_speed_gain, 0.0, 10.0, "1");
   f("hold_ramp", p.hold_ramp_s, 0.0, 10.0, "s");
+  f("com_anticipation", p.com_anticipation_gain, 0.0, 10.0, "1");
+  f("release_ramp", p.release_ramp_s, 0.0, 100.0, "s");
   f("replan_min", p.replan_min_s, 0.0, 100.0, "s");
   f("torque_limit", p.torque_limit_Nm, 0.0, 1e3, "Nm");
   f("joint_speed_limit", p.joint_speed_limit_rad_s, 0.0, 1e3, "rad/s");

@@ -102,4 +102,28 @@ constexpr void smoothstep5(S r, S& sigma, S& dsigma) {
   dsigma = r2 * (S(30) + r * (S(-60) + r * S(30)));
 }
 
+/// A smooth speed ramp from `from` at t0 to `to` at t0 + duration (held after).
+template <class S>
+struct SpeedRamp {
+  S t0_s = S(0);
+  S duration_s = S(0);
+  S from_m_s = S(0);
+  S to_m_s = S(0);
+};
+
+/// Speed and its rate on the ramp; a zero duration is a step at t0.
+template <class S>
+constexpr void evaluate(const SpeedRamp<S>& r, S t_s, S& v_m_s, S& a_m_s2) {
+  if (!(S(0) < r.duration_s)) {
+    v_m_s = t_s < r.t0_s ? r.from_m_s : r.to_m_s;
+    a_m_s2 = S(0);
+    return;
+  }
+  S sig = S(0);
+  S dsig = S(0);
+  smoothstep5((t_s - r.t0_s) / r.duration_s, sig, dsig);
+  v_m_s = r.from_m_s + (r.to_m_s - r.from_m_s) * sig;
+  a_m_s2 = (r.to_m_s - r.from_m_s) * dsig / r.duration_s;
+}
+
 }  // namespace flexarm::fw
