@@ -27,15 +27,15 @@ set(CMAKE_ASM_FLAGS_INIT "${FLEXARM_M4F_CPU_FLAGS}")
 # The multilib (thumb/v7e-m+fp/hard) is chosen by the CPU flags at link time too.
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${FLEXARM_M4F_CPU_FLAGS}")
 
-# Look for programs on the host, for libraries/headers/packages only in the target roots.
-# The target root list holds the cross sysroot and /usr/share/eigen3 (Eigen is
-# header-only, so the host's Eigen3Config.cmake is valid for the target): nothing else of
-# the host's /usr is visible to find_package/find_library/find_path.
-set(CMAKE_FIND_ROOT_PATH /usr/lib/${_flexarm_triple} /usr/share/eigen3)
+# Look for programs on the host, for libraries/headers/packages only in the cross sysroot:
+# nothing of the host's /usr is visible to find_package/find_library/find_path.
+set(CMAKE_FIND_ROOT_PATH /usr/lib/${_flexarm_triple})
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
-# Eigen3Config.cmake lives at /usr/share/eigen3/cmake and points its target at
-# /usr/include/eigen3 (headers only, no host library).
+# The one exception: Eigen is header-only, so the host's Eigen3Config.cmake is valid for
+# the target. An explicit <Pkg>_DIR is used as is (not re-rooted), so the top-level
+# find_package(Eigen3 3.4 REQUIRED NO_MODULE) finds it; its Eigen3::Eigen target only adds
+# -isystem /usr/include/eigen3 (no host library, no /usr/include).
 set(Eigen3_DIR /usr/share/eigen3/cmake CACHE PATH "Eigen3Config.cmake directory (header-only)")
