@@ -1,0 +1,78 @@
+// Simulation configuration: which scenario, which controller parameters, which plant and
+// transport. Built from a profile (paper/robust), then a TOML scenario file, then
+// --set name=value overrides, in that order. Every error (unknown name, wrong type,
+// out-of-range value, unreadable file) throws ConfigError whose message names the
+// parameter and, for numbers, the allowed range.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "flexarm/fw/params.hpp"
+#include "flexarm/sim/transport.hpp"
+
+namespace flexarm::sim {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Profile { kRobust, kPaper };
+enum class PlantKind {
+  kMujoco,  ///< plant_sim's MuJoCo plant (independent physics); default when built in
+  kModel,   ///< the controller's own rigid-body model integrated with RK4 (tests, fallback)
+};
+
+struct SimConfig {
+  std::string scenario_name = "custom";
+  Profile profile = Profile::kRobust;
+  fw::ArmParams<double> arm{};
+  fw::ControlParams<double> control = fw::robust_profile<double>();
+  fw::ScenarioParams<double> scenario{};
+  /// Time simulated after the end of the (possibly re-planned) motion, s.
+  double hold_s = 10.0;
+  /// Control period, s (1 kHz; the plant integrates at its own 10 kHz inside).
+  double control_period_s = 1e-3;
+  TransportConfig transport{};
+  PlantKind plant = default_plant();
+  /// Keep the per-cycle time series in RunResult::samples (always needed for the CSV).
+  bool record_timeseries = true;
+
+  static PlantKind default_plant();
+};
+
+/// Base configuration of a profile (ControlParams from robust_profile()/paper_profile()).
+SimConfig make_config(Profile profile);
+
+Profile parse_profile(std::string_view name);          // "robust" | "paper"
+std::string_view profile_name(Profile p);
+fw::Strategy parse_strategy(std::string_view name);    // "vs_on" | "vs_off" | "momentum"
+std::string_view strategy_name(fw::Strategy s);
+PlantKind parse_plant(std::string_view name);          // "mujoco" | "model"
+std::string_view plant_name(PlantKind p);
+/// Whether the MuJoCo plant was compiled in.
+bool mujoco_available();
+
+/// Applies a scenario TOML file (tables [scenario], [control], [sim]). The scenario
+/// name defaults to the file's stem.
+void apply_toml_file(SimConfig& cfg, const std::string& path);
+/// Same, from TOML text (origin is used in messages).
+void apply_toml_text(SimConfig& cfg, std::string_view text, const std::string& origin);
+
+/// Applies one "name=value" override. Names: the visit_params / visit_enum_params names
+/// (optionally prefixed "control."), "scenario.<key>", "sim.<key>". The value is read
+/// as a TOML value (200, 2e4, "text", [0, 20, 20]); an unquoted word is taken as a string.
+void apply_set(SimConfig& cfg, std::string_view assignment);
+
+/// Resolves a scenario argument: an existing file path, or the name of a shipped
+/// scenario ("fig7" -> <scenarios>/fig7.toml). Throws ConfigError if neither exists.
+std::string resolve_scenario_path(const std::string& arg);
+std::string shipped_scenario_dir();
+
+/// Every settable name with its current value, range and unit, one per line (--list).
+std::vector<std::string> describe_parameters(const SimConfig& cfg);
+
+}  // namespace flexarm::sim

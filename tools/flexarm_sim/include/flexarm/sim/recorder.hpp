@@ -1,0 +1,27 @@
+// Outputs of a run: timeseries.csv, summary.json, the stdout summary.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "flexarm/sim/run.hpp"
+
+namespace flexarm::sim {
+
+/// CSV column names, in order (first is t_s).
+const std::vector<std::string>& csv_columns();
+/// Writes the header and one row per sample; doubles in shortest round-trip form.
+void write_csv(std::ostream& os, const std::vector<Sample>& samples);
+nlohmann::json summary_json(const Summary& s);
+/// One screen of text.
+void print_summary(std::ostream& os, const Summary& s);
+/// Writes timeseries.csv and summary.json into dir (created). Throws std::runtime_error.
+void write_outputs(const std::string& dir, const RunResult& r);
+
+/// Runs tools/plot_run.py with /usr/bin/python3 on dir. Never throws; returns a message
+/// (empty on success) explaining why plotting was skipped or failed.
+std::string run_plot_script(const std::string& dir);
+
+}  // namespace flexarm::sim

@@ -1,0 +1,41 @@
+// Sweep: every (path length, duration) combination with the strategy under test and the
+// matching vs_off run, two worker threads, progress on stderr, Markdown + CSV table.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "flexarm/sim/config.hpp"
+#include "flexarm/sim/run.hpp"
+
+namespace flexarm::sim {
+
+struct SweepRow {
+  double length_m = 0.0;
+  double duration_s = 0.0;
+  Summary test;       ///< strategy under test
+  Summary baseline;   ///< vs_off
+  double ratio() const;  ///< peak deflection test / baseline (NaN if baseline is 0)
+};
+
+/// "a,b,c" or "start:step:stop" (inclusive, to 1e-9 relative) or a mix "a,b:s:c".
+/// Throws ConfigError naming the option.
+std::vector<double> parse_value_list(std::string_view text, std::string_view option);
+
+struct SweepOptions {
+  std::vector<double> lengths_m;
+  std::vector<double> durations_s;
+  fw::Strategy strategy = fw::Strategy::kMomentumConservation;
+  unsigned workers = 2;
+  bool progress = true;  ///< progress bar on stderr
+};
+
+/// Runs the sweep from the base configuration. Rows ordered by duration, then length.
+std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt);
+void write_sweep_csv(std::ostream& os, const std::vector<SweepRow>& rows);
+void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, const SimConfig& base,
+                          const SweepOptions& opt);
+
+}  // namespace flexarm::sim

@@ -1,0 +1,40 @@
+// Transport model between controller and drives. "ideal": the commanded torque reaches
+// the plant in the same control period. "can": one control period of actuation delay
+// (the command computed at cycle k acts during cycle k+1) and the torque quantised to
+// the bus resolution (default 1e-4 Nm), as a CAN drive interface would.
+#pragma once
+
+#include <array>
+#include <string_view>
+
+namespace flexarm::sim {
+
+using Joint3 = std::array<double, 3>;
+
+enum class TransportKind { kIdeal, kCan };
+
+struct TransportConfig {
+  TransportKind kind = TransportKind::kIdeal;
+  double torque_step_Nm = 1e-4;  ///< quantisation step of "can"; 0 disables quantisation
+};
+
+TransportKind parse_transport(std::string_view name);  // "ideal" | "can"; throws ConfigError
+std::string_view transport_name(TransportKind k);
+
+/// Round to the nearest multiple of step (ties away from zero); step <= 0: unchanged.
+double quantise_torque(double tau_Nm, double step_Nm);
+
+/// The transport's memory: the command waiting for the next period ("can").
+class Transport {
+ public:
+  explicit Transport(const TransportConfig& cfg) : cfg_(cfg) {}
+  /// Command computed this period -> torque applied to the plant during this period.
+  Joint3 apply(const Joint3& commanded_Nm);
+  const TransportConfig& config() const { return cfg_; }
+
+ private:
+  TransportConfig cfg_;
+  Joint3 pending_{};  ///< "can": last period's (quantised) command; zero before the first
+};
+
+}  // namespace flexarm::sim

@@ -1,0 +1,175 @@
+// flexarm-sim: command-line front end of flexarm_simlib. See docs/simulator.md.
+//   flexarm-sim [SCENARIO] [--profile robust|paper] [--set name=value]... [--out DIR] [--plot]
+//   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario FILE]
+// Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration
+// (nothing runs), 3 the run ended on a controller fault (outputs are still written).
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "flexarm/sim/config.hpp"
+#include "flexarm/sim/recorder.hpp"
+#include "flexarm/sim/run.hpp"
+#include "flexarm/sim/sweep.hpp"
+
+namespace {
+
+using namespace flexarm::sim;
+
+struct CommonOptions {
+  std::string profile = "robust";
+  std::vector<std::string> sets;
+  std::string transport;
+  double torque_step = -1.0;
+  std::string plant;
+};
+
+SimConfig build_config(const CommonOptions& o, const std::string& scenario_arg) {
+  SimConfig cfg = make_config(parse_profile(o.profile));
+  if (!scenario_arg.empty()) apply_toml_file(cfg, resolve_scenario_path(scenario_arg));
+  if (!o.transport.empty()) cfg.transport.kind = parse_transport(o.transport);
+  if (o.torque_step >= 0.0) apply_set(cfg, "sim.torque_step_Nm=" + std::to_string(o.torque_step));
+  if (!o.plant.empty()) cfg.plant = parse_plant(o.plant);
+  for (const std::string& s : o.sets) apply_set(cfg, s);
+  return cfg;
+}
+
+int write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  f.close();
+  if (!f) {
+    std::cerr << "flexarm-sim: error: cannot write " << path << '\n';
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"flexarm-sim: offline closed-loop simulator of the flexarm controller (Hara et al., Sec. IV.C)"};
+  app.fallthrough();
+  CommonOptions common;
+  std::string scenario_arg;
+  std::string out_dir;
+  bool plot = false;
+  bool list = false;
+  bool quiet = false;
+
+  app.add_option("scenario", scenario_arg,
+                 "Scenario TOML file, or a shipped scenario name (fig3, fig4, fig6, fig7)");
+  app.add_option("--profile", common.profile, "Base controller parameters")
+      ->check(CLI::IsMember({"robust", "paper"}))
+      ->capture_default_str();
+  app.add_option("--set", common.sets,
+                 "Override NAME=VALUE (repeatable): a control parameter name, scenario.<key> or sim.<key>; "
+                 "see --list");
+  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal, or can (1-period delay, "
+                                                    "torque quantisation)")
+      ->check(CLI::IsMember({"ideal", "can"}));
+  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport can [Nm] (default 1e-4)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
+      ->check(CLI::IsMember({"mujoco", "model"}));
+  app.add_option("--out", out_dir, "Output directory (default out/<scenario>-<profile>)");
+  app.add_flag("--plot", plot, "Write figure PNGs with tools/plot_run.py (/usr/bin/python3 + matplotlib)");
+  app.add_flag("--list", list, "List every settable parameter with its value and range, then exit");
+  app.add_flag("-q,--quiet", quiet, "No summary on stdout");
+
+  CLI::App* sweep = app.add_subcommand("sweep", "Sweep path lengths x durations; compare with vs_off");
+  std::string lengths;
+  std::string durations;
+  std::string strategy = "momentum";
+  std::string sweep_scenario;
+  unsigned workers = 2;
+  bool no_progress = false;
+  sweep->add_option("--lengths", lengths, "Path lengths [m]: a,b,c or start:step:stop")->required();
+  sweep->add_option("--durations", durations, "Durations [s]: a,b,c or start:step:stop")->required();
+  sweep->add_option("--strategy", strategy, "Strategy under test")
+      ->check(CLI::IsMember({"vs_on", "vs_off", "momentum"}))
+      ->capture_default_str();
+  sweep->add_option("--scenario", sweep_scenario, "Base scenario (q0, hold, [control]); default: built-in defaults");
+  sweep->add_option("--workers", workers, "Worker threads")->check(CLI::Range(1U, 64U))->capture_default_str();
+  sweep->add_flag("--no-progress", no_progress, "No progress bar on stderr");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+
+  if (sweep->parsed()) {
+    SimConfig base;
+    SweepOptions opt;
+    try {
+      if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario FILE'");
+      base = build_config(common, sweep_scenario);
+      opt.lengths_m = parse_value_list(lengths, "--lengths");
+      opt.durations_s = parse_value_list(durations, "--durations");
+      for (double l : opt.lengths_m) apply_set(base, "scenario.path_length_m=" + std::to_string(l));
+      for (double d : opt.durations_s) apply_set(base, "scenario.duration_s=" + std::to_string(d));
+      opt.strategy = parse_strategy(strategy);
+    } catch (const ConfigError& e) {
+      std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+      return 2;
+    }
+    opt.workers = workers;
+    opt.progress = !no_progress;
+    if (out_dir.empty()) out_dir = "out/sweep-" + strategy + "-" + common.profile;
+    const std::vector<SweepRow> rows = run_sweep(base, opt);
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    std::ostringstream md;
+    std::ostringstream csv;
+    write_sweep_markdown(md, rows, base, opt);
+    write_sweep_csv(csv, rows);
+    if (write_text(out_dir + "/sweep.md", md.str()) != 0 || write_text(out_dir + "/sweep.csv", csv.str()) != 0) return 1;
+    if (!quiet) std::cout << md.str() << "\nwrote " << out_dir << "/sweep.md and sweep.csv\n";
+    return 0;
+  }
+
+  SimConfig cfg;
+  try {
+    cfg = build_config(common, scenario_arg);
+  } catch (const ConfigError& e) {
+    std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+    return 2;
+  }
+  if (list) {
+    for (const std::string& l : describe_parameters(cfg)) std::cout << l << '\n';
+    return 0;
+  }
+  if (out_dir.empty()) out_dir = "out/" + cfg.scenario_name + "-" + common.profile;
+
+  const RunResult r = run_scenario(cfg);
+  if (!r.ok()) {
+    std::cerr << "flexarm-sim: error: " << r.error << '\n';
+    return 1;
+  }
+  try {
+    write_outputs(out_dir, r);
+  } catch (const std::exception& e) {
+    std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+    return 1;
+  }
+  if (!quiet) {
+    print_summary(std::cout, r.summary);
+    std::cout << "  outputs           " << out_dir << "/timeseries.csv, summary.json\n";
+  }
+  if (plot) {
+    const std::string msg = run_plot_script(out_dir);
+    if (!msg.empty()) std::cerr << "flexarm-sim: " << msg << '\n';
+    else if (!quiet) std::cout << "  plots             " << out_dir << "/fig_*.png\n";
+  }
+  return r.summary.fault ? 3 : 0;
+}

@@ -1,0 +1,186 @@
+// Recorders: timeseries.csv, summary.json, stdout summary, plot script invocation.
+#include "flexarm/sim/recorder.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <stdexcept>
+
+#include "flexarm/fw/control_law.hpp"
+
+namespace flexarm::sim {
+namespace {
+
+void put(std::string& line, double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  line.append(buf, res.ptr);
+}
+void put(std::string& line, long long v) {
+  char buf[24];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  line.append(buf, res.ptr);
+}
+
+nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
+}
+
+}  // namespace
+
+const std::vector<std::string>& csv_columns() {
+  static const std::vector<std::string> cols{
+      "t_s",         "com_vx_m_s",    "com_vx_abs_m_s", "base_x_m",      "base_v_m_s",    "base_a_m_s2",
+      "det_a",       "beta",          "q1_rad",         "q2_rad",        "q3_rad",        "q1d_rad_s",
+      "q2d_rad_s",   "q3d_rad_s",     "tau1_Nm",        "tau2_Nm",       "tau3_Nm",       "tau1_applied_Nm",
+      "tau2_applied_Nm", "tau3_applied_Nm", "tip_x_m",  "tip_y_m",       "tip_y_error_m", "tip_vx_m_s",
+      "s",           "mode",          "flags"};
+  return cols;
+}
+
+void write_csv(std::ostream& os, const std::vector<Sample>& samples) {
+  std::string line;
+  for (std::size_t i = 0; i < csv_columns().size(); ++i) {
+    if (i > 0) line += ',';
+    line += csv_columns()[i];
+  }
+  line += '\n';
+  os << line;
+  for (const Sample& x : samples) {
+    line.clear();
+    for (double v : {x.t_s, x.com_vx_m_s, x.com_vx_abs_m_s, x.base_x_m, x.base_v_m_s, x.base_a_m_s2, x.det_a, x.beta,
+                     x.q_rad[0], x.q_rad[1], x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], x.tau_Nm[0],
+                     x.tau_Nm[1], x.tau_Nm[2], x.tau_applied_Nm[0], x.tau_applied_Nm[1], x.tau_applied_Nm[2],
+                     x.tip_x_m, x.tip_y_m, x.tip_y_error_m, x.tip_vx_m_s, x.s}) {
+      put(line, v);
+      line += ',';
+    }
+    put(line, static_cast<long long>(x.mode));
+    line += ',';
+    put(line, static_cast<long long>(x.flags));
+    line += '\n';
+    os << line;
+  }
+}
+
+nlohmann::json summary_json(const Summary& s) {
+  nlohmann::json j;
+  j["scenario"] = s.scenario;
+  j["profile"] = s.profile;
+  j["strategy"] = s.strategy;
+  j["plant"] = s.plant;
+  j["transport"] = s.transport;
+  j["duration_s"] = s.duration_s;
+  j["path_length_m"] = s.path_length_m;
+  j["hold_s"] = s.hold_s;
+  j["simulated_s"] = s.simulated_s;
+  j["cycles"] = s.cycles;
+  j["wall_s"] = s.wall_s;
+  j["peak_base_deflection_m"] = s.peak_base_deflection_m;
+  j["rms_base_deflection_m"] = s.rms_base_deflection_m;
+  j["peak_base_accel_m_s2"] = s.peak_base_accel_m_s2;
+  j["t_in_s"] = opt(s.t_in_s);
+  j["t_out_s"] = opt(s.t_out_s);
+  nlohmann::json iv = nlohmann::json::array();
+  for (const Interval& i : s.neighbourhood) {
+    iv.push_back({{"t_in_s", i.t_in_s}, {"t_out_s", i.t_out_s >= 0.0 ? nlohmann::json(i.t_out_s) : nlohmann::json(nullptr)}});
+  }
+  j["neighbourhood_intervals"] = iv;
+  j["det_a_sign_changes"] = s.det_a_sign_changes;
+  j["crossed_cleanly"] = s.crossed_cleanly();
+  j["max_tip_y_error_m"] = s.max_tip_y_error_m;
+  j["final_tip_error_m"] = s.final_tip_error_m;
+  j["peak_torque_Nm"] = s.peak_torque_Nm;
+  j["peak_torque_rate_Nm_s"] = s.peak_torque_rate_Nm_s;
+  j["motion_time_s"] = s.motion_time_s;
+  j["final_com_speed_m_s"] = s.final_com_speed_m_s;
+  j["fault"] = s.fault ? nlohmann::json(*s.fault) : nlohmann::json(nullptr);
+  j["fault_time_s"] = opt(s.fault_time_s);
+  nlohmann::json p = nlohmann::json::object();
+  for (const auto& [name, v] : s.parameters) p[name] = v;
+  j["control"] = p;
+  return j;
+}
+
+void print_summary(std::ostream& os, const Summary& s) {
+  char buf[512];
+  auto line = [&](const char* fmt, auto... args) {
+    std::snprintf(buf, sizeof buf, fmt, args...);
+    os << buf << '\n';
+  };
+  line("flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s", s.scenario.c_str(),
+       s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str());
+  line("  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
+       s.path_length_m, s.duration_s, s.hold_s, s.simulated_s, static_cast<long long>(s.cycles), s.wall_s,
+       s.wall_s > 0.0 ? s.simulated_s / s.wall_s : 0.0);
+  line("  base deflection   peak %.4e m   rms %.4e m", s.peak_base_deflection_m, s.rms_base_deflection_m);
+  line("  base accel        peak %.4e m/s^2", s.peak_base_accel_m_s2);
+  if (s.t_in_s) {
+    if (s.t_out_s) line("  neighbourhood     t_in %.3f s  t_out %.3f s  (%zu interval(s))", *s.t_in_s, *s.t_out_s, s.neighbourhood.size());
+    else line("  neighbourhood     t_in %.3f s  never left  (%zu interval(s))", *s.t_in_s, s.neighbourhood.size());
+  } else {
+    line("  neighbourhood     never entered");
+  }
+  line("  det A sign changes %d  -> %s", s.det_a_sign_changes,
+       s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
+  line("  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m, s.final_tip_error_m);
+  line("  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]);
+  line("  peak torque rate  %.3f %.3f %.3f Nm/s", s.peak_torque_rate_Nm_s[0], s.peak_torque_rate_Nm_s[1],
+       s.peak_torque_rate_Nm_s[2]);
+  line("  motion time       %.3f s   final CoM speed %.3e m/s", s.motion_time_s, s.final_com_speed_m_s);
+  if (s.fault) line("  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
+  else line("  fault             none");
+}
+
+void write_outputs(const std::string& dir, const RunResult& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
+  const std::string csv_path = (std::filesystem::path(dir) / "timeseries.csv").string();
+  std::ofstream csv(csv_path, std::ios::binary);
+  if (!csv) throw std::runtime_error("cannot write '" + csv_path + "'");
+  write_csv(csv, r.samples);
+  csv.close();
+  if (!csv) throw std::runtime_error("error writing '" + csv_path + "'");
+  const std::string json_path = (std::filesystem::path(dir) / "summary.json").string();
+  std::ofstream js(json_path);
+  if (!js) throw std::runtime_error("cannot write '" + json_path + "'");
+  js << std::setw(2) << summary_json(r.summary) << '\n';
+  js.close();
+  if (!js) throw std::runtime_error("error writing '" + json_path + "'");
+}
+
+std::string run_plot_script(const std::string& dir) {
+  const std::string python = "/usr/bin/python3";
+  const std::string script = FLEXARM_SIM_PLOT_SCRIPT;
+  if (::access(python.c_str(), X_OK) != 0) {
+    return "plot skipped: " + python + " not found (apt-get install python3 python3-matplotlib)";
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(script, ec)) return "plot skipped: " + script + " not found";
+  const std::string cmd = shell_quote(python) + " " + shell_quote(script) + " " + shell_quote(dir);
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1) return "plot skipped: could not start " + python;
+  if (WIFEXITED(rc)) {
+    const int code = WEXITSTATUS(rc);
+    if (code == 0) return {};
+    if (code == 3) return "plot skipped: python3-matplotlib is not installed (apt-get install python3-matplotlib)";
+    return "plot failed: plot_run.py exited with status " + std::to_string(code);
+  }
+  return "plot failed: plot_run.py was terminated";
+}
+
+}  // namespace flexarm::sim

@@ -1,0 +1,160 @@
+// Sweep over path lengths and durations (see sweep.hpp).
+#include "flexarm/sim/sweep.hpp"
+
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+namespace flexarm::sim {
+namespace {
+
+double parse_number(std::string_view tok, std::string_view option) {
+  while (!tok.empty() && tok.front() == ' ') tok.remove_prefix(1);
+  while (!tok.empty() && tok.back() == ' ') tok.remove_suffix(1);
+  double v = 0.0;
+  const auto [p, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  if (tok.empty() || ec != std::errc() || p != tok.data() + tok.size() || !std::isfinite(v)) {
+    throw ConfigError(std::string(option) + ": '" + std::string(tok) + "' is not a number");
+  }
+  return v;
+}
+
+void progress_bar(std::size_t done, std::size_t total) {
+  constexpr std::size_t kWidth = 40;
+  const std::size_t filled = total == 0 ? kWidth : done * kWidth / total;
+  std::string bar(filled, '#');
+  bar.resize(kWidth, '.');
+  std::fprintf(stderr, "\r[%s] %zu/%zu runs", bar.c_str(), done, total);
+  if (done == total) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+std::string fault_text(const Summary& s) { return s.fault ? *s.fault : std::string(); }
+
+}  // namespace
+
+double SweepRow::ratio() const {
+  if (baseline.peak_base_deflection_m == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  return test.peak_base_deflection_m / baseline.peak_base_deflection_m;
+}
+
+std::vector<double> parse_value_list(std::string_view text, std::string_view option) {
+  std::vector<double> out;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    std::size_t end = text.find(',', pos);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view item = text.substr(pos, end - pos);
+    const std::size_t c1 = item.find(':');
+    if (c1 == std::string_view::npos) {
+      out.push_back(parse_number(item, option));
+    } else {
+      const std::size_t c2 = item.find(':', c1 + 1);
+      if (c2 == std::string_view::npos) {
+        throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' must be start:step:stop");
+      }
+      const double a = parse_number(item.substr(0, c1), option);
+      const double step = parse_number(item.substr(c1 + 1, c2 - c1 - 1), option);
+      const double b = parse_number(item.substr(c2 + 1), option);
+      if (!(step > 0.0) || b < a) {
+        throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' needs step > 0 and stop >= start");
+      }
+      const double n = std::floor((b - a) / step + 1e-9);
+      if (n > 10000.0) throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' has too many values");
+      for (long i = 0; i <= static_cast<long>(n); ++i) out.push_back(a + static_cast<double>(i) * step);
+    }
+    pos = end + 1;
+  }
+  if (out.empty()) throw ConfigError(std::string(option) + ": no values");
+  return out;
+}
+
+std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt) {
+  std::vector<SweepRow> rows;
+  for (double d : opt.durations_s) {
+    for (double l : opt.lengths_m) {
+      SweepRow r;
+      r.length_m = l;
+      r.duration_s = d;
+      rows.push_back(r);
+    }
+  }
+  const bool same = opt.strategy == fw::Strategy::kVibrationSuppressionOff;
+  const std::size_t per_row = same ? 1 : 2;
+  const std::size_t total = rows.size() * per_row;
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;
+  std::mutex mu;
+  if (opt.progress) progress_bar(0, total);
+
+  auto worker = [&]() {
+    for (;;) {
+      const std::size_t job = next.fetch_add(1);
+      if (job >= total) return;
+      SweepRow& row = rows[job / per_row];
+      const bool baseline = (job % per_row) == 1;
+      SimConfig cfg = base;
+      cfg.record_timeseries = false;
+      cfg.scenario.path_length_m = row.length_m;
+      cfg.scenario.duration_s = row.duration_s;
+      cfg.scenario.strategy = baseline ? fw::Strategy::kVibrationSuppressionOff : opt.strategy;
+      char name[96];
+      std::snprintf(name, sizeof name, "sweep-L%g-T%g", row.length_m, row.duration_s);
+      cfg.scenario_name = name;
+      RunResult r = run_scenario(cfg);
+      if (!r.ok()) {
+        r.summary.fault = r.error;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      (baseline ? row.baseline : row.test) = r.summary;
+      if (same) row.baseline = r.summary;
+      ++done;
+      if (opt.progress) progress_bar(done, total);
+    }
+  };
+  const unsigned n = std::max(1U, opt.workers);
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  return rows;
+}
+
+void write_sweep_csv(std::ostream& os, const std::vector<SweepRow>& rows) {
+  os << "length_m,duration_s,crossed_cleanly,det_a_sign_changes,fault,peak_deflection_test_m,"
+        "peak_deflection_vs_off_m,ratio,vs_off_fault\n";
+  char buf[512];
+  for (const SweepRow& r : rows) {
+    std::snprintf(buf, sizeof buf, "%.6g,%.6g,%d,%d,\"%s\",%.9g,%.9g,%.6g,\"%s\"\n", r.length_m, r.duration_s,
+                  r.test.crossed_cleanly() ? 1 : 0, r.test.det_a_sign_changes, fault_text(r.test).c_str(),
+                  r.test.peak_base_deflection_m, r.baseline.peak_base_deflection_m, r.ratio(),
+                  fault_text(r.baseline).c_str());
+    os << buf;
+  }
+}
+
+void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, const SimConfig& base,
+                          const SweepOptions& opt) {
+  os << "# flexarm-sim sweep: strategy " << strategy_name(opt.strategy) << " vs vs_off\n\n";
+  os << "Profile " << profile_name(base.profile) << ", plant " << plant_name(base.plant) << ", transport "
+     << transport_name(base.transport.kind) << ", hold " << base.hold_s << " s. "
+     << "Crossed cleanly: det A changed sign exactly once and no fault.\n\n";
+  os << "| length [m] | duration [s] | crossed cleanly | det A sign changes | fault | peak deflection "
+     << strategy_name(opt.strategy) << " [m] | peak deflection vs_off [m] | ratio |\n";
+  os << "|---:|---:|:---:|---:|---|---:|---:|---:|\n";
+  char buf[512];
+  for (const SweepRow& r : rows) {
+    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %d | %s | %.3e | %.3e | %.3g |\n", r.length_m, r.duration_s,
+                  r.test.crossed_cleanly() ? "yes" : "no", r.test.det_a_sign_changes,
+                  r.test.fault ? r.test.fault->c_str() : "-", r.test.peak_base_deflection_m,
+                  r.baseline.peak_base_deflection_m, r.ratio());
+    os << buf;
+  }
+}
+
+}  // namespace flexarm::sim

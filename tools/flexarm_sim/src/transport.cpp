@@ -1,0 +1,30 @@
+#include "flexarm/sim/transport.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "flexarm/sim/config.hpp"
+
+namespace flexarm::sim {
+
+TransportKind parse_transport(std::string_view name) {
+  if (name == "ideal") return TransportKind::kIdeal;
+  if (name == "can") return TransportKind::kCan;
+  throw ConfigError("unknown transport '" + std::string(name) + "' (ideal or can)");
+}
+
+std::string_view transport_name(TransportKind k) { return k == TransportKind::kCan ? "can" : "ideal"; }
+
+double quantise_torque(double tau_Nm, double step_Nm) {
+  if (!(step_Nm > 0.0)) return tau_Nm;
+  return std::round(tau_Nm / step_Nm) * step_Nm;
+}
+
+Joint3 Transport::apply(const Joint3& commanded_Nm) {
+  if (cfg_.kind == TransportKind::kIdeal) return commanded_Nm;
+  const Joint3 applied = pending_;  // one control period of actuation delay
+  for (std::size_t i = 0; i < 3; ++i) pending_[i] = quantise_torque(commanded_Nm[i], cfg_.torque_step_Nm);
+  return applied;
+}
+
+}  // namespace flexarm::sim
