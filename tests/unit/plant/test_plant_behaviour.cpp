@@ -71,6 +71,18 @@ TEST(PlantStep, RejectsBadPeriodAndTorqueWithoutStepping) {
   EXPECT_NEAR(plant->time_s(), 1e-3, 1e-15);
 }
 
+TEST(PlantStep, DivergenceIsReportedNotHidden) {
+  // MuJoCo resets mjData on a huge or non-finite state; step must say so.
+  auto plant = load_default();
+  ASSERT_TRUE(plant);
+  plant->reset(kQ0);
+  const Status st = plant->step({1e20, 0.0, 0.0});
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.message.find("non-finite"), std::string::npos) << st.message;
+  plant->reset(kQ0);
+  EXPECT_TRUE(plant->step({0.0, 0.0, 0.0}));
+}
+
 TEST(PlantStep, ResetSetsState) {
   auto plant = load_default();
   ASSERT_TRUE(plant);
