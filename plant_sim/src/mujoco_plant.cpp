@@ -175,7 +175,9 @@ Status MujocoPlant::step(const Joint3& tau_Nm, double period_s) {
   // Derived quantities (qacc, positions) at the final state, same held torque.
   mj_forward(m, d);
   if (bad_state_warnings(d) != warn0) {
-    return Status::failure("step: MuJoCo flagged a huge or non-finite state (simulation unstable) and reset its data; reset the plant");
+    return Status::failure(
+        "step: MuJoCo flagged a huge or non-finite state (simulation unstable) and reset "
+        "its data; reset the plant");
   }
   for (int i = 0; i < kNv; ++i) {
     if (!std::isfinite(d->qpos[i]) || !std::isfinite(d->qvel[i]) || !std::isfinite(d->qacc[i])) {
