@@ -1,0 +1,187 @@
+// CiA 301 communication objects of the flexarm bus: node ids, COB-IDs of the predefined
+// connection set, timing constants, and the codecs for NMT, SYNC, heartbeat and EMCY.
+// Heap-free, exception-free, OS-free. PDOs: pdo.hpp; SDO: sdo.hpp; CiA 402: cia402.hpp.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "flexarm/hal/can.hpp"
+
+namespace flexarm::hal::canopen {
+
+// ---------------------------------------------------------------- nodes and COB-IDs
+using NodeId = std::uint8_t;  ///< 1..127 (CiA 301 7.2.8.1); 0 addresses all nodes in NMT
+
+inline constexpr NodeId kDriveNodeIds[3] = {1, 2, 3};  ///< joint 1..3 drives (CiA 402)
+inline constexpr NodeId kGaugeNodeId = 4;              ///< base strain gauge (CiA 301)
+/// The controller's own node id: NMT master, SYNC producer, heartbeat producer 0x77F.
+inline constexpr NodeId kMasterNodeId = 127;
+
+constexpr bool valid_node_id(unsigned n) { return n >= 1 && n <= 127; }
+
+/// Function codes (COB-ID base) of the predefined connection set, CiA 301 7.3.5.
+namespace cob {
+inline constexpr std::uint32_t kNmt = 0x000;
+inline constexpr std::uint32_t kSync = 0x080;
+inline constexpr std::uint32_t kEmcy = 0x080;  ///< + node id
+inline constexpr std::uint32_t kTpdo1 = 0x180;
+inline constexpr std::uint32_t kRpdo1 = 0x200;
+inline constexpr std::uint32_t kTpdo2 = 0x280;
+inline constexpr std::uint32_t kRpdo2 = 0x300;
+inline constexpr std::uint32_t kTpdo3 = 0x380;
+inline constexpr std::uint32_t kRpdo3 = 0x400;
+inline constexpr std::uint32_t kTpdo4 = 0x480;
+inline constexpr std::uint32_t kRpdo4 = 0x500;
+inline constexpr std::uint32_t kSdoTx = 0x580;  ///< server -> client, + node id
+inline constexpr std::uint32_t kSdoRx = 0x600;  ///< client -> server, + node id
+inline constexpr std::uint32_t kHeartbeat = 0x700;
+inline constexpr std::uint32_t kMaxStdId = 0x7FF;
+}  // namespace cob
+
+constexpr std::uint32_t cob_id(std::uint32_t function_base, NodeId node) {
+  return function_base + node;
+}
+
+/// Which communication object a received COB-ID is (predefined connection set).
+enum class CobKind : std::uint8_t {
+  kUnknown, kNmt, kSync, kEmcy, kTpdo1, kRpdo1, kTpdo2, kRpdo2, kTpdo3, kRpdo3, kTpdo4,
+  kRpdo4, kSdoTx, kSdoRx, kHeartbeat,
+};
+struct CobInfo {
+  CobKind kind = CobKind::kUnknown;
+  NodeId node = 0;  ///< 0 for NMT and SYNC
+};
+/// Classifies an 11-bit identifier. Ids outside the predefined set (or > 0x7FF, or node 0
+/// for node-addressed objects) give kUnknown.
+CobInfo classify(std::uint32_t id);
+
+// ---------------------------------------------------------------- timing (one place)
+inline constexpr std::uint32_t kCyclePeriod_us = 1000;    ///< 0x1006, 1 kHz control cycle
+inline constexpr std::uint32_t kSyncWindow_us = 900;      ///< 0x1007, synchronous window
+inline constexpr std::uint8_t kSyncCounterOverflow = 240;  ///< 0x1019 (counter 1..240)
+inline constexpr std::uint16_t kHeartbeatProducer_ms = 100;  ///< 0x1017, every node
+inline constexpr std::uint16_t kHeartbeatConsumer_ms = 250;  ///< 0x1016, 2.5 periods
+inline constexpr std::uint16_t kRpdoDeadline_ms = 3;  ///< 0x1400:05 on the drives; 3 cycles
+inline constexpr std::uint16_t kStatusInhibit_100us = 100;  ///< 0x1801:03, 10 ms
+inline constexpr std::uint16_t kStatusEventTimer_ms = 100;  ///< 0x1801:05, refresh
+inline constexpr std::uint32_t kSdoTimeout_ms = 50;         ///< client-side SDO timeout
+
+inline constexpr std::uint64_t kNsPerUs = 1000;
+inline constexpr std::uint64_t kNsPerMs = 1000000;
+
+// ---------------------------------------------------------------- decode status
+/// Why a frame was not accepted. Every decoder returns one; never crashes on any input.
+enum class DecodeStatus : std::uint8_t {
+  kOk = 0,
+  kWrongId,     ///< COB-ID is not the one this decoder handles
+  kWrongLen,    ///< DLC does not match the object (CiA 301: PDO length error)
+  kRtr,         ///< remote frame where data was expected
+  kOutOfRange,  ///< a field holds a value the object does not define
+  kCount_,
+};
+/// Rejection counters, one per reason; kept by every receiver.
+struct RxStats {
+  std::uint64_t accepted = 0;
+  std::uint64_t wrong_id = 0;
+  std::uint64_t wrong_len = 0;
+  std::uint64_t rtr = 0;
+  std::uint64_t out_of_range = 0;
+  std::uint64_t late = 0;  ///< synchronous PDO outside the SYNC window (0x1007)
+  [[nodiscard]] std::uint64_t rejected() const {
+    return wrong_id + wrong_len + rtr + out_of_range + late;
+  }
+};
+void count(RxStats& s, DecodeStatus st);
+
+// ---------------------------------------------------------------- NMT (CiA 301 7.2.8.3.1)
+enum class NmtCommand : std::uint8_t {
+  kStart = 0x01,
+  kStop = 0x02,
+  kEnterPreOperational = 0x80,
+  kResetNode = 0x81,
+  kResetCommunication = 0x82,
+};
+struct NmtMessage {
+  NmtCommand command = NmtCommand::kStart;
+  NodeId node = 0;  ///< 0: all nodes
+  friend bool operator==(const NmtMessage&, const NmtMessage&) = default;
+};
+/// COB-ID 0x000, DLC 2: [command specifier, node id].
+CanFrame encode_nmt(const NmtMessage& m);
+DecodeStatus decode_nmt(const CanFrame& f, NmtMessage& out);
+
+// ---------------------------------------------------------------- NMT state / heartbeat
+/// NMT state as carried in the heartbeat byte (CiA 301 7.2.8.3.2.2), bit 7 (toggle) 0.
+enum class NmtState : std::uint8_t {
+  kBootUp = 0x00,
+  kStopped = 0x04,
+  kOperational = 0x05,
+  kPreOperational = 0x7F,
+};
+struct Heartbeat {
+  NodeId node = 0;
+  NmtState state = NmtState::kBootUp;
+  friend bool operator==(const Heartbeat&, const Heartbeat&) = default;
+};
+/// COB-ID 0x700 + node, DLC 1: [state].
+CanFrame encode_heartbeat(const Heartbeat& h);
+DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out);
+
+/// Slave-side NMT state machine (CiA 301 Fig. 48): returns the state after a command.
+NmtState apply_nmt(NmtState s, NmtCommand c);
+
+// ---------------------------------------------------------------- SYNC (CiA 301 7.2.5)
+struct Sync {
+  std::uint8_t counter = 0;  ///< 1..kSyncCounterOverflow; 0 only in a counter-less SYNC
+  friend bool operator==(const Sync&, const Sync&) = default;
+};
+/// COB-ID 0x080, DLC 1: [counter]. counter == 0 encodes the counter-less form (DLC 0).
+CanFrame encode_sync(const Sync& s);
+/// Accepts DLC 0 (counter 0) and DLC 1 with counter 1..kSyncCounterOverflow.
+DecodeStatus decode_sync(const CanFrame& f, Sync& out);
+/// Next counter value: 1, 2, ..., overflow, 1, ... (CiA 301 0x1019).
+constexpr std::uint8_t next_sync_counter(std::uint8_t c,
+                                         std::uint8_t overflow = kSyncCounterOverflow) {
+  return (c >= overflow || c == 0) ? std::uint8_t{1} : static_cast<std::uint8_t>(c + 1);
+}
+
+/// SYNC producer: one SYNC per kCyclePeriod_us on the injected time; never sleeps.
+struct SyncProducer {
+  std::uint64_t period_ns = kCyclePeriod_us * kNsPerUs;
+  std::uint64_t next_ns = 0;
+  std::uint8_t counter = 0;
+  bool started = false;
+  /// Returns a SYNC frame if one is due at now_ns. The schedule advances by whole
+  /// periods (no drift); missed periods are skipped, not bursted.
+  std::optional<CanFrame> poll(std::uint64_t now_ns);
+};
+
+// ---------------------------------------------------------------- EMCY (CiA 301 7.2.7)
+/// Error codes used on this bus (CiA 301 Table 21, CiA 402 Annex).
+namespace emcy_code {
+inline constexpr std::uint16_t kNoError = 0x0000;  ///< error reset / no error
+inline constexpr std::uint16_t kGeneric = 0x1000;
+inline constexpr std::uint16_t kOverCurrent = 0x2310;  ///< continuous over current
+inline constexpr std::uint16_t kTemperature = 0x4210;  ///< excess device temperature
+inline constexpr std::uint16_t kSensor = 0x7300;
+inline constexpr std::uint16_t kCanOverrun = 0x8110;
+inline constexpr std::uint16_t kCanErrorPassive = 0x8120;
+inline constexpr std::uint16_t kHeartbeatError = 0x8130;  ///< life guard / heartbeat
+inline constexpr std::uint16_t kBusOffRecovered = 0x8140;
+inline constexpr std::uint16_t kPdoLength = 0x8210;  ///< PDO not processed, length error
+inline constexpr std::uint16_t kRpdoTimeout = 0x8250;
+}  // namespace emcy_code
+
+struct Emcy {
+  NodeId node = 0;
+  std::uint16_t error_code = 0;       ///< CiA 301 Table 21
+  std::uint8_t error_register = 0;    ///< 0x1001
+  std::array<std::uint8_t, 5> manufacturer{};
+  friend bool operator==(const Emcy&, const Emcy&) = default;
+};
+/// COB-ID 0x080 + node, DLC 8: [code lo, code hi, 0x1001, 5 manufacturer bytes].
+CanFrame encode_emcy(const Emcy& e);
+DecodeStatus decode_emcy(const CanFrame& f, Emcy& out);
+
+}  // namespace flexarm::hal::canopen

@@ -1,0 +1,116 @@
+// The controller's side of the bus: JointDrive / StrainGauge over CANopen and the bus
+// master (NMT master, SYNC producer, heartbeat producer and consumer). One cycle:
+//   master.receive(now)        -- drain the port, dispatch frames to the devices
+//   ... control law reads drive.state(now), gauge.state(now), sets target torques ...
+//   master.send_cycle(now)     -- SYNC (when due) + heartbeat + 3 torque RPDOs + any
+//                                 controlword RPDO2
+// Commands sent right after SYNC's feedback are applied by the drives at the next SYNC.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "flexarm/hal/can.hpp"
+#include "flexarm/hal/canopen.hpp"
+#include "flexarm/hal/cia402.hpp"
+#include "flexarm/hal/clock.hpp"
+#include "flexarm/hal/joint_drive.hpp"
+#include "flexarm/hal/monitor.hpp"
+#include "flexarm/hal/pdo.hpp"
+
+namespace flexarm::hal::canopen {
+
+/// Master-side deadline for synchronous feedback: 3 missed cycles (same as the drives'
+/// RPDO deadline 0x1400:05).
+inline constexpr std::uint64_t kFeedbackDeadline_ns = kRpdoDeadline_ms * kNsPerMs;
+/// Master resends an unchanged controlword while the drive has not reached the goal.
+inline constexpr std::uint64_t kControlwordRetry_ns = 10 * kNsPerMs;
+
+class CanopenJointDrive final : public JointDrive {
+ public:
+  explicit CanopenJointDrive(NodeId node);
+
+  // JointDrive
+  [[nodiscard]] JointDriveState state(std::uint64_t now_ns) const override;
+  bool set_target_torque(double torque_Nm) override;
+  void enable() override { sm_.goal = cia402::Goal::kEnabled; }
+  void disable() override { sm_.goal = cia402::Goal::kDisabled; }
+  void quick_stop() override { sm_.goal = cia402::Goal::kQuickStop; }
+  void set_halt(bool halt) override { sm_.halt = halt; }
+  void fault_reset() override { sm_.request_fault_reset(); }
+
+  /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
+  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
+  /// Appends this cycle's frames (RPDO1 always, RPDO2 when due) to out; returns count.
+  std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
+
+  [[nodiscard]] NodeId node() const { return node_; }
+  [[nodiscard]] const RxStats& stats() const { return stats_; }
+  [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
+  [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
+  [[nodiscard]] const Emcy& last_emcy() const { return last_emcy_; }
+  [[nodiscard]] std::int16_t target_torque_permille() const { return target_.target_torque_permille; }
+
+ private:
+  NodeId node_;
+  pdo::TorqueCommand target_{};
+  cia402::MasterStateMachine sm_{};
+  JointDriveState st_{};
+  monitor::Deadline feedback_deadline_{};
+  monitor::HeartbeatConsumer hb_;
+  std::uint16_t sent_controlword_ = 0;
+  std::uint64_t controlword_t_ns_ = 0;
+  bool controlword_sent_ = false;
+  RxStats stats_{};
+  Emcy last_emcy_{};
+  std::uint64_t emcy_count_ = 0;
+};
+
+class CanopenStrainGauge final : public StrainGauge {
+ public:
+  explicit CanopenStrainGauge(NodeId node = kGaugeNodeId);
+  [[nodiscard]] StrainGaugeState state(std::uint64_t now_ns) const override;
+  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
+  [[nodiscard]] const RxStats& stats() const { return stats_; }
+  [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
+
+ private:
+  NodeId node_;
+  StrainGaugeState st_{};
+  monitor::Deadline deadline_{};
+  monitor::HeartbeatConsumer hb_;
+  RxStats stats_{};
+};
+
+/// NMT master + SYNC producer + heartbeat producer; owns the three drives and the gauge.
+class Master {
+ public:
+  Master(CanPort& port, const Clock& clock);
+  /// NMT "start remote node" to all nodes (call once the nodes booted / were configured).
+  bool start_all();
+  /// NMT command to one node (or 0 = all).
+  bool nmt(NmtCommand c, NodeId node);
+  /// Drains the port and dispatches every frame; returns how many were received.
+  std::size_t receive();
+  /// Sends SYNC (if due), heartbeat (if due) and the drives' cycle frames. Returns the
+  /// number of frames accepted by the port.
+  std::size_t send_cycle();
+
+  [[nodiscard]] CanopenJointDrive& drive(std::size_t i) { return drives_[i]; }
+  [[nodiscard]] CanopenStrainGauge& gauge() { return gauge_; }
+  [[nodiscard]] const monitor::SyncWindow& sync_window() const { return window_; }
+  [[nodiscard]] const RxStats& unknown() const { return unknown_; }
+
+ private:
+  CanPort& port_;
+  const Clock& clock_;
+  std::array<CanopenJointDrive, 3> drives_;
+  CanopenStrainGauge gauge_;
+  SyncProducer sync_{};
+  monitor::SyncWindow window_{};
+  monitor::HeartbeatProducer hb_{};
+  RxStats unknown_{};  ///< frames no device claimed (wrong_id)
+};
+
+}  // namespace flexarm::hal::canopen

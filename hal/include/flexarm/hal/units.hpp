@@ -1,0 +1,65 @@
+// Scaling between SI units and the integers carried on the bus. Every constant is the
+// single source for the EDS default of the object named next to it (tests check that).
+#pragma once
+
+#include <cstdint>
+
+namespace flexarm::hal::units {
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+// ---- torque: CiA 402 0x6071 / 0x6077 are INT16 per mille of 0x6076 motor rated torque.
+/// 0x6076 motor rated torque, mNm. 100 mNm -> 1 LSB = 0.1 mNm = 1e-4 Nm, range
+/// +-3.2767 Nm. Chosen because the arm's joint torques in the paper's runs are well below
+/// 1 Nm (0.3 kg links, 0.1 m long, horizontal plane), so resolution matters more than
+/// range. THE ONLY torque scale constant: if the measured peak torque approaches the
+/// range, change this value (e.g. 200 mNm -> +-6.55 Nm at 0.2 mNm) and the EDS default.
+inline constexpr std::uint32_t kRatedTorque_mNm = 100;
+inline constexpr double kTorqueNmPerLsb = static_cast<double>(kRatedTorque_mNm) * 1e-6;
+/// INT16 min is reserved as "invalid" so the range is symmetric.
+inline constexpr std::int16_t kInt16Invalid = -32768;
+inline constexpr std::int16_t kInt16Max = 32767;
+
+// ---- position: CiA 402 0x6064 INT32 encoder increments at the joint output.
+/// 0x608F:01 encoder increments per 0x608F:02 = 1 revolution (16-bit absolute encoder
+/// at the joint output). 1 count = 2 pi / 65536 = 9.587e-5 rad; range +-32768 rev.
+inline constexpr std::uint32_t kEncoderCountsPerRev = 65536;
+inline constexpr double kRadPerCount = 2.0 * kPi / static_cast<double>(kEncoderCountsPerRev);
+
+// ---- velocity: manufacturer object 0x2010 INT16 (0x606C is INT32 and does not fit the
+// 8-byte feedback PDO). 1 LSB = kVelocityCountsPerSecPerLsb counts/s (0x2011).
+/// 8 counts/s = 7.67e-4 rad/s per LSB; range +-262136 counts/s = +-25.1 rad/s, above the
+/// controller's 20 rad/s joint speed limit (fw::ControlParams::joint_speed_limit_rad_s).
+inline constexpr std::uint16_t kVelocityCountsPerSecPerLsb = 8;
+inline constexpr double kRadPerSecPerLsb =
+    kRadPerCount * static_cast<double>(kVelocityCountsPerSecPerLsb);
+
+// ---- deflection: gauge manufacturer object 0x2100 INT32, 1 nm per LSB (0x2101).
+/// Range +-2.147 m (base deflection limit 0.05 m), resolution far below the sensor noise.
+inline constexpr std::uint32_t kDeflectionNmPerLsb = 1;
+inline constexpr double kDeflectionMPerLsb = static_cast<double>(kDeflectionNmPerLsb) * 1e-9;
+
+/// Result of an SI -> integer conversion: saturated is set if the value was clamped (or
+/// was not finite, in which case raw is 0).
+template <class T>
+struct Quantized {
+  T raw = 0;
+  bool saturated = false;
+};
+
+Quantized<std::int16_t> torque_to_permille(double torque_Nm);
+constexpr double permille_to_torque_Nm(std::int16_t p) {
+  return static_cast<double>(p) * kTorqueNmPerLsb;
+}
+Quantized<std::int32_t> rad_to_counts(double position_rad);
+constexpr double counts_to_rad(std::int32_t c) { return static_cast<double>(c) * kRadPerCount; }
+Quantized<std::int16_t> rad_s_to_velocity_lsb(double velocity_rad_s);
+constexpr double velocity_lsb_to_rad_s(std::int16_t v) {
+  return static_cast<double>(v) * kRadPerSecPerLsb;
+}
+Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m);
+constexpr double deflection_lsb_to_m(std::int32_t d) {
+  return static_cast<double>(d) * kDeflectionMPerLsb;
+}
+
+}  // namespace flexarm::hal::units

@@ -1,0 +1,162 @@
+#include "flexarm/hal/canopen.hpp"
+
+#include "flexarm/hal/bytes.hpp"
+
+namespace flexarm::hal::canopen {
+
+namespace {
+CanFrame make(std::uint32_t id, std::uint8_t len) {
+  CanFrame f{};
+  f.id = id;
+  f.len = len;
+  return f;
+}
+/// Common front check for a classical data frame of exact length.
+DecodeStatus check(const CanFrame& f, std::uint32_t id, std::uint8_t len) {
+  if (f.id != id) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;
+  if (f.len != len) return DecodeStatus::kWrongLen;
+  return DecodeStatus::kOk;
+}
+}  // namespace
+
+CobInfo classify(std::uint32_t id) {
+  if (id > cob::kMaxStdId) return {};
+  if (id == cob::kNmt) return {CobKind::kNmt, 0};
+  if (id == cob::kSync) return {CobKind::kSync, 0};
+  const std::uint32_t base = id & 0x780u;
+  const auto node = static_cast<NodeId>(id & 0x7Fu);
+  if (node == 0) return {};
+  switch (base) {
+    case cob::kEmcy: return {CobKind::kEmcy, node};
+    case cob::kTpdo1: return {CobKind::kTpdo1, node};
+    case cob::kRpdo1: return {CobKind::kRpdo1, node};
+    case cob::kTpdo2: return {CobKind::kTpdo2, node};
+    case cob::kRpdo2: return {CobKind::kRpdo2, node};
+    case cob::kTpdo3: return {CobKind::kTpdo3, node};
+    case cob::kRpdo3: return {CobKind::kRpdo3, node};
+    case cob::kTpdo4: return {CobKind::kTpdo4, node};
+    case cob::kRpdo4: return {CobKind::kRpdo4, node};
+    case cob::kSdoTx: return {CobKind::kSdoTx, node};
+    case cob::kSdoRx: return {CobKind::kSdoRx, node};
+    case cob::kHeartbeat: return {CobKind::kHeartbeat, node};
+    default: return {};
+  }
+}
+
+void count(RxStats& s, DecodeStatus st) {
+  switch (st) {
+    case DecodeStatus::kOk: ++s.accepted; break;
+    case DecodeStatus::kWrongId: ++s.wrong_id; break;
+    case DecodeStatus::kWrongLen: ++s.wrong_len; break;
+    case DecodeStatus::kRtr: ++s.rtr; break;
+    case DecodeStatus::kOutOfRange: ++s.out_of_range; break;
+    case DecodeStatus::kCount_: break;
+  }
+}
+
+// ---- NMT
+CanFrame encode_nmt(const NmtMessage& m) {
+  CanFrame f = make(cob::kNmt, 2);
+  f.data[0] = static_cast<std::uint8_t>(m.command);
+  f.data[1] = m.node;
+  return f;
+}
+
+DecodeStatus decode_nmt(const CanFrame& f, NmtMessage& out) {
+  if (const auto st = check(f, cob::kNmt, 2); st != DecodeStatus::kOk) return st;
+  const std::uint8_t cs = f.data[0];
+  const std::uint8_t node = f.data[1];
+  const bool cs_ok = cs == 0x01 || cs == 0x02 || cs == 0x80 || cs == 0x81 || cs == 0x82;
+  if (!cs_ok || node > 127) return DecodeStatus::kOutOfRange;
+  out.command = static_cast<NmtCommand>(cs);
+  out.node = node;
+  return DecodeStatus::kOk;
+}
+
+NmtState apply_nmt(NmtState s, NmtCommand c) {
+  switch (c) {
+    case NmtCommand::kStart: return NmtState::kOperational;
+    case NmtCommand::kStop: return NmtState::kStopped;
+    case NmtCommand::kEnterPreOperational: return NmtState::kPreOperational;
+    // Reset node / communication: the node re-initialises, sends its boot-up and enters
+    // pre-operational autonomously (CiA 301 Fig. 48, transitions 2, 11, 12).
+    case NmtCommand::kResetNode:
+    case NmtCommand::kResetCommunication: return NmtState::kPreOperational;
+  }
+  return s;
+}
+
+// ---- heartbeat
+CanFrame encode_heartbeat(const Heartbeat& h) {
+  CanFrame f = make(cob_id(cob::kHeartbeat, h.node), 1);
+  f.data[0] = static_cast<std::uint8_t>(h.state);
+  return f;
+}
+
+DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out) {
+  const CobInfo info = classify(f.id);
+  if (info.kind != CobKind::kHeartbeat) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;  // node guarding (RTR) is not used on this bus
+  if (f.len != 1) return DecodeStatus::kWrongLen;
+  const std::uint8_t s = f.data[0];
+  if (s != 0x00 && s != 0x04 && s != 0x05 && s != 0x7F) return DecodeStatus::kOutOfRange;
+  out.node = info.node;
+  out.state = static_cast<NmtState>(s);
+  return DecodeStatus::kOk;
+}
+
+// ---- SYNC
+CanFrame encode_sync(const Sync& s) {
+  CanFrame f = make(cob::kSync, s.counter == 0 ? 0 : 1);
+  f.data[0] = s.counter;
+  return f;
+}
+
+DecodeStatus decode_sync(const CanFrame& f, Sync& out) {
+  if (f.id != cob::kSync) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;
+  if (f.len == 0) {
+    out.counter = 0;
+    return DecodeStatus::kOk;
+  }
+  if (f.len != 1) return DecodeStatus::kWrongLen;
+  if (f.data[0] == 0 || f.data[0] > kSyncCounterOverflow) return DecodeStatus::kOutOfRange;
+  out.counter = f.data[0];
+  return DecodeStatus::kOk;
+}
+
+std::optional<CanFrame> SyncProducer::poll(std::uint64_t now_ns) {
+  if (!started) {
+    started = true;
+    next_ns = now_ns;
+  }
+  if (now_ns < next_ns) return std::nullopt;
+  const std::uint64_t behind = (now_ns - next_ns) / period_ns;  // whole periods missed
+  next_ns += (behind + 1) * period_ns;
+  counter = next_sync_counter(counter);
+  return encode_sync(Sync{counter});
+}
+
+// ---- EMCY
+CanFrame encode_emcy(const Emcy& e) {
+  CanFrame f = make(cob_id(cob::kEmcy, e.node), 8);
+  le::put_u16(&f.data[0], e.error_code);
+  f.data[2] = e.error_register;
+  for (std::size_t i = 0; i < 5; ++i) f.data[3 + i] = e.manufacturer[i];
+  return f;
+}
+
+DecodeStatus decode_emcy(const CanFrame& f, Emcy& out) {
+  const CobInfo info = classify(f.id);
+  if (info.kind != CobKind::kEmcy) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;
+  if (f.len != 8) return DecodeStatus::kWrongLen;
+  out.node = info.node;
+  out.error_code = le::get_u16(&f.data[0]);
+  out.error_register = f.data[2];
+  for (std::size_t i = 0; i < 5; ++i) out.manufacturer[i] = f.data[3 + i];
+  return DecodeStatus::kOk;
+}
+
+}  // namespace flexarm::hal::canopen

@@ -1,0 +1,200 @@
+#include "flexarm/hal/canopen_master.hpp"
+
+#include "flexarm/hal/units.hpp"
+
+namespace flexarm::hal::canopen {
+
+namespace {
+constexpr std::uint64_t kHbTimeout_ns = kHeartbeatConsumer_ms * kNsPerMs;
+
+/// Heartbeat and EMCY are shared by both device kinds.
+bool settled(cia402::Goal g, cia402::State s) {
+  switch (g) {
+    case cia402::Goal::kEnabled: return s == cia402::State::kOperationEnabled;
+    case cia402::Goal::kDisabled: return s == cia402::State::kSwitchOnDisabled;
+    case cia402::Goal::kQuickStop:
+      return s == cia402::State::kQuickStopActive || s == cia402::State::kSwitchOnDisabled;
+  }
+  return false;
+}
+}  // namespace
+
+// ---------------------------------------------------------------- drive
+CanopenJointDrive::CanopenJointDrive(NodeId node) : node_(node), hb_(node, kHbTimeout_ns) {
+  feedback_deadline_.timeout_ns = kFeedbackDeadline_ns;
+}
+
+JointDriveState CanopenJointDrive::state(std::uint64_t now_ns) const {
+  JointDriveState s = st_;
+  s.usable = s.has_feedback && !feedback_deadline_.expired(now_ns) && hb_.operational(now_ns) &&
+             s.state == cia402::State::kOperationEnabled;
+  return s;
+}
+
+bool CanopenJointDrive::set_target_torque(double torque_Nm) {
+  const auto q = units::torque_to_permille(torque_Nm);
+  target_.target_torque_permille = q.raw;
+  return !q.saturated;
+}
+
+bool CanopenJointDrive::on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+  const CanFrame& f = rx.frame;
+  const CobInfo info = classify(f.id);
+  if (info.node != node_) return false;
+  DecodeStatus st = DecodeStatus::kWrongId;
+  switch (info.kind) {
+    case CobKind::kTpdo1: {
+      pdo::Feedback fb{};
+      st = pdo::decode(f, node_, fb);
+      if (st == DecodeStatus::kOk && !window.in_window(rx.t_ns)) {
+        ++stats_.late;  // sampled at a SYNC we no longer trust: discard (0x1007)
+        return true;
+      }
+      if (st == DecodeStatus::kOk) {
+        st_.position_rad = units::counts_to_rad(fb.position_counts);
+        st_.velocity_rad_s = units::velocity_lsb_to_rad_s(fb.velocity_lsb);
+        st_.torque_Nm = units::permille_to_torque_Nm(fb.torque_permille);
+        st_.feedback_t_ns = rx.t_ns;
+        st_.has_feedback = true;
+        feedback_deadline_.feed(rx.t_ns);
+      }
+      break;
+    }
+    case CobKind::kTpdo2: {
+      pdo::Status s{};
+      st = pdo::decode(f, node_, s);
+      if (st == DecodeStatus::kOk) {
+        st_.statusword = s.statusword;
+        st_.state = cia402::decode_statusword(s.statusword);
+        st_.status_t_ns = rx.t_ns;
+      }
+      break;
+    }
+    case CobKind::kHeartbeat: {
+      Heartbeat h{};
+      st = decode_heartbeat(f, h);
+      if (st == DecodeStatus::kOk) hb_.on_heartbeat(h, rx.t_ns);
+      break;
+    }
+    case CobKind::kEmcy: {
+      Emcy e{};
+      st = decode_emcy(f, e);
+      if (st == DecodeStatus::kOk) {
+        last_emcy_ = e;
+        ++emcy_count_;
+      }
+      break;
+    }
+    case CobKind::kSdoTx: return false;  // SDO responses go to the SDO client
+    default: st = DecodeStatus::kWrongId; break;
+  }
+  count(stats_, st);
+  return true;
+}
+
+std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns) {
+  std::size_t n = 0;
+  if (n < out.size()) out[n++] = pdo::encode(node_, target_);
+  const std::uint16_t c = sm_.next_controlword(st_.state);
+  const std::uint64_t since = now_ns - controlword_t_ns_;
+  const bool due = !controlword_sent_ || c != sent_controlword_ ||
+                   (!settled(sm_.goal, st_.state) && since >= kControlwordRetry_ns) ||
+                   since >= kStatusEventTimer_ms * kNsPerMs;
+  if (due && n < out.size()) {
+    out[n++] = pdo::encode(node_, pdo::Control{c});
+    sent_controlword_ = c;
+    controlword_t_ns_ = now_ns;
+    controlword_sent_ = true;
+  }
+  return n;
+}
+
+// ---------------------------------------------------------------- gauge
+CanopenStrainGauge::CanopenStrainGauge(NodeId node) : node_(node), hb_(node, kHbTimeout_ns) {
+  deadline_.timeout_ns = kFeedbackDeadline_ns;
+}
+
+StrainGaugeState CanopenStrainGauge::state(std::uint64_t now_ns) const {
+  StrainGaugeState s = st_;
+  s.usable = s.has_sample && !deadline_.expired(now_ns) && hb_.operational(now_ns);
+  return s;
+}
+
+bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+  const CanFrame& f = rx.frame;
+  const CobInfo info = classify(f.id);
+  if (info.node != node_) return false;
+  DecodeStatus st = DecodeStatus::kWrongId;
+  if (info.kind == CobKind::kTpdo1) {
+    pdo::Deflection d{};
+    st = pdo::decode(f, node_, d);
+    if (st == DecodeStatus::kOk && !window.in_window(rx.t_ns)) {
+      ++stats_.late;
+      return true;
+    }
+    if (st == DecodeStatus::kOk) {
+      st_.deflection_m = units::deflection_lsb_to_m(d.deflection_lsb);
+      st_.t_ns = rx.t_ns;
+      st_.has_sample = true;
+      deadline_.feed(rx.t_ns);
+    }
+  } else if (info.kind == CobKind::kHeartbeat) {
+    Heartbeat h{};
+    st = decode_heartbeat(f, h);
+    if (st == DecodeStatus::kOk) hb_.on_heartbeat(h, rx.t_ns);
+  } else if (info.kind == CobKind::kEmcy) {
+    Emcy e{};
+    st = decode_emcy(f, e);
+  } else if (info.kind == CobKind::kSdoTx) {
+    return false;
+  }
+  count(stats_, st);
+  return true;
+}
+
+// ---------------------------------------------------------------- master
+Master::Master(CanPort& port, const Clock& clock)
+    : port_(port),
+      clock_(clock),
+      drives_{CanopenJointDrive{kDriveNodeIds[0]}, CanopenJointDrive{kDriveNodeIds[1]},
+              CanopenJointDrive{kDriveNodeIds[2]}} {
+  hb_.node = kMasterNodeId;
+}
+
+bool Master::nmt(NmtCommand c, NodeId node) {
+  const CanFrame f = encode_nmt({c, node});
+  return port_.send({&f, 1}) == 1;
+}
+bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
+
+std::size_t Master::receive() {
+  std::array<RxFrame, 16> buf{};
+  std::size_t total = 0;
+  for (;;) {
+    const std::size_t n = port_.receive(buf);
+    for (std::size_t i = 0; i < n; ++i) {
+      bool claimed = false;
+      for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], window_);
+      claimed = claimed || gauge_.on_frame(buf[i], window_);
+      if (!claimed) count(unknown_, DecodeStatus::kWrongId);
+    }
+    total += n;
+    if (n < buf.size()) break;
+  }
+  return total;
+}
+
+std::size_t Master::send_cycle() {
+  const std::uint64_t now = clock_.now_ns();
+  std::array<CanFrame, 1 + 1 + 3 * 2> frames{};
+  std::size_t n = 0;
+  if (const auto s = sync_.poll(now)) {
+    frames[n++] = *s;
+    window_.on_sync(sync_.counter, now);
+  }
+  if (const auto h = hb_.poll(NmtState::kOperational, now)) frames[n++] = *h;
+  for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), now);
+  return port_.send(std::span<const CanFrame>(frames.data(), n));
+}
+
+}  // namespace flexarm::hal::canopen

@@ -1,0 +1,212 @@
+#include "flexarm/hal/object_dictionary.hpp"
+
+#include "flexarm/hal/cia402.hpp"
+#include "flexarm/hal/pdo.hpp"
+#include "flexarm/hal/sdo.hpp"
+#include "flexarm/hal/units.hpp"
+
+namespace flexarm::hal::od {
+
+namespace {
+using T = DataType;
+using A = Access;
+namespace co = canopen;
+
+constexpr std::int64_t lo(T t) {
+  switch (t) {
+    case T::kInt8: return -128;
+    case T::kInt16: return -32768;
+    case T::kInt32: return -2147483647LL - 1;
+    default: return 0;
+  }
+}
+constexpr std::int64_t hi(T t) {
+  switch (t) {
+    case T::kInt8: return 127;
+    case T::kInt16: return 32767;
+    case T::kInt32: return 2147483647LL;
+    case T::kUint8: return 255;
+    case T::kUint16: return 65535;
+    case T::kUint32: return 4294967295LL;
+  }
+  return 0;
+}
+/// Entry with the type's full range as write limits.
+constexpr Entry e(std::uint16_t index, std::uint8_t sub, const char* name, T t, A a,
+                  std::int64_t def, bool mappable = false, bool plus_node = false) {
+  return Entry{index, sub, name, t, a, mappable, def, plus_node, lo(t), hi(t)};
+}
+constexpr Entry lim(Entry x, std::int64_t min, std::int64_t max) {
+  x.min = min;
+  x.max = max;
+  return x;
+}
+constexpr std::int64_t map(const pdo::Def& d, std::uint8_t i) { return d.entries[i].mapping(); }
+
+constexpr Entry kDrive[] = {
+    e(0x1000, 0, "Device type", T::kUint32, A::kRo, 0x00020192),  // CiA 402, servo drive
+    e(0x1001, 0, "Error register", T::kUint8, A::kRo, 0),
+    e(0x1005, 0, "COB-ID SYNC", T::kUint32, A::kRo, co::cob::kSync),
+    e(0x1006, 0, "Communication cycle period", T::kUint32, A::kRo, co::kCyclePeriod_us),
+    e(0x1007, 0, "Synchronous window length", T::kUint32, A::kRo, co::kSyncWindow_us),
+    e(0x1014, 0, "COB-ID EMCY", T::kUint32, A::kRo, co::cob::kEmcy, false, true),
+    e(0x1016, 0, "Consumer heartbeat time", T::kUint8, A::kRo, 1),
+    e(0x1016, 1, "Consumer heartbeat time 1", T::kUint32, A::kRw,
+      (std::int64_t{co::kMasterNodeId} << 16) | co::kHeartbeatConsumer_ms),
+    e(0x1017, 0, "Producer heartbeat time", T::kUint16, A::kRw, co::kHeartbeatProducer_ms),
+    e(0x1018, 0, "Identity object", T::kUint8, A::kRo, 1),
+    e(0x1018, 1, "Vendor-ID", T::kUint32, A::kRo, 0),
+    e(0x1400, 0, "RPDO1 communication parameter", T::kUint8, A::kRo, 5),
+    e(0x1400, 1, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo1.cob_base, false, true),
+    e(0x1400, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo1.transmission_type),
+    e(0x1400, 5, "Event timer", T::kUint16, A::kRo, pdo::kDriveRpdo1.event_timer_ms),
+    e(0x1401, 0, "RPDO2 communication parameter", T::kUint8, A::kRo, 2),
+    e(0x1401, 1, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo2.cob_base, false, true),
+    e(0x1401, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo2.transmission_type),
+    e(0x1600, 0, "RPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kDriveRpdo1.n_entries),
+    e(0x1600, 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kDriveRpdo1, 0)),
+    e(0x1601, 0, "RPDO2 mapping parameter", T::kUint8, A::kRo, pdo::kDriveRpdo2.n_entries),
+    e(0x1601, 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kDriveRpdo2, 0)),
+    e(0x1800, 0, "TPDO1 communication parameter", T::kUint8, A::kRo, 5),
+    e(0x1800, 1, "COB-ID used by TPDO", T::kUint32, A::kRo, pdo::kDriveTpdo1.cob_base, false, true),
+    e(0x1800, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveTpdo1.transmission_type),
+    e(0x1800, 3, "Inhibit time", T::kUint16, A::kRo, pdo::kDriveTpdo1.inhibit_100us),
+    e(0x1800, 5, "Event timer", T::kUint16, A::kRo, pdo::kDriveTpdo1.event_timer_ms),
+    e(0x1801, 0, "TPDO2 communication parameter", T::kUint8, A::kRo, 5),
+    e(0x1801, 1, "COB-ID used by TPDO", T::kUint32, A::kRo, pdo::kDriveTpdo2.cob_base, false, true),
+    e(0x1801, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveTpdo2.transmission_type),
+    e(0x1801, 3, "Inhibit time", T::kUint16, A::kRo, pdo::kDriveTpdo2.inhibit_100us),
+    e(0x1801, 5, "Event timer", T::kUint16, A::kRo, pdo::kDriveTpdo2.event_timer_ms),
+    e(0x1A00, 0, "TPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kDriveTpdo1.n_entries),
+    e(0x1A00, 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kDriveTpdo1, 0)),
+    e(0x1A00, 2, "Mapped object 2", T::kUint32, A::kRo, map(pdo::kDriveTpdo1, 1)),
+    e(0x1A00, 3, "Mapped object 3", T::kUint32, A::kRo, map(pdo::kDriveTpdo1, 2)),
+    e(0x1A01, 0, "TPDO2 mapping parameter", T::kUint8, A::kRo, pdo::kDriveTpdo2.n_entries),
+    e(0x1A01, 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kDriveTpdo2, 0)),
+    e(0x2010, 0, "Velocity actual value scaled", T::kInt16, A::kRo, 0, true),
+    e(0x2011, 0, "Velocity scaling counts per s per LSB", T::kUint16, A::kConst,
+      units::kVelocityCountsPerSecPerLsb),
+    lim(e(0x6007, 0, "Abort connection option code", T::kInt16, A::kRw,
+          cia402::kAbortConnectionFault), 0, 3),
+    e(0x6040, 0, "Controlword", T::kUint16, A::kRw, 0, true),
+    e(0x6041, 0, "Statusword", T::kUint16, A::kRo, 0, true),
+    lim(e(0x605A, 0, "Quick stop option code", T::kInt16, A::kRw,
+          cia402::kQuickStopOptionDefault), 0, 8),
+    lim(e(0x6060, 0, "Modes of operation", T::kInt8, A::kRw, cia402::kModeCyclicSyncTorque),
+        cia402::kModeCyclicSyncTorque, cia402::kModeCyclicSyncTorque),
+    e(0x6061, 0, "Modes of operation display", T::kInt8, A::kRo, cia402::kModeCyclicSyncTorque),
+    e(0x6064, 0, "Position actual value", T::kInt32, A::kRo, 0, true),
+    lim(e(0x6071, 0, "Target torque", T::kInt16, A::kRw, 0, true), -32767, 32767),
+    lim(e(0x6072, 0, "Max torque", T::kUint16, A::kRw, 32767), 0, 32767),
+    e(0x6076, 0, "Motor rated torque", T::kUint32, A::kConst, units::kRatedTorque_mNm),
+    e(0x6077, 0, "Torque actual value", T::kInt16, A::kRo, 0, true),
+    e(0x608F, 0, "Position encoder resolution", T::kUint8, A::kRo, 2),
+    e(0x608F, 1, "Encoder increments", T::kUint32, A::kConst, units::kEncoderCountsPerRev),
+    e(0x608F, 2, "Motor revolutions", T::kUint32, A::kConst, 1),
+    e(0x6502, 0, "Supported drive modes", T::kUint32, A::kConst, cia402::kSupportedModesCst),
+};
+
+constexpr Entry kGauge[] = {
+    e(0x1000, 0, "Device type", T::kUint32, A::kRo, 0),  // no standard device profile
+    e(0x1001, 0, "Error register", T::kUint8, A::kRo, 0),
+    e(0x1005, 0, "COB-ID SYNC", T::kUint32, A::kRo, co::cob::kSync),
+    e(0x1006, 0, "Communication cycle period", T::kUint32, A::kRo, co::kCyclePeriod_us),
+    e(0x1007, 0, "Synchronous window length", T::kUint32, A::kRo, co::kSyncWindow_us),
+    e(0x1014, 0, "COB-ID EMCY", T::kUint32, A::kRo, co::cob::kEmcy, false, true),
+    e(0x1017, 0, "Producer heartbeat time", T::kUint16, A::kRw, co::kHeartbeatProducer_ms),
+    e(0x1018, 0, "Identity object", T::kUint8, A::kRo, 1),
+    e(0x1018, 1, "Vendor-ID", T::kUint32, A::kRo, 0),
+    e(0x1800, 0, "TPDO1 communication parameter", T::kUint8, A::kRo, 5),
+    e(0x1800, 1, "COB-ID used by TPDO", T::kUint32, A::kRo, pdo::kGaugeTpdo1.cob_base, false, true),
+    e(0x1800, 2, "Transmission type", T::kUint8, A::kRo, pdo::kGaugeTpdo1.transmission_type),
+    e(0x1800, 3, "Inhibit time", T::kUint16, A::kRo, pdo::kGaugeTpdo1.inhibit_100us),
+    e(0x1800, 5, "Event timer", T::kUint16, A::kRo, pdo::kGaugeTpdo1.event_timer_ms),
+    e(0x1A00, 0, "TPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kGaugeTpdo1.n_entries),
+    e(0x1A00, 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kGaugeTpdo1, 0)),
+    e(0x2100, 0, "Base deflection", T::kInt32, A::kRo, 0, true),
+    e(0x2101, 0, "Deflection resolution nm per LSB", T::kUint32, A::kConst,
+      units::kDeflectionNmPerLsb),
+};
+static_assert(std::size(kDrive) <= kMaxEntries && std::size(kGauge) <= kMaxEntries);
+
+std::int64_t sign_extend(std::uint32_t raw, std::uint8_t size, bool is_signed_type) {
+  const std::uint32_t mask = size >= 4 ? 0xFFFFFFFFu : ((1u << (8u * size)) - 1u);
+  const std::uint32_t v = raw & mask;
+  if (!is_signed_type) return static_cast<std::int64_t>(v);
+  const std::uint32_t sign = 1u << (8u * size - 1u);
+  return (v & sign) != 0 ? static_cast<std::int64_t>(v) - (std::int64_t{1} << (8u * size))
+                         : static_cast<std::int64_t>(v);
+}
+}  // namespace
+
+std::span<const Entry> drive_entries() { return kDrive; }
+std::span<const Entry> gauge_entries() { return kGauge; }
+
+Dictionary::Dictionary(std::span<const Entry> entries, canopen::NodeId node)
+    : entries_(entries.size() <= kMaxEntries ? entries : entries.first(kMaxEntries)),
+      node_(node) {
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    values_[i] = entries_[i].default_value + (entries_[i].plus_node ? node : 0);
+  }
+}
+
+std::ptrdiff_t Dictionary::slot(std::uint16_t index, std::uint8_t sub) const {
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    if (entries_[i].index == index && entries_[i].sub == sub) return static_cast<std::ptrdiff_t>(i);
+  }
+  return -1;
+}
+const Entry* Dictionary::find(std::uint16_t index, std::uint8_t sub) const {
+  const auto i = slot(index, sub);
+  return i < 0 ? nullptr : &entries_[static_cast<std::size_t>(i)];
+}
+bool Dictionary::index_exists(std::uint16_t index) const {
+  for (const auto& x : entries_) {
+    if (x.index == index) return true;
+  }
+  return false;
+}
+
+std::uint32_t Dictionary::read(std::uint16_t index, std::uint8_t sub, std::uint32_t& raw,
+                               std::uint8_t& size) const {
+  const auto i = slot(index, sub);
+  if (i < 0) return index_exists(index) ? sdo::abort_code::kNoSubindex : sdo::abort_code::kNoObject;
+  const Entry& x = entries_[static_cast<std::size_t>(i)];
+  if (x.access == Access::kWo) return sdo::abort_code::kWriteOnly;
+  size = size_of(x.type);
+  const std::uint32_t mask = size >= 4 ? 0xFFFFFFFFu : ((1u << (8u * size)) - 1u);
+  raw = static_cast<std::uint32_t>(values_[static_cast<std::size_t>(i)]) & mask;
+  return 0;
+}
+
+std::uint32_t Dictionary::write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw,
+                                std::uint8_t size) {
+  const auto i = slot(index, sub);
+  if (i < 0) return index_exists(index) ? sdo::abort_code::kNoSubindex : sdo::abort_code::kNoObject;
+  const Entry& x = entries_[static_cast<std::size_t>(i)];
+  if (x.access == Access::kRo || x.access == Access::kConst) return sdo::abort_code::kReadOnly;
+  const std::uint8_t n = size_of(x.type);
+  if (size != 0 && size > n) return sdo::abort_code::kLengthTooHigh;
+  if (size != 0 && size < n) return sdo::abort_code::kLengthTooLow;
+  const std::int64_t v = sign_extend(raw, n, is_signed(x.type));
+  if (x.min == x.max && v != x.min) return sdo::abort_code::kInvalidValue;
+  if (v > x.max) return sdo::abort_code::kValueTooHigh;
+  if (v < x.min) return sdo::abort_code::kValueTooLow;
+  values_[static_cast<std::size_t>(i)] = v;
+  return 0;
+}
+
+bool Dictionary::set(std::uint16_t index, std::uint8_t sub, std::int64_t value) {
+  const auto i = slot(index, sub);
+  if (i < 0) return false;
+  const Entry& x = entries_[static_cast<std::size_t>(i)];
+  if (value < lo(x.type) || value > hi(x.type)) return false;
+  values_[static_cast<std::size_t>(i)] = value;
+  return true;
+}
+std::int64_t Dictionary::get(std::uint16_t index, std::uint8_t sub) const {
+  const auto i = slot(index, sub);
+  return i < 0 ? 0 : values_[static_cast<std::size_t>(i)];
+}
+
+}  // namespace flexarm::hal::od
