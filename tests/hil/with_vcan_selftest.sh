@@ -37,7 +37,7 @@ cat "$work/out"; sed 's/^/stderr: /' "$work/err"
 check "exit status passed back" '((rc == 7))'
 check "stdout has the command output" 'grep -qx "if=vcan0 mode=uml var=a b\$c cwd=$work/cwd" "$work/out" || grep -q "^if=vcan0 mode=\(netns\|host\)" "$work/out"'
 check "stderr kept apart" 'grep -qx "to-stderr" "$work/err" && ! grep -q "to-stderr" "$work/out"'
-check "no kernel noise on stdout/stderr" '! grep -qiE "kernel|uml|halt" "$work/out" "$work/err"'
+check "no kernel noise on stdout/stderr" '! grep -qE "Linux version|reboot:|Halting|Warning: tempdir|Kernel panic" "$work/out" "$work/err"'
 check "nested netns path" 'grep -qx "nested=netns:vcan0" "$work/out" && grep -qx "nested-rc=3" "$work/out"'
 check "host path, unique interface" 'grep -qE "^hostif=fxvcan[0-9]+$" "$work/out"'
 check "host path cleaned up" 'grep -qx "leftover=0" "$work/out"'
