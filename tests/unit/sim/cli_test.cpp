@@ -1,0 +1,75 @@
+// flexarm-sim's command line: configuration errors exit with status 2 and run nothing.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct Outcome {
+  int status = -1;
+  std::string err;
+};
+
+Outcome run_cli(const std::string& args, const std::string& dir) {
+  const std::string err_path = dir + "/stderr.txt";
+  const std::string cmd = std::string(FLEXARM_SIM_EXE) + " " + args + " >/dev/null 2>" + err_path;
+  const int rc = std::system(cmd.c_str());
+  Outcome o;
+  o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  std::ifstream f(err_path);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  o.err = ss.str();
+  return o;
+}
+
+class SimCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("flexarm_sim_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string out() const { return (dir_ / "run").string(); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(SimCli, UnknownParameterExits2AndRunsNothing) {
+  const Outcome o = run_cli("fig7 --plant model --set kdx=1 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("'kdx'"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+}
+
+TEST_F(SimCli, OutOfRangeExits2WithRange) {
+  const Outcome o = run_cli("fig7 --plant model --set scenario.path_length_m=5 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("scenario.path_length_m"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("[0.0001, 1] m"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+}
+
+TEST_F(SimCli, BadFlagsExit2) {
+  EXPECT_EQ(run_cli("fig7 --no-such-flag", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7 --profile fast", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7 --transport udp", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("no_such_scenario", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("sweep --durations 3.5", dir_.string()).status, 2);  // --lengths missing
+}
+
+TEST_F(SimCli, ShortRunWritesOutputs) {
+  const Outcome o = run_cli("fig7 --plant model --set scenario.duration_s=0.3 --set scenario.hold_s=0 --out " + out(),
+                            dir_.string());
+  EXPECT_EQ(o.status, 0) << o.err;
+  EXPECT_TRUE(std::filesystem::exists(out() + "/timeseries.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out() + "/summary.json"));
+}
+
+}  // namespace
