@@ -24,14 +24,14 @@ CanopenJointDrive::CanopenJointDrive(NodeId node) : node_(node), hb_(node, kHbTi
   feedback_deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-JointDriveState CanopenJointDrive::state(std::uint64_t now_ns) const {
+JointDriveState CanopenJointDrive::evaluate(std::uint64_t now_ns) const {
   JointDriveState s = st_;
   s.usable = s.has_feedback && !feedback_deadline_.expired(now_ns) && hb_.operational(now_ns) &&
              s.state == cia402::State::kOperationEnabled;
   return s;
 }
 
-bool CanopenJointDrive::set_target_torque(double torque_Nm) {
+bool CanopenJointDrive::set_torque(double torque_Nm) {
   const auto q = units::torque_to_permille(torque_Nm);
   target_.target_torque_permille = q.raw;
   return !q.saturated;
@@ -114,7 +114,7 @@ CanopenStrainGauge::CanopenStrainGauge(NodeId node) : node_(node), hb_(node, kHb
   deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-StrainGaugeState CanopenStrainGauge::state(std::uint64_t now_ns) const {
+StrainGaugeState CanopenStrainGauge::evaluate(std::uint64_t now_ns) const {
   StrainGaugeState s = st_;
   s.usable = s.has_sample && !deadline_.expired(now_ns) && hb_.operational(now_ns);
   return s;

@@ -31,9 +31,13 @@ class CanopenJointDrive final : public JointDrive {
  public:
   explicit CanopenJointDrive(NodeId node);
 
-  // JointDrive
-  [[nodiscard]] JointDriveState state(std::uint64_t now_ns) const override;
-  bool set_target_torque(double torque_Nm) override;
+  // JointDrive. The overrides are inline on purpose: hal is compiled with -fno-rtti, so
+  // an out-of-line key function would leave host users (RTTI on, UBSan vptr checks)
+  // without the class's typeinfo.
+  [[nodiscard]] JointDriveState state(std::uint64_t now_ns) const override {
+    return evaluate(now_ns);
+  }
+  bool set_target_torque(double torque_Nm) override { return set_torque(torque_Nm); }
   void enable() override { sm_.goal = cia402::Goal::kEnabled; }
   void disable() override { sm_.goal = cia402::Goal::kDisabled; }
   void quick_stop() override { sm_.goal = cia402::Goal::kQuickStop; }
@@ -51,6 +55,8 @@ class CanopenJointDrive final : public JointDrive {
   [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
   [[nodiscard]] const Emcy& last_emcy() const { return last_emcy_; }
   [[nodiscard]] std::int16_t target_torque_permille() const { return target_.target_torque_permille; }
+  [[nodiscard]] JointDriveState evaluate(std::uint64_t now_ns) const;
+  bool set_torque(double torque_Nm);
 
  private:
   NodeId node_;
@@ -70,7 +76,10 @@ class CanopenJointDrive final : public JointDrive {
 class CanopenStrainGauge final : public StrainGauge {
  public:
   explicit CanopenStrainGauge(NodeId node = kGaugeNodeId);
-  [[nodiscard]] StrainGaugeState state(std::uint64_t now_ns) const override;
+  [[nodiscard]] StrainGaugeState state(std::uint64_t now_ns) const override {
+    return evaluate(now_ns);  // inline: see CanopenJointDrive
+  }
+  [[nodiscard]] StrainGaugeState evaluate(std::uint64_t now_ns) const;
   bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
