@@ -201,7 +201,8 @@ TEST(SweepValues, ListsAndRanges) {
   EXPECT_EQ(parse_value_list("3.5,9", "--durations"), (std::vector<double>{3.5, 9.0}));
   const std::vector<double> r = parse_value_list("0.016:0.012:0.052", "--lengths");
   ASSERT_EQ(r.size(), 4U);
-  EXPECT_NEAR(r[3], 0.052, 1e-15);
+  EXPECT_EQ(r[2], 0.04);
+  EXPECT_EQ(r[3], 0.052);
   EXPECT_EQ(parse_value_list("0.01,0.02:0.01:0.04", "--lengths").size(), 4U);
   EXPECT_HAS(error_of([] { parse_value_list("0.1,abc", "--lengths"); }), "--lengths");
   EXPECT_HAS(error_of([] { parse_value_list("1:0:2", "--lengths"); }), "step > 0");

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <limits>
 #include <mutex>
@@ -66,7 +67,12 @@ std::vector<double> parse_value_list(std::string_view text, std::string_view opt
       }
       const double n = std::floor((b - a) / step + 1e-9);
       if (n > 10000.0) throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' has too many values");
-      for (long i = 0; i <= static_cast<long>(n); ++i) out.push_back(a + static_cast<double>(i) * step);
+      for (long i = 0; i <= static_cast<long>(n); ++i) {
+        // 12 significant digits: 0.016 + 2 * 0.012 is 0.04, not 0.040000000000000001.
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.12g", a + static_cast<double>(i) * step);
+        out.push_back(std::strtod(buf, nullptr));
+      }
     }
     pos = end + 1;
   }
