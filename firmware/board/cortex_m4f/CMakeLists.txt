@@ -32,8 +32,8 @@ function(flexarm_m4f_link target)
   endif()
 endfunction()
 
-# eigen_geometry_shim.cpp: see the comment in that file (missing <Eigen/Geometry> in fw/types.hpp).
-add_executable(flexarm_fw_m4f.elf main.cpp eigen_geometry_shim.cpp)
+
+add_executable(flexarm_fw_m4f.elf main.cpp)
 target_link_libraries(flexarm_fw_m4f.elf PRIVATE flexarm_firmware flexarm_embedded flexarm_warnings)
 flexarm_m4f_link(flexarm_fw_m4f.elf)
 

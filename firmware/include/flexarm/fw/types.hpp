@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross(): declared in Core, defined here
 #include <cmath>
 
 namespace flexarm::fw {
