@@ -12,4 +12,4 @@ add_executable(flexarm_hal_tests
 target_link_libraries(flexarm_hal_tests PRIVATE flexarm_hal GTest::gtest_main flexarm_warnings)
 target_compile_definitions(flexarm_hal_tests PRIVATE
   FLEXARM_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/can_bridge/protocol")
-gtest_discover_tests(flexarm_hal_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(flexarm_hal_tests TEST_PREFIX "hal." DISCOVERY_TIMEOUT 60)
