@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian package flexarm needs to build, test, run the HIL demo and
+# cross-compile. Debian 12 (bookworm) / Ubuntu 22.04+; run as root (or with sudo).
+# Idempotent: packages already present are left alone.
+set -euo pipefail
+
+packages=(
+  # toolchain and build
+  build-essential g++ cmake ninja-build pkg-config git
+  # libraries (all header-only or Debian-packaged; nothing is downloaded at build time)
+  libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # static analysis
+  clang-tidy cppcheck
+  # plots
+  python3 python3-matplotlib python3-numpy
+  # CAN: a real vcan via user-mode-linux where the kernel has no CAN, and the tools
+  user-mode-linux kmod iproute2 can-utils tshark python3-can util-linux procps
+  # Cortex-M4F cross build and its emulator
+  gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi
+  libstdc++-arm-none-eabi-newlib qemu-system-arm
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+SUDO=""
+if [[ $(id -u) != 0 ]]; then
+  command -v sudo >/dev/null || { echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+# tshark asks whether non-root users may capture; answer for it.
+echo "wireshark-common wireshark-common/install-setuid boolean false" | $SUDO debconf-set-selections
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
