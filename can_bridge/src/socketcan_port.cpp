@@ -140,6 +140,10 @@ std::string SocketCanPort::setup_socket(int* error_code) {
     return where + what;
   };
   notes_.clear();
+  if (fd_ >= 0) {  // re-creating after the interface was deleted and came back
+    ::close(fd_);
+    fd_ = -1;
+  }
 
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd_ < 0) {

@@ -35,7 +35,7 @@ add_test(NAME hil.socketcan_fd
           --gtest_filter=-Hil.CanopenControlCycleCapture
           --gtest_output=xml:${_hil_out}/socketcan_fd.xml)
 set_tests_properties(hil.socketcan_fd PROPERTIES LABELS "hil" TIMEOUT 360
-  ENVIRONMENT "FLEXARM_HIL_OUT_DIR=${_hil_out};FLEXARM_HIL_FLOOD_FRAMES=5000")
+  ENVIRONMENT "FLEXARM_HIL_OUT_DIR=${_hil_out};FLEXARM_HIL_FLOOD_FRAMES=10000")
 
 # Decode the capture on the host: tshark -d can.subdissector,canopen.
 add_test(NAME hil.canopen_tshark_decode

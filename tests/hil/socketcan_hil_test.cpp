@@ -367,7 +367,7 @@ TEST_F(Hil, CangenFloodIsFilteredAndCounted) {
   EXPECT_FALSE(uport->kernel_filtering());
 
   const int n_sff = std::atoi(env("FLEXARM_HIL_FLOOD_FRAMES").empty()
-                                  ? "10000" : env("FLEXARM_HIL_FLOOD_FRAMES").c_str());
+                                  ? "30000" : env("FLEXARM_HIL_FLOOD_FRAMES").c_str());
   const int n_eff = 500;
   std::uint64_t k_bad = 0, u_bad = 0;
   std::array<RxFrame, 64> buf{};
@@ -452,8 +452,8 @@ TEST_F(Hil, LargeBatchesInOrder) {
   const std::uint64_t t0 = mono_ns();
   EXPECT_EQ(tx->send(frames), frames.size());
   const auto got = collect(*rx, frames.size(), 3000);
-  std::printf("  200 frames through sendmmsg/recvmmsg in %.2f ms\n",
-              static_cast<double>(mono_ns() - t0) / 1e6);
+  std::printf("  200 frames through sendmmsg/recvmmsg in %.2f ms; SO_SNDBUF %d bytes\n",
+              static_cast<double>(mono_ns() - t0) / 1e6, tx->sndbuf_bytes());
   ASSERT_EQ(got.size(), frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(got[i].frame, frames[i]) << i;
   EXPECT_EQ(tx->counters().tx_frames, frames.size());
