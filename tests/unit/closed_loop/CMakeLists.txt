@@ -1,0 +1,8 @@
+# Closed-loop acceptance tests of the control law against the independent MuJoCo plant
+# (paper Sec. IV.C, Figs. 3, 4, 6, 7). Deterministic; nothing is timed.
+if(NOT TARGET flexarm_simlib)
+  return()
+endif()
+add_executable(flexarm_closed_loop_tests closed_loop_test.cpp)
+target_link_libraries(flexarm_closed_loop_tests PRIVATE flexarm_simlib GTest::gtest_main flexarm_warnings)
+gtest_discover_tests(flexarm_closed_loop_tests PROPERTIES LABELS "closed_loop" DISCOVERY_TIMEOUT 60)
