@@ -128,33 +128,33 @@ TEST(Emcy, GoldenAndRoundTrip) {
 }
 
 TEST(Pdo, TorqueCommandGolden) {
-  // +1.0 Nm = 10000 per mille of 100 mNm = 0x2710 -> 10 27.
-  const auto q = units::torque_to_permille(1.0);
+  // +0.1 Nm = 10000 per mille of 10 mNm = 0x2710 -> 10 27.
+  const auto q = units::torque_to_permille(0.1);
   EXPECT_FALSE(q.saturated);
   EXPECT_EQ(pdo::encode(1, pdo::TorqueCommand{q.raw}), frame(0x201, {0x10, 0x27}));
-  // -0.5 Nm = -5000 = 0xEC78 -> 78 EC.
-  EXPECT_EQ(pdo::encode(3, pdo::TorqueCommand{units::torque_to_permille(-0.5).raw}),
+  // -0.05 Nm = -5000 = 0xEC78 -> 78 EC.
+  EXPECT_EQ(pdo::encode(3, pdo::TorqueCommand{units::torque_to_permille(-0.05).raw}),
             frame(0x203, {0x78, 0xEC}));
   pdo::TorqueCommand t{};
   ASSERT_EQ(pdo::decode(frame(0x202, {0xFF, 0x7F}), 2, t), DecodeStatus::kOk);
   EXPECT_EQ(t.target_torque_permille, 32767);
-  EXPECT_DOUBLE_EQ(units::permille_to_torque_Nm(t.target_torque_permille), 3.2767);
+  EXPECT_DOUBLE_EQ(units::permille_to_torque_Nm(t.target_torque_permille), 0.32767);
   EXPECT_EQ(pdo::decode(frame(0x202, {0x00, 0x80}), 2, t), DecodeStatus::kOutOfRange);
   EXPECT_EQ(pdo::decode(frame(0x202, {0x00, 0x00, 0x00, 0x00}), 2, t), DecodeStatus::kWrongLen);
   EXPECT_EQ(pdo::decode(frame(0x201, {0x00, 0x00}), 2, t), DecodeStatus::kWrongId);
 }
 
 TEST(Pdo, TorqueSaturatesAndRejectsNaN) {
-  auto q = units::torque_to_permille(5.0);
+  auto q = units::torque_to_permille(0.5);
   EXPECT_TRUE(q.saturated);
   EXPECT_EQ(q.raw, 32767);
-  q = units::torque_to_permille(-5.0);
+  q = units::torque_to_permille(-0.5);
   EXPECT_TRUE(q.saturated);
   EXPECT_EQ(q.raw, -32767);
   q = units::torque_to_permille(std::numeric_limits<double>::quiet_NaN());
   EXPECT_TRUE(q.saturated);
   EXPECT_EQ(q.raw, 0);
-  q = units::torque_to_permille(3.2767);
+  q = units::torque_to_permille(0.32767);
   EXPECT_FALSE(q.saturated);
   EXPECT_EQ(q.raw, 32767);
 }
@@ -173,7 +173,7 @@ TEST(Pdo, ControlAndStatusGolden) {
 
 TEST(Pdo, FeedbackGolden) {
   // Position: a quarter turn = 16384 counts = 0x00004000; velocity 1 rev/s = 65536 counts/s
-  // = 8192 LSB = 0x2000; torque -0.0001 Nm = -1 = 0xFFFF.
+  // = 8192 LSB = 0x2000; torque -0.00001 Nm = -1 = 0xFFFF.
   const pdo::Feedback fb{16384, 8192, -1};
   EXPECT_EQ(pdo::encode(1, fb), frame(0x181, {0x00, 0x40, 0x00, 0x00, 0x00, 0x20, 0xFF, 0xFF}));
   pdo::Feedback d{};
@@ -182,7 +182,7 @@ TEST(Pdo, FeedbackGolden) {
   EXPECT_EQ(d, fb);
   EXPECT_NEAR(units::counts_to_rad(d.position_counts), 3.14159265358979 / 2.0, 1e-12);
   EXPECT_NEAR(units::velocity_lsb_to_rad_s(d.velocity_lsb), 2.0 * 3.14159265358979, 1e-9);
-  EXPECT_NEAR(units::permille_to_torque_Nm(d.torque_permille), -1e-4, 1e-15);
+  EXPECT_NEAR(units::permille_to_torque_Nm(d.torque_permille), -1e-5, 1e-15);
   // Negative position -1 count = FF FF FF FF.
   EXPECT_EQ(pdo::encode(3, pdo::Feedback{-1, 0, 0}),
             frame(0x183, {0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x00}));
@@ -220,8 +220,8 @@ TEST(Pdo, RoundTripSweep) {
 }
 
 TEST(Units, ScalingConstants) {
-  EXPECT_EQ(units::kRatedTorque_mNm, 100u);
-  EXPECT_DOUBLE_EQ(units::kTorqueNmPerLsb, 1e-4);
+  EXPECT_EQ(units::kRatedTorque_mNm, 10u);
+  EXPECT_DOUBLE_EQ(units::kTorqueNmPerLsb, 1e-5);
   EXPECT_NEAR(units::kRadPerCount, 9.587379924285257e-05, 1e-18);
   EXPECT_NEAR(units::kRadPerSecPerLsb, 7.669903939428206e-04, 1e-17);
   const auto c = units::rad_to_counts(1.0);

@@ -37,7 +37,7 @@ struct Bus : ::testing::Test {
 
 TEST_F(Bus, CycleFramesAndOrder) {
   clock.set_ns(1 * kMs);
-  master.drive(0).set_target_torque(0.25);
+  master.drive(0).set_target_torque(0.025);
   master.send_cycle();
   const auto f = drain();
   // SYNC, master boot-up, then per drive RPDO1 + first RPDO2.
@@ -70,7 +70,7 @@ TEST_F(Bus, FeedbackFreshnessAndLatePdo) {
   auto s = master.drive(0).state(clock.now_ns());
   EXPECT_TRUE(s.usable);
   EXPECT_NEAR(s.position_rad, 1.5707963267948966, 1e-12);
-  EXPECT_NEAR(s.torque_Nm, 0.01, 1e-15);
+  EXPECT_NEAR(s.torque_Nm, 0.001, 1e-15);  // 100 per mille of 10 mNm
   EXPECT_EQ(s.state, cia402::State::kOperationEnabled);
   EXPECT_EQ(s.feedback_t_ns, 10 * kMs + 200 * kUs);
   EXPECT_NEAR(master.gauge().state(clock.now_ns()).deflection_m, 2e-6, 1e-18);

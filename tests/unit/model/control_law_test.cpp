@@ -94,6 +94,7 @@ TEST(ControlLaw, TipAccelerationFollowsReference) {
 
 TEST(ControlLaw, EntryOnBaseAccelerationThreshold) {
   fw::ControlParams<double> cp = fw::robust_profile<double>();
+  cp.torque_limit_Nm = 1e9;  // the arm is held at q0 while the plan moves on
   cp.entry_beta_inv_kgm3 = 0;
   const fw::ScenarioParams<double> sc{};
   const double a_max = cp.entry_base_accel_m_s2;
@@ -143,6 +144,7 @@ TEST(ControlLaw, EntryOnBetaAndExitAfterCrossingBack) {
 
 TEST(ControlLaw, MomentumConservationHoldsComSpeedAndReplansAtExit) {
   fw::ControlParams<double> cp = fw::robust_profile<double>();
+  cp.torque_limit_Nm = 1e9;
   cp.hold_ramp_s = 0;
   cp.entry_base_accel_m_s2 = 1e9;
   const fw::ScenarioParams<double> sc{};

@@ -65,7 +65,7 @@ TEST_F(SimCli, BadFlagsExit2) {
 }
 
 TEST_F(SimCli, ShortRunWritesOutputs) {
-  const Outcome o = run_cli("fig7 --plant model --set scenario.duration_s=0.3 --set scenario.hold_s=0 --out " + out(),
+  const Outcome o = run_cli("fig7 --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 --out " + out(),
                             dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_TRUE(std::filesystem::exists(out() + "/timeseries.csv"));

@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal, or can (1-period delay, "
                                                     "torque quantisation)")
       ->check(CLI::IsMember({"ideal", "can"}));
-  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport can [Nm] (default 1e-4)")
+  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport can [Nm] (default: one CiA 402 torque LSB, 1e-5)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
       ->check(CLI::IsMember({"mujoco", "model"}));

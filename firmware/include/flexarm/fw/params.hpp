@@ -98,7 +98,7 @@ struct ControlParams {
   S replan_min_s = S(0.5);
   BaseAccelSource base_accel_source = BaseAccelSource::kModel;
   // Safety limits: exceeded -> fault, zero torque.
-  S torque_limit_Nm = S(5.0);
+  S torque_limit_Nm = S(0.3);   // inside the CAN torque range +-0.328 Nm (hal units)
   S joint_speed_limit_rad_s = S(20.0);
   S base_deflection_limit_m = S(0.05);
 };

@@ -39,7 +39,7 @@ class JointDrive {
   /// The latest state with the reception times; `usable` evaluated at now_ns.
   [[nodiscard]] virtual JointDriveState state(std::uint64_t now_ns) const = 0;
   /// Target torque for the next SYNC. Returns false if it was clamped to the encodable
-  /// range (+-3.2767 Nm, units::kRatedTorque_mNm) or not finite (then 0 is sent).
+  /// range (+-0.32767 Nm, units::kRatedTorque_mNm) or not finite (then 0 is sent).
   virtual bool set_target_torque(double torque_Nm) = 0;
   virtual void enable() = 0;      ///< towards operation enabled (2, 3, 4)
   virtual void disable() = 0;     ///< disable voltage: switch on disabled (7, 9, 10, 12)

@@ -9,12 +9,12 @@ namespace flexarm::hal::units {
 inline constexpr double kPi = 3.14159265358979323846;
 
 // ---- torque: CiA 402 0x6071 / 0x6077 are INT16 per mille of 0x6076 motor rated torque.
-/// 0x6076 motor rated torque, mNm. 100 mNm -> 1 LSB = 0.1 mNm = 1e-4 Nm, range
-/// +-3.2767 Nm. Chosen because the arm's joint torques in the paper's runs are well below
-/// 1 Nm (0.3 kg links, 0.1 m long, horizontal plane), so resolution matters more than
-/// range. THE ONLY torque scale constant: if the measured peak torque approaches the
-/// range, change this value (e.g. 200 mNm -> +-6.55 Nm at 0.2 mNm) and the EDS default.
-inline constexpr std::uint32_t kRatedTorque_mNm = 100;
+/// 0x6076 motor rated torque, mNm. 10 mNm -> 1 LSB = 0.01 mNm = 1e-5 Nm, range
+/// +-0.32767 Nm. Measured peak joint torques of the paper's four runs (robust profile,
+/// flexarm-sim fig3/4/6/7): 16/39/20, 5/13/12, 16/40/29, 11/16/18 mNm, so the range is 8x
+/// the largest peak and one LSB is 0.025 % of it (docs/can-protocol.md). THE ONLY torque
+/// scale constant: change it together with the EDS default and the DBC factor.
+inline constexpr std::uint32_t kRatedTorque_mNm = 10;
 inline constexpr double kTorqueNmPerLsb = static_cast<double>(kRatedTorque_mNm) * 1e-6;
 /// INT16 min is reserved as "invalid" so the range is symmetric.
 inline constexpr std::int16_t kInt16Invalid = -32768;

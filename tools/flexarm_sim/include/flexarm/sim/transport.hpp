@@ -1,11 +1,14 @@
 // Transport model between controller and drives. "ideal": the commanded torque reaches
 // the plant in the same control period. "can": one control period of actuation delay
 // (the command computed at cycle k acts during cycle k+1) and the torque quantised to
-// the bus resolution (default 1e-4 Nm), as a CAN drive interface would.
+// the bus resolution (default: one LSB of the CiA 402 torque PDO, hal::units), as a CAN
+// drive interface would.
 #pragma once
 
 #include <array>
 #include <string_view>
+
+#include "flexarm/hal/units.hpp"
 
 namespace flexarm::sim {
 
@@ -15,7 +18,8 @@ enum class TransportKind { kIdeal, kCan };
 
 struct TransportConfig {
   TransportKind kind = TransportKind::kIdeal;
-  double torque_step_Nm = 1e-4;  ///< quantisation step of "can"; 0 disables quantisation
+  /// quantisation step of "can"; 0 disables quantisation
+  double torque_step_Nm = hal::units::kTorqueNmPerLsb;
 };
 
 TransportKind parse_transport(std::string_view name);  // "ideal" | "can"; throws ConfigError
