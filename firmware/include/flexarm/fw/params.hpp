@@ -95,7 +95,7 @@ struct ControlParams {
   // 0: plain bleed through k_l.
   S release_ramp_s = S(1.5);
   // Re-plan after exit: minimum duration of the quintic from the exit state to rest, s.
-  S replan_min_s = S(0.5);
+  S replan_min_s = S(1.0);
   BaseAccelSource base_accel_source = BaseAccelSource::kModel;
   // Safety limits: exceeded -> fault, zero torque.
   S torque_limit_Nm = S(0.3);   // inside the CAN torque range +-0.328 Nm (hal units)
