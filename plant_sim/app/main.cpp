@@ -1,0 +1,184 @@
+// flexarm-plant: the emulated arm on a CAN interface (docs/hil.md "Plant side").
+//   flexarm-plant --if vcan0 --mode lockstep --truth truth.csv
+// Exit status: 0 after SIGTERM/SIGINT or --max-time, 1 on a run-time error (interface,
+// model, truth file), 2 on bad flags.
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cinttypes>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "flexarm/can_bridge/socketcan_port.hpp"
+#include "flexarm/hal/cia402.hpp"
+#include "flexarm/plant/nodes/emulated_bus.hpp"
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+std::uint64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL +
+         static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+const char* nmt_name(flexarm::hal::canopen::NmtState s) {
+  using S = flexarm::hal::canopen::NmtState;
+  switch (s) {
+    case S::kBootUp: return "init";
+    case S::kStopped: return "stopped";
+    case S::kOperational: return "operational";
+    case S::kPreOperational: return "pre-operational";
+  }
+  return "?";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace flexarm;
+  using plant::nodes::BusConfig;
+  using plant::nodes::StepMode;
+
+  CLI::App app{"flexarm-plant: three emulated CiA 402 drives and the strain gauge of the "
+               "flexarm around a MuJoCo plant, on a SocketCAN interface"};
+  const char* env_if = std::getenv("FLEXARM_CAN_IF");
+  std::string ifname = env_if != nullptr ? env_if : "";
+  std::string mode = "lockstep";
+  std::string q0_text = "0,20,20";
+  std::string truth;
+  std::string sync_window = "auto";
+  double max_time_s = 0.0;
+  double reaction_ms = 10.0;
+  bool quiet = false;
+  BusConfig cfg;
+  auto& s = cfg.sensors;
+  app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
+  app.add_option("--mode", mode, "lockstep: one control period per SYNC; realtime: physics "
+                                 "follows the wall clock")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  app.add_option("--q0-deg", q0_text, "Initial joint angles q1,q2,q3 [deg]")->capture_default_str();
+  app.add_option("--base-x0", cfg.base_x0_m, "Initial base deflection [m]")->capture_default_str();
+  app.add_option("--truth", truth, "Write the true state per period to this CSV file");
+  app.add_option("--max-time", max_time_s, "Stop after this many wall-clock seconds (0: "
+                                           "until SIGTERM/SIGINT)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--encoder-cpr", s.encoder_counts_per_rev,
+                 "Emulated encoder resolution [counts/rev] (protocol: 65536)")
+      ->check(CLI::Range(1U, 65536U * 256U))->capture_default_str();
+  app.add_option("--gauge-resolution", s.gauge_resolution_m, "Gauge quantisation step [m]")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--pos-noise", s.position_noise_rad, "Encoder noise sigma [rad]")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--vel-noise", s.velocity_noise_rad_s, "Velocity noise sigma [rad/s]")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--torque-noise", s.torque_noise_Nm, "Torque actual noise sigma [Nm]")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--deflection-noise", s.deflection_noise_m, "Gauge noise sigma [m]")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--delay-periods", s.delay_periods, "Extra measurement delay [periods]")
+      ->check(CLI::Range(0U, plant::nodes::SensorConfig::kMaxDelayPeriods))->capture_default_str();
+  app.add_option("--seed", s.seed, "Noise RNG seed")->capture_default_str();
+  app.add_option("--sync-window", sync_window, "Discard RPDOs later than 0x1007 after SYNC: "
+                                               "on|off|auto (auto: off in lockstep)")
+      ->check(CLI::IsMember({"on", "off", "auto"}))->capture_default_str();
+  app.add_option("--reaction-ms", reaction_ms, "Quick stop / fault reaction time [ms]")
+      ->check(CLI::Range(0.0, 10000.0))->capture_default_str();
+  app.add_option("--model", cfg.model_path, "MJCF model")->capture_default_str();
+  app.add_flag("-q,--quiet", quiet, "No start-up line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  {
+    std::vector<double> q;
+    std::stringstream ss(q0_text);
+    std::string item;
+    bool ok = true;
+    while (std::getline(ss, item, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || end == item.c_str() || *end != '\0' || !(v == v)) ok = false;
+      q.push_back(v);
+    }
+    if (!ok || q.size() != 3) {
+      std::fprintf(stderr, "flexarm-plant: --q0-deg needs three numbers q1,q2,q3 in degrees, "
+                           "got '%s'\n", q0_text.c_str());
+      return 2;
+    }
+    for (std::size_t i = 0; i < 3; ++i) cfg.q0_rad[i] = q[i] * hal::units::kPi / 180.0;
+  }
+  if (ifname.empty()) {
+    std::fprintf(stderr, "flexarm-plant: no CAN interface: pass --if NAME or set "
+                         "FLEXARM_CAN_IF\n");
+    return 2;
+  }
+  cfg.mode = mode == "realtime" ? StepMode::kRealTime : StepMode::kLockStep;
+  cfg.node.enforce_sync_window =
+      sync_window == "on" || (sync_window == "auto" && cfg.mode == StepMode::kRealTime);
+  cfg.node.reaction_time_ns = static_cast<std::uint64_t>(reaction_ms * 1e6);
+  cfg.truth_csv = truth;
+
+  auto opened = can_bridge::SocketCanPort::open(ifname.c_str());
+  if (!opened) {
+    std::fprintf(stderr, "flexarm-plant: %s\n", opened.error.c_str());
+    return 1;
+  }
+  auto& port = *opened.port;
+  auto created = plant::nodes::EmulatedBus::create(port, cfg);
+  if (!created) {
+    std::fprintf(stderr, "flexarm-plant: %s\n", created.error.c_str());
+    return 1;
+  }
+  auto& bus = *created.bus;
+
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+
+  if (!quiet) {
+    std::fprintf(stderr, "flexarm-plant: %s, %s, q0 %s deg, nodes 1-4%s%s\n",
+                 ifname.c_str(), mode.c_str(), q0_text.c_str(),
+                 truth.empty() ? "" : ", truth ", truth.c_str());
+  }
+  const std::uint64_t t0 = monotonic_ns();
+  const auto max_ns = static_cast<std::uint64_t>(max_time_s * 1e9);
+  bus.poll(t0);  // boot-up messages
+  // Wake at least every millisecond: heartbeats, watchdogs, real-time physics.
+  while (g_stop == 0) {
+    port.wait_readable(1);
+    const std::uint64_t now = monotonic_ns();
+    bus.service(now);
+    if (max_ns != 0 && now - t0 >= max_ns) break;
+  }
+  bus.close_truth();
+  const auto st = bus.stats();
+  const auto& x = bus.last_sample();
+  std::string drives;
+  for (std::size_t i = 0; i < 3; ++i) {
+    auto& d = bus.drive(i);
+    drives += (i ? "; " : "") + std::to_string(i + 1) + " " + nmt_name(d.core().nmt()) + "/" +
+              hal::cia402::name(d.cia402_state());
+  }
+  std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
+              ") frames, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
+              " EMCYs, plant t=%.3f s q=(%.4f,%.4f,%.4f) rad x_b=%.3e m, drives %s; gauge %s\n",
+              static_cast<double>(monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
+              st.tx_dropped, st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
+              x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
+              drives.c_str(), nmt_name(bus.gauge().core().nmt()));
+  return 0;
+}
