@@ -2,6 +2,8 @@
 // here, with -fno-exceptions -fno-rtti and EIGEN_NO_MALLOC, checks the embedded rules
 // on every build (host and Cortex-M4F).
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/cycle.hpp"
+#include "flexarm/fw/estimator.hpp"
 #include "flexarm/fw/model.hpp"
 
 namespace flexarm::fw {
@@ -14,4 +16,6 @@ template ControlOutput<double> control_step(const ArmParams<double>&, const Cont
                                             double);
 template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                            ControllerState<float>&, const Measurement<float>&, float);
+template class BaseEstimator<double>;
+template class Cycle<double>;
 }  // namespace flexarm::fw

@@ -174,6 +174,12 @@ std::size_t Master::receive() {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
       bool claimed = false;
+      if (classify(buf[i].frame.id).kind == CobKind::kSdoTx && sdo_.busy()) {
+        // An answer to the running transfer goes to the client (which counts it); SDO
+        // frames outside a transfer are counted as unknown below.
+        if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
+        continue;
+      }
       for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], window_);
       claimed = claimed || gauge_.on_frame(buf[i], window_);
       if (!claimed) count(unknown_, DecodeStatus::kWrongId);
@@ -188,13 +194,50 @@ std::size_t Master::send_cycle() {
   const std::uint64_t now = clock_.now_ns();
   std::array<CanFrame, 1 + 1 + 3 * 2> frames{};
   std::size_t n = 0;
+  sync_sent_ = false;
   if (const auto s = sync_.poll(now)) {
     frames[n++] = *s;
     window_.on_sync(sync_.counter, now);
+    sync_sent_ = true;
   }
-  if (const auto h = hb_.poll(NmtState::kOperational, now)) frames[n++] = *h;
+  if (const auto h = hb_.poll(nmt_state_, now)) frames[n++] = *h;
   for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), now);
   return port_.send(std::span<const CanFrame>(frames.data(), n));
+}
+
+std::size_t Master::send_sync(std::uint64_t t_ns) {
+  std::array<CanFrame, 2> frames{};
+  std::size_t n = 0;
+  sync_sent_ = false;
+  if (const auto s = sync_.poll(t_ns)) {
+    frames[n++] = *s;
+    window_.on_sync(sync_.counter, t_ns);
+    sync_sent_ = true;
+  }
+  if (const auto h = hb_.poll(nmt_state_, t_ns)) frames[n++] = *h;
+  return port_.send(std::span<const CanFrame>(frames.data(), n));
+}
+
+std::size_t Master::send_commands(std::uint64_t t_ns) {
+  std::array<CanFrame, 3 * 2> frames{};
+  std::size_t n = 0;
+  for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), t_ns);
+  return port_.send(std::span<const CanFrame>(frames.data(), n));
+}
+
+bool Master::sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data,
+                          std::uint8_t size, std::uint64_t now_ns) {
+  const auto f = sdo_.download(node, index, sub, data, size, now_ns);
+  return f && port_.send({&*f, 1}) == 1;
+}
+
+bool Master::sdo_upload(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint64_t now_ns) {
+  const auto f = sdo_.upload(node, index, sub, now_ns);
+  return f && port_.send({&*f, 1}) == 1;
+}
+
+void Master::sdo_poll(std::uint64_t now_ns) {
+  if (const auto f = sdo_.poll(now_ns)) port_.send({&*f, 1});
 }
 
 }  // namespace flexarm::hal::canopen

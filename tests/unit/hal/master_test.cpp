@@ -191,3 +191,56 @@ TEST(MemoryCanPort, RingCapacityAndCounters) {
   EXPECT_EQ(port.receive(out), 1u);
   EXPECT_EQ(out[0].t_ns, 42u);
 }
+
+TEST_F(Bus, SyncAndCommandsAreSeparateBatches) {
+  clock.set_ns(5 * kMs);
+  master.drive(1).set_target_torque(-0.001);
+  EXPECT_EQ(master.send_sync(5 * kMs), 2u);  // SYNC + master boot-up
+  EXPECT_TRUE(master.sync_sent());
+  auto a = drain();
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a[0].id, 0x080u);
+  EXPECT_EQ(a[1].id, 0x77Fu);
+  EXPECT_EQ(master.sync_window().last_sync_ns, 5 * kMs);
+  // Not due again within the period.
+  EXPECT_EQ(master.send_sync(5 * kMs + 999 * kUs), 0u);
+  EXPECT_FALSE(master.sync_sent());
+  EXPECT_EQ(master.send_commands(5 * kMs + 300 * kUs), 6u);  // 3 x (RPDO1 + first RPDO2)
+  auto b = drain();
+  ASSERT_EQ(b.size(), 6u);
+  EXPECT_EQ(b[0].id, 0x201u);
+  EXPECT_EQ(b[2].id, 0x202u);
+  EXPECT_EQ(b[2].data[0], 0x9C);  // -100 = 0xFF9C
+  EXPECT_EQ(b[4].id, 0x203u);
+  EXPECT_EQ(master.send_sync(6 * kMs), 1u);
+  EXPECT_EQ(drain()[0].data[0], 2);
+}
+
+TEST_F(Bus, SdoClientThroughMaster) {
+  clock.set_ns(1 * kMs);
+  ASSERT_TRUE(master.sdo_download(2, 0x6060, 0, 10, 1, clock.now_ns()));
+  const auto req = drain();
+  ASSERT_EQ(req.size(), 1u);
+  EXPECT_EQ(req[0].id, 0x602u);
+  EXPECT_EQ(req[0].data[0], 0x2F);
+  CanFrame ok{};
+  ok.id = 0x582;
+  ok.len = 8;
+  ok.data = {0x60, 0x60, 0x60, 0x00};
+  port.inject(ok);
+  master.receive();
+  EXPECT_EQ(master.sdo_result().status, flexarm::hal::sdo::Client::Status::kDone);
+  EXPECT_EQ(master.unknown().wrong_id, 0u);
+  // Timeout on the injected clock: abort 0x05040000 sent once.
+  ASSERT_TRUE(master.sdo_upload(3, 0x6072, 0, clock.now_ns()));
+  drain();
+  master.sdo_poll(clock.now_ns() + 50 * kMs);
+  const auto ab = drain();
+  ASSERT_EQ(ab.size(), 1u);
+  EXPECT_EQ(ab[0].data[0], 0x80);
+  EXPECT_EQ(master.sdo_result().abort_code, 0x05040000u);
+  // SDO answers outside a transfer are counted as unknown.
+  port.inject(ok);
+  master.receive();
+  EXPECT_EQ(master.unknown().wrong_id, 1u);
+}

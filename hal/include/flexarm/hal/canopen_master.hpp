@@ -1,10 +1,13 @@
 // The controller's side of the bus: JointDrive / StrainGauge over CANopen and the bus
 // master (NMT master, SYNC producer, heartbeat producer and consumer). One cycle:
-//   master.receive(now)        -- drain the port, dispatch frames to the devices
+//   master.send_sync(t)        -- SYNC (when due on the 1 ms grid) + heartbeat (when due)
+//   master.receive()           -- drain the port, dispatch frames to the devices (and SDO
+//                                 responses to the SDO client)
 //   ... control law reads drive.state(now), gauge.state(now), sets target torques ...
-//   master.send_cycle(now)     -- SYNC (when due) + heartbeat + 3 torque RPDOs + any
-//                                 controlword RPDO2
-// Commands sent right after SYNC's feedback are applied by the drives at the next SYNC.
+//   master.send_commands(t)    -- the 3 torque RPDOs + any controlword RPDO2, one batch
+// Commands sent right after SYNC's feedback are applied by the drives at the next SYNC
+// (actuation latency one period). send_cycle() = send_sync + send_commands in one batch
+// (SYNC and commands together: two periods of latency; kept for tests and tools).
 #pragma once
 
 #include <array>
@@ -18,6 +21,7 @@
 #include "flexarm/hal/joint_drive.hpp"
 #include "flexarm/hal/monitor.hpp"
 #include "flexarm/hal/pdo.hpp"
+#include "flexarm/hal/sdo.hpp"
 
 namespace flexarm::hal::canopen {
 
@@ -105,9 +109,30 @@ class Master {
   /// Sends SYNC (if due), heartbeat (if due) and the drives' cycle frames. Returns the
   /// number of frames accepted by the port.
   std::size_t send_cycle();
+  /// SYNC (if due at t_ns on the period grid) and the master heartbeat (if due), one
+  /// batch. Returns frames accepted. sync_sent() tells whether a SYNC went out.
+  std::size_t send_sync(std::uint64_t t_ns);
+  /// The drives' command frames (3 x RPDO1 + due RPDO2), one batch; frames accepted.
+  std::size_t send_commands(std::uint64_t t_ns);
+  [[nodiscard]] bool sync_sent() const { return sync_sent_; }
+  [[nodiscard]] const SyncProducer& sync_producer() const { return sync_; }
+  /// NMT state the master announces in its heartbeat (operational by default).
+  void set_nmt_state(NmtState s) { nmt_state_ = s; }
+
+  /// SDO client (one expedited transfer at a time). Responses on 0x580+N are routed to
+  /// it by receive(); an abort it generates is sent right away.
+  bool sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data,
+                    std::uint8_t size, std::uint64_t now_ns);
+  bool sdo_upload(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint64_t now_ns);
+  /// Timeout check of the running transfer (sends the 0x05040000 abort once).
+  void sdo_poll(std::uint64_t now_ns);
+  [[nodiscard]] const sdo::Client::Result& sdo_result() const { return sdo_.result(); }
+  [[nodiscard]] CanPort& port() { return port_; }
 
   [[nodiscard]] CanopenJointDrive& drive(std::size_t i) { return drives_[i]; }
   [[nodiscard]] CanopenStrainGauge& gauge() { return gauge_; }
+  [[nodiscard]] const CanopenJointDrive& drive(std::size_t i) const { return drives_[i]; }
+  [[nodiscard]] const CanopenStrainGauge& gauge() const { return gauge_; }
   [[nodiscard]] const monitor::SyncWindow& sync_window() const { return window_; }
   [[nodiscard]] const RxStats& unknown() const { return unknown_; }
 
@@ -120,6 +145,9 @@ class Master {
   monitor::SyncWindow window_{};
   monitor::HeartbeatProducer hb_{};
   RxStats unknown_{};  ///< frames no device claimed (wrong_id)
+  sdo::Client sdo_{};
+  NmtState nmt_state_ = NmtState::kOperational;
+  bool sync_sent_ = false;
 };
 
 }  // namespace flexarm::hal::canopen

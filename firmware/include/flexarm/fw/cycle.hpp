@@ -1,0 +1,449 @@
+// The firmware's 1 kHz cycle (ros2_control style read -> update -> write), heap-free,
+// OS-free, never sleeping. It talks to the bus only through hal::CanPort and reads time
+// only through hal::Clock; the platform (flexarm-ctl, an in-process simulation, the
+// target board) decides how to wait. One cycle k, started at t_k on the period grid:
+//
+//   begin(t_k)   read:   SYNC (+ master heartbeat when due), one batch
+//   poll()       read:   drain the port; true once every drive's feedback TPDO1 and the
+//                        gauge's TPDO1 sampled at this SYNC arrived
+//                        (the platform waits between polls, at most until
+//                        collect_deadline_ns() = t_k + collect_window_ns)
+//   finish()     update: faults, base-state estimate, fw::control_step
+//                write:  the three torque RPDO1 (+ due controlword RPDO2) in ONE batch,
+//                        right after computing: applied by the drives at SYNC k+1
+//                        (actuation latency = one period)
+//                        overrun check; next_start_ns() is the next slot on the grid
+//
+// Phases: kIdle -> enable() -> kEnabling (SYNC, zero torque, CiA 402 walk to operation
+// enabled) -> kRunning (control law) -> request_stop() -> kStopping (zero torque,
+// disable voltage) -> kStopped. Any fault -> kSafe: zero torque and quick stop on all
+// drives, latched, with a CycleFault naming the cause and the node.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/estimator.hpp"
+#include "flexarm/fw/model.hpp"
+#include "flexarm/fw/params.hpp"
+#include "flexarm/fw/startup.hpp"
+#include "flexarm/hal/can.hpp"
+#include "flexarm/hal/canopen_master.hpp"
+#include "flexarm/hal/clock.hpp"
+
+namespace flexarm::fw {
+
+enum class CyclePhase : std::uint8_t { kIdle, kEnabling, kRunning, kStopping, kStopped, kSafe };
+
+constexpr const char* phase_name(CyclePhase p) {
+  switch (p) {
+    case CyclePhase::kIdle: return "idle";
+    case CyclePhase::kEnabling: return "enabling";
+    case CyclePhase::kRunning: return "running";
+    case CyclePhase::kStopping: return "stopping";
+    case CyclePhase::kStopped: return "stopped";
+    case CyclePhase::kSafe: return "safe (fault)";
+  }
+  return "unknown";
+}
+
+/// Why the cycle went to the safe state.
+enum class FaultCause : std::uint8_t {
+  kNone = 0,
+  kHeartbeatLost,      ///< no heartbeat for > 0x1016 consumer time (250 ms)
+  kNodeNotOperational, ///< heartbeat says the node left NMT operational
+  kEmcy,               ///< drive sent an EMCY with a nonzero error code
+  kDriveFault,         ///< CiA 402 fault / fault reaction active
+  kDriveNotEnabled,    ///< drive left operation enabled while running
+  kPdoMissing,         ///< drive feedback TPDO1 older than the deadline (3 ms)
+  kGaugeStale,         ///< gauge TPDO1 older than the deadline (3 ms)
+  kControlLaw,         ///< fw::control_step reported a Fault (torque/speed limit, ...)
+  kBusOff,             ///< CanPort::bus_state() bus-off
+  kBusErrorPassive,    ///< CanPort::bus_state() error passive
+  kInterfaceDown,      ///< CanPort::bus_state() interface down
+  kEnableTimeout,      ///< drive did not reach operation enabled in time
+  kSendFailed,         ///< the port refused cycle frames (SYNC / commands)
+  kPlantNotAnswering,  ///< platform: no feedback within the wall-clock timeout (lock-step)
+  kStopRequested,      ///< platform: SIGINT / SIGTERM
+  kEstimator,          ///< estimator could not be initialised (bad parameters)
+};
+
+constexpr const char* fault_cause_message(FaultCause c) {
+  switch (c) {
+    case FaultCause::kNone: return "none";
+    case FaultCause::kHeartbeatLost: return "heartbeat lost";
+    case FaultCause::kNodeNotOperational: return "node left NMT operational";
+    case FaultCause::kEmcy: return "emergency message (EMCY)";
+    case FaultCause::kDriveFault: return "CiA 402 fault";
+    case FaultCause::kDriveNotEnabled: return "drive left operation enabled";
+    case FaultCause::kPdoMissing: return "feedback PDO missing past its deadline";
+    case FaultCause::kGaugeStale: return "strain gauge data stale";
+    case FaultCause::kControlLaw: return "control law fault";
+    case FaultCause::kBusOff: return "CAN bus-off";
+    case FaultCause::kBusErrorPassive: return "CAN error passive";
+    case FaultCause::kInterfaceDown: return "CAN interface down";
+    case FaultCause::kEnableTimeout: return "CiA 402 enable timed out";
+    case FaultCause::kSendFailed: return "CAN send refused";
+    case FaultCause::kPlantNotAnswering: return "plant not answering";
+    case FaultCause::kStopRequested: return "stop requested (signal)";
+    case FaultCause::kEstimator: return "estimator parameters unusable";
+  }
+  return "unknown";
+}
+
+struct CycleFault {
+  FaultCause cause = FaultCause::kNone;
+  std::uint8_t node = 0;           ///< CANopen node id (0: not node-specific)
+  Fault law = Fault::kNone;        ///< kControlLaw: which
+  std::uint16_t emcy_code = 0;     ///< kEmcy: error code
+  std::uint64_t t_ns = 0;          ///< detection time (clock)
+  std::uint64_t cycle = 0;         ///< detection cycle
+};
+
+template <class S>
+struct CycleConfig {
+  ArmParams<S> arm{};
+  ControlParams<S> control = robust_profile<S>();
+  ScenarioParams<S> scenario{};
+  EstimatorParams<S> estimator{};
+  std::uint64_t period_ns = 1'000'000;           ///< 0x1006
+  std::uint64_t collect_window_ns = 700'000;     ///< wait for feedback at most this after SYNC
+  std::uint64_t feedback_deadline_ns = hal::canopen::kFeedbackDeadline_ns;  ///< 3 ms
+  std::uint64_t enable_timeout_ns = 2'000'000'000;
+  std::uint64_t disable_timeout_ns = 500'000'000;
+  bool fault_on_error_passive = true;
+};
+
+template <class S>
+struct CycleReport {
+  std::uint64_t cycle = 0;
+  CyclePhase phase = CyclePhase::kIdle;
+  std::uint64_t t_start_ns = 0;     ///< slot on the grid (SYNC time)
+  std::uint64_t finish_ns = 0;      ///< clock at finish (after the command batch)
+  std::uint8_t arrived_mask = 0;    ///< bit i: node i+1's TPDO1 of this SYNC arrived
+  bool all_arrived = false;
+  bool sync_sent = false;
+  bool law_ran = false;
+  bool overrun = false;
+  std::size_t commands_sent = 0;    ///< frames the port accepted in the command batch
+  S t_s = S(0);                     ///< control-law time
+  Measurement<S> meas{};            ///< what the law got (base state from the estimator)
+  S gauge_m = S(0);                 ///< raw gauge deflection
+  ControlOutput<S> out{};
+};
+
+template <class S>
+class Cycle {
+ public:
+  static constexpr std::uint8_t kAllArrived = 0x0F;
+
+  Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg)
+      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock) {
+    estimator_ok_ = estimator_.init(cfg_.arm, cfg_.estimator);
+  }
+
+  [[nodiscard]] hal::canopen::Master& master() { return master_; }
+  [[nodiscard]] const CycleConfig<S>& config() const { return cfg_; }
+
+  /// Start the CiA 402 walk to operation enabled (after Startup: NMT start sent).
+  void enable() {
+    if (phase_ != CyclePhase::kIdle) return;
+    phase_ = CyclePhase::kEnabling;
+    phase_t0_set_ = false;
+    for (std::size_t i = 0; i < 3; ++i) master_.drive(i).enable();
+    if (!estimator_ok_) enter_safe(FaultCause::kEstimator, 0, clock_.now_ns());
+  }
+  /// Zero torque, then disable voltage; ends in kStopped.
+  void request_stop() {
+    if (phase_ == CyclePhase::kSafe || phase_ == CyclePhase::kStopped || phase_ == CyclePhase::kStopping) return;
+    phase_ = CyclePhase::kStopping;
+    phase_t0_set_ = false;
+    for (std::size_t i = 0; i < 3; ++i) {
+      master_.drive(i).set_target_torque(0.0);
+      master_.drive(i).disable();
+    }
+  }
+  /// A fault detected by the platform (signal, plant not answering): safe state now.
+  void external_fault(FaultCause c, std::uint8_t node = 0) { enter_safe(c, node, clock_.now_ns()); }
+
+  // ---------------------------------------------------------------- one cycle
+  /// Read phase start: SYNC at t_start_ns (a slot of the period grid).
+  void begin(std::uint64_t t_start_ns) {
+    rep_ = CycleReport<S>{};
+    rep_.cycle = cycles_;
+    rep_.t_start_ns = t_start_ns;
+    t_start_ns_ = t_start_ns;
+    const std::size_t n = master_.send_sync(t_start_ns);
+    rep_.sync_sent = master_.sync_sent() && n > 0;
+    sync_ok_ = rep_.sync_sent;
+  }
+  /// Drains the port; true when all four synchronous PDOs of this SYNC are in.
+  bool poll() {
+    master_.receive();
+    rep_.arrived_mask = arrived_mask();
+    rep_.all_arrived = rep_.arrived_mask == kAllArrived;
+    return rep_.all_arrived;
+  }
+  [[nodiscard]] std::uint64_t collect_deadline_ns() const { return t_start_ns_ + cfg_.collect_window_ns; }
+
+  /// Update + write. Returns this cycle's report.
+  const CycleReport<S>& finish() {
+    poll();
+    const std::uint64_t now = clock_.now_ns();
+    check_faults(now);
+    switch (phase_) {
+      case CyclePhase::kEnabling: enabling(now); break;
+      case CyclePhase::kRunning: running(now); break;
+      case CyclePhase::kStopping: stopping(now); break;
+      default: break;
+    }
+    if (phase_ != CyclePhase::kRunning) {
+      for (std::size_t i = 0; i < 3; ++i) master_.drive(i).set_target_torque(0.0);
+    }
+    if (phase_ != CyclePhase::kIdle && phase_ != CyclePhase::kStopped) {
+      rep_.commands_sent = master_.send_commands(now);
+      if (rep_.commands_sent == 0 && phase_ != CyclePhase::kSafe) {
+        enter_safe(FaultCause::kSendFailed, 0, now);
+        rep_.commands_sent = master_.send_commands(now);
+      }
+    }
+    const std::uint64_t end = clock_.now_ns();
+    rep_.finish_ns = end;
+    rep_.phase = phase_;
+    // Overrun: the cycle's work ended after its slot; the next cycle starts on the grid.
+    next_start_ns_ = t_start_ns_ + cfg_.period_ns;
+    if (end > next_start_ns_) {
+      const std::uint64_t slots = (end - t_start_ns_) / cfg_.period_ns;  // >= 1
+      ++overruns_;
+      skipped_slots_ += slots;  // slots whose start time had passed
+      next_start_ns_ = t_start_ns_ + (slots + 1) * cfg_.period_ns;
+      rep_.overrun = true;
+    }
+    if (!rep_.all_arrived) ++incomplete_cycles_;
+    ++cycles_;
+    return rep_;
+  }
+
+  /// One whole cycle: begin, then poll/wait until all arrived or the collect deadline,
+  /// then finish. wait(deadline_ns) blocks in the platform (or lets a simulated plant
+  /// run) and returns false to stop waiting (lock-step wall-clock timeout).
+  template <class Wait>
+  const CycleReport<S>& run_once(std::uint64_t t_start_ns, Wait&& wait) {
+    begin(t_start_ns);
+    while (!poll()) {
+      if (clock_.now_ns() >= collect_deadline_ns()) break;
+      if (!wait(collect_deadline_ns())) break;
+    }
+    return finish();
+  }
+
+  // ---------------------------------------------------------------- status
+  [[nodiscard]] CyclePhase phase() const { return phase_; }
+  [[nodiscard]] const CycleFault& fault() const { return fault_; }
+  [[nodiscard]] bool faulted() const { return fault_.cause != FaultCause::kNone; }
+  [[nodiscard]] std::uint64_t next_start_ns() const { return next_start_ns_; }
+  [[nodiscard]] std::uint64_t cycles() const { return cycles_; }
+  [[nodiscard]] std::uint64_t overruns() const { return overruns_; }
+  [[nodiscard]] std::uint64_t skipped_slots() const { return skipped_slots_; }
+  [[nodiscard]] std::uint64_t incomplete_cycles() const { return incomplete_cycles_; }
+  [[nodiscard]] std::uint64_t run_cycles() const { return run_cycles_; }
+  [[nodiscard]] const ControllerState<S>& controller() const { return st_; }
+  [[nodiscard]] const BaseEstimator<S>& estimator() const { return estimator_; }
+  [[nodiscard]] const BaseEstimate<S>& estimate() const { return est_; }
+  [[nodiscard]] const CycleReport<S>& report() const { return rep_; }
+  /// Drives have reached the safe state (quick stop active / switch on disabled / fault).
+  [[nodiscard]] bool drives_safe() const {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto s = master_.drive(i).evaluate(clock_.now_ns()).state;
+      if (s == hal::cia402::State::kOperationEnabled) return false;
+    }
+    return true;
+  }
+  /// Time the run (kRunning) started on the grid.
+  [[nodiscard]] std::uint64_t run_t0_ns() const { return run_t0_ns_; }
+
+ private:
+  [[nodiscard]] std::uint8_t arrived_mask() {
+    const std::uint64_t sync_t = t_start_ns_;
+    std::uint8_t mask = 0;
+    if (!sync_ok_) return 0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto s = master_.drive(i).evaluate(sync_t);
+      if (s.has_feedback && s.feedback_t_ns >= sync_t) mask = static_cast<std::uint8_t>(mask | (1u << i));
+    }
+    const auto g = master_.gauge().evaluate(sync_t);
+    if (g.has_sample && g.t_ns >= sync_t) mask = static_cast<std::uint8_t>(mask | 0x08u);
+    return mask;
+  }
+
+  void enter_safe(FaultCause c, std::uint8_t node, std::uint64_t now, Fault law = Fault::kNone,
+                  std::uint16_t code = 0) {
+    if (fault_.cause == FaultCause::kNone) fault_ = {c, node, law, code, now, cycles_};
+    phase_ = CyclePhase::kSafe;
+    for (std::size_t i = 0; i < 3; ++i) {
+      master_.drive(i).set_target_torque(0.0);
+      master_.drive(i).quick_stop();
+    }
+  }
+
+  void check_faults(std::uint64_t now) {
+    if (phase_ == CyclePhase::kIdle || phase_ == CyclePhase::kStopped || phase_ == CyclePhase::kSafe) return;
+    const hal::CanBusState bs = port_.bus_state();
+    if (bs == hal::CanBusState::kInterfaceDown) return enter_safe(FaultCause::kInterfaceDown, 0, now);
+    if (bs == hal::CanBusState::kBusOff) return enter_safe(FaultCause::kBusOff, 0, now);
+    if (bs == hal::CanBusState::kErrorPassive && cfg_.fault_on_error_passive) {
+      return enter_safe(FaultCause::kBusErrorPassive, 0, now);
+    }
+    if (!sync_ok_) return enter_safe(FaultCause::kSendFailed, 0, now);
+    const bool stopping = phase_ == CyclePhase::kStopping;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const auto node = static_cast<std::uint8_t>(i + 1);
+      const auto& hb = i < 3 ? master_.drive(i).heartbeat() : master_.gauge().heartbeat();
+      if (hb.lost(now)) return enter_safe(FaultCause::kHeartbeatLost, node, now);
+      if (phase_ == CyclePhase::kRunning && hb.seen && hb.state != hal::canopen::NmtState::kOperational) {
+        return enter_safe(FaultCause::kNodeNotOperational, node, now);
+      }
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto node = static_cast<std::uint8_t>(i + 1);
+      auto& d = master_.drive(i);
+      if (d.emcy_count() != emcy_seen_[i]) {
+        emcy_seen_[i] = d.emcy_count();
+        if (d.last_emcy().error_code != hal::canopen::emcy_code::kNoError && !stopping) {
+          return enter_safe(FaultCause::kEmcy, node, now, Fault::kNone, d.last_emcy().error_code);
+        }
+      }
+      const auto s = d.evaluate(now);
+      if (s.state == hal::cia402::State::kFault || s.state == hal::cia402::State::kFaultReactionActive) {
+        return enter_safe(FaultCause::kDriveFault, node, now);
+      }
+      if (phase_ == CyclePhase::kRunning) {
+        if (s.state != hal::cia402::State::kOperationEnabled) return enter_safe(FaultCause::kDriveNotEnabled, node, now);
+        if (!s.has_feedback || hal::age_ns(s.feedback_t_ns, now) > cfg_.feedback_deadline_ns) {
+          return enter_safe(FaultCause::kPdoMissing, node, now);
+        }
+      }
+    }
+    if (phase_ == CyclePhase::kRunning) {
+      const auto g = master_.gauge().evaluate(now);
+      if (!g.has_sample || hal::age_ns(g.t_ns, now) > cfg_.feedback_deadline_ns) {
+        return enter_safe(FaultCause::kGaugeStale, hal::canopen::kGaugeNodeId, now);
+      }
+    }
+  }
+
+  void enabling(std::uint64_t now) {
+    if (!phase_t0_set_) {
+      phase_t0_ns_ = t_start_ns_;
+      phase_t0_set_ = true;
+    }
+    bool all = true;
+    std::uint8_t first_missing = 0;
+    for (std::size_t i = 0; i < 3 && all; ++i) {
+      if (!master_.drive(i).evaluate(now).usable) {
+        all = false;
+        first_missing = static_cast<std::uint8_t>(i + 1);
+      }
+    }
+    if (all && !master_.gauge().evaluate(now).usable) {
+      all = false;
+      first_missing = hal::canopen::kGaugeNodeId;
+    }
+    if (all && rep_.all_arrived) {
+      phase_ = CyclePhase::kRunning;
+      run_t0_ns_ = t_start_ns_;
+      running(now);
+      return;
+    }
+    if (t_start_ns_ - phase_t0_ns_ > cfg_.enable_timeout_ns) enter_safe(FaultCause::kEnableTimeout, first_missing, now);
+  }
+
+  void stopping(std::uint64_t now) {
+    if (!phase_t0_set_) {
+      phase_t0_ns_ = t_start_ns_;
+      phase_t0_set_ = true;
+    }
+    bool all = true;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto s = master_.drive(i).evaluate(now).state;
+      all = all && (s == hal::cia402::State::kSwitchOnDisabled || s == hal::cia402::State::kReadyToSwitchOn);
+    }
+    if (all || t_start_ns_ - phase_t0_ns_ > cfg_.disable_timeout_ns) {
+      disable_timed_out_ = !all;
+      phase_ = CyclePhase::kStopped;
+    }
+  }
+
+  void running(std::uint64_t now) {
+    Measurement<S> m{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto s = master_.drive(i).evaluate(now);
+      m.q_rad[static_cast<int>(i)] = static_cast<S>(s.position_rad);
+      m.qd_rad_s[static_cast<int>(i)] = static_cast<S>(s.velocity_rad_s);
+    }
+    const auto g = master_.gauge().evaluate(now);
+    const bool have_gauge = (rep_.arrived_mask & 0x08u) != 0;
+    const S y = static_cast<S>(g.deflection_m);
+    rep_.gauge_m = y;
+    const ModelTerms<S> mt = compute_model(cfg_.arm, m.q_rad, m.qd_rad_s);
+    // Imposed force: over the interval that just ended, the drives applied the torque of
+    // cycle k-2 (reference qdd_prev_); from now on they apply cycle k-1's (qdd_next_).
+    const S w_end = imposed_force_N(mt, qdd_prev_);
+    const S w_last = estimator_.started() ? S(0.5) * (w_start_ + w_end) : w_end;
+    const S w_now = imposed_force_N(mt, qdd_next_);
+    est_ = estimator_.update(have_gauge, y, w_last, w_now);
+    w_start_ = w_now;
+    m.base_deflection_m = est_.deflection_m;
+    m.base_velocity_m_s = est_.velocity_m_s;
+    m.base_accel_m_s2 = est_.accel_m_s2;
+
+    const S t_s = static_cast<S>(static_cast<double>(t_start_ns_ - run_t0_ns_) * 1e-9);
+    if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
+    const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s);
+    ++run_cycles_;
+    rep_.law_ran = true;
+    rep_.t_s = t_s;
+    rep_.meas = m;
+    rep_.out = out;
+    qdd_prev_ = qdd_next_;
+    qdd_next_ = out.qdd_ref_rad_s2;
+    if (out.mode == Mode::kFault) {
+      qdd_next_.setZero();
+      return enter_safe(FaultCause::kControlLaw, 0, now, out.fault);
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
+      master_.drive(i).set_target_torque(static_cast<double>(out.tau_Nm[static_cast<int>(i)]));
+    }
+  }
+
+  hal::CanPort& port_;
+  const hal::Clock& clock_;
+  CycleConfig<S> cfg_;
+  hal::canopen::Master master_;
+  BaseEstimator<S> estimator_{};
+  bool estimator_ok_ = false;
+  BaseEstimate<S> est_{};
+  ControllerState<S> st_{};
+  Vec3<S> qdd_prev_ = Vec3<S>::Zero();
+  Vec3<S> qdd_next_ = Vec3<S>::Zero();
+  S w_start_ = S(0);
+  CyclePhase phase_ = CyclePhase::kIdle;
+  CycleFault fault_{};
+  CycleReport<S> rep_{};
+  std::array<std::uint64_t, 3> emcy_seen_{};
+  std::uint64_t t_start_ns_ = 0;
+  std::uint64_t next_start_ns_ = 0;
+  std::uint64_t phase_t0_ns_ = 0;
+  bool phase_t0_set_ = false;
+  bool disable_timed_out_ = false;
+  bool sync_ok_ = false;
+  std::uint64_t run_t0_ns_ = 0;
+  std::uint64_t cycles_ = 0;
+  std::uint64_t overruns_ = 0;
+  std::uint64_t skipped_slots_ = 0;
+  std::uint64_t incomplete_cycles_ = 0;
+  std::uint64_t run_cycles_ = 0;
+};
+
+}  // namespace flexarm::fw

@@ -1,0 +1,243 @@
+// Start-up as real drives need it (docs/hil.md "Start-up"), heap-free, on injected time:
+//   1. wait for boot-up (0x700+N, 0x00) or a heartbeat of every node 1..4;
+//   2. configure each drive by SDO expedited writes, reading each value back:
+//        0x6060 = 10 (CST), 0x6072 max torque, 0x1016:01 heartbeat consumer of the master,
+//        0x1400:05 RPDO1 deadline, 0x6007 = 3 (quick stop on connection loss);
+//      the gauge: 0x1017 producer heartbeat time;
+//   3. NMT start (all nodes).
+// CiA 402 enabling, the run, stop and disable follow in the cycle (cycle.hpp), which needs
+// SYNC running. A failing step names the node and the step (StartupError; no strings).
+// The sequencer never sleeps: poll(now) advances it, the platform decides how to wait.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "flexarm/hal/canopen_master.hpp"
+#include "flexarm/hal/cia402.hpp"
+
+namespace flexarm::fw {
+
+/// Every step of the controller's life that can fail, in order (start-up and cycle).
+enum class Step : std::uint8_t {
+  kNone = 0,
+  kWaitBoot,        ///< boot-up / heartbeat of the node not seen
+  kWriteMode,       ///< 0x6060 = 10
+  kWriteMaxTorque,  ///< 0x6072
+  kWriteHeartbeatConsumer,  ///< 0x1016:01
+  kWriteRpdoDeadline,       ///< 0x1400:05
+  kWriteAbortOption,        ///< 0x6007 = 3
+  kWriteProducerHeartbeat,  ///< 0x1017 (gauge)
+  kReadBack,        ///< value read back differs from the written one
+  kNmtStart,        ///< NMT start could not be sent
+  kEnable,          ///< CiA 402 did not reach operation enabled (cycle.hpp)
+  kRun,             ///< fault while running (cycle.hpp)
+  kDisable,         ///< drive did not reach switch on disabled at stop
+};
+
+constexpr const char* step_name(Step s) {
+  switch (s) {
+    case Step::kNone: return "none";
+    case Step::kWaitBoot: return "wait for boot-up/heartbeat";
+    case Step::kWriteMode: return "SDO write 0x6060:00 modes of operation = 10 (CST)";
+    case Step::kWriteMaxTorque: return "SDO write 0x6072:00 max torque";
+    case Step::kWriteHeartbeatConsumer: return "SDO write 0x1016:01 heartbeat consumer (master)";
+    case Step::kWriteRpdoDeadline: return "SDO write 0x1400:05 RPDO1 deadline";
+    case Step::kWriteAbortOption: return "SDO write 0x6007:00 abort connection option = 3";
+    case Step::kWriteProducerHeartbeat: return "SDO write 0x1017:00 producer heartbeat";
+    case Step::kReadBack: return "SDO read-back mismatch";
+    case Step::kNmtStart: return "NMT start";
+    case Step::kEnable: return "CiA 402 enable (operation enabled)";
+    case Step::kRun: return "run";
+    case Step::kDisable: return "CiA 402 disable";
+  }
+  return "unknown";
+}
+
+/// Why a step failed.
+enum class StepError : std::uint8_t {
+  kNone = 0,
+  kTimeout,      ///< nothing within the step's timeout
+  kSdoAbort,     ///< the node answered with an SDO abort (abort_code)
+  kSdoTimeout,   ///< no SDO answer within the client timeout (abort 0x05040000 sent)
+  kMismatch,     ///< read-back value != written value
+  kSendFailed,   ///< the port refused the frame
+};
+
+constexpr const char* step_error_name(StepError e) {
+  switch (e) {
+    case StepError::kNone: return "ok";
+    case StepError::kTimeout: return "timed out";
+    case StepError::kSdoAbort: return "refused (SDO abort)";
+    case StepError::kSdoTimeout: return "no SDO answer (timeout)";
+    case StepError::kMismatch: return "read-back value differs";
+    case StepError::kSendFailed: return "frame not sent";
+  }
+  return "unknown";
+}
+
+struct StartupError {
+  Step step = Step::kNone;
+  StepError error = StepError::kNone;
+  std::uint8_t node = 0;
+  std::uint16_t index = 0;  ///< object of an SDO step
+  std::uint8_t sub = 0;
+  std::uint32_t abort_code = 0;
+  std::uint32_t value = 0;     ///< written value
+  std::uint32_t readback = 0;  ///< value read back (kMismatch)
+  std::uint64_t t_ns = 0;      ///< when it was detected
+};
+
+struct StartupParams {
+  std::uint64_t boot_timeout_ns = 5'000'000'000;  ///< all nodes seen within this
+  std::uint16_t max_torque_permille = 30000;      ///< 0x6072: 0.3 Nm (torque limit)
+  std::uint16_t heartbeat_consumer_ms = hal::canopen::kHeartbeatConsumer_ms;  ///< 0x1016
+  std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;          ///< 0x1400:05
+  std::int16_t abort_connection_option = 3;       ///< 0x6007: quick stop
+  std::uint16_t producer_heartbeat_ms = hal::canopen::kHeartbeatProducer_ms;  ///< 0x1017
+};
+
+/// One SDO configuration item.
+struct ConfigItem {
+  Step step;
+  std::uint16_t index;
+  std::uint8_t sub;
+  std::uint8_t size;
+  std::uint32_t value;  ///< raw little-endian bits (sign-extended types masked to size)
+};
+
+class Startup {
+ public:
+  enum class Status : std::uint8_t { kBusy, kDone, kFailed };
+  static constexpr std::size_t kNodes = 4;
+  static constexpr std::size_t kDriveItems = 5;
+
+  Startup(hal::canopen::Master& master, const StartupParams& p) : m_(master), p_(p) {
+    drive_items_ = {{
+        {Step::kWriteMode, hal::cia402::kModesOfOperation, 0, 1,
+         static_cast<std::uint32_t>(hal::cia402::kModeCyclicSyncTorque)},
+        {Step::kWriteMaxTorque, 0x6072, 0, 2, p.max_torque_permille},
+        {Step::kWriteHeartbeatConsumer, 0x1016, 1, 4,
+         (static_cast<std::uint32_t>(hal::canopen::kMasterNodeId) << 16) | p.heartbeat_consumer_ms},
+        {Step::kWriteRpdoDeadline, 0x1400, 5, 2, p.rpdo_deadline_ms},
+        {Step::kWriteAbortOption, hal::cia402::kAbortConnectionOption, 0, 2,
+         static_cast<std::uint32_t>(static_cast<std::uint16_t>(p.abort_connection_option))},
+    }};
+    gauge_item_ = {Step::kWriteProducerHeartbeat, 0x1017, 0, 2, p.producer_heartbeat_ms};
+  }
+
+  /// Advances the sequence at now_ns (call after master.receive()).
+  Status poll(std::uint64_t now_ns) {
+    if (status_ != Status::kBusy) return status_;
+    if (!started_) {
+      started_ = true;
+      t0_ns_ = now_ns;
+    }
+    switch (phase_) {
+      case Phase::kWaitBoot: {
+        std::uint8_t missing = 0;
+        for (std::size_t i = 0; i < kNodes && missing == 0; ++i) {
+          if (!seen(i)) missing = static_cast<std::uint8_t>(i + 1);
+        }
+        if (missing == 0) {
+          phase_ = Phase::kConfigure;
+          node_ = 0;
+          item_ = 0;
+          reading_ = false;
+          return poll(now_ns);
+        }
+        if (now_ns - t0_ns_ > p_.boot_timeout_ns) {
+          return fail({Step::kWaitBoot, StepError::kTimeout, missing, 0, 0, 0, 0, 0, now_ns});
+        }
+        return status_;
+      }
+      case Phase::kConfigure: return configure(now_ns);
+      case Phase::kNmtStart:
+        if (!m_.start_all()) return fail({Step::kNmtStart, StepError::kSendFailed, 0, 0, 0, 0, 0, 0, now_ns});
+        status_ = Status::kDone;
+        return status_;
+    }
+    return status_;
+  }
+
+  [[nodiscard]] Status status() const { return status_; }
+  [[nodiscard]] const StartupError& error() const { return error_; }
+  [[nodiscard]] std::uint32_t sdo_transfers() const { return transfers_; }
+  [[nodiscard]] const std::array<ConfigItem, kDriveItems>& drive_items() const { return drive_items_; }
+
+ private:
+  enum class Phase : std::uint8_t { kWaitBoot, kConfigure, kNmtStart };
+
+  [[nodiscard]] bool seen(std::size_t i) {
+    return i < 3 ? m_.drive(i).heartbeat().seen : m_.gauge().heartbeat().seen;
+  }
+  [[nodiscard]] std::size_t items_of(std::size_t node_index) const {
+    return node_index < 3 ? kDriveItems : 1;
+  }
+  [[nodiscard]] const ConfigItem& item(std::size_t node_index, std::size_t k) const {
+    return node_index < 3 ? drive_items_[k] : gauge_item_;
+  }
+  Status fail(const StartupError& e) {
+    error_ = e;
+    status_ = Status::kFailed;
+    return status_;
+  }
+
+  Status configure(std::uint64_t now_ns) {
+    if (node_ >= kNodes) {
+      phase_ = Phase::kNmtStart;
+      return poll(now_ns);
+    }
+    const ConfigItem& it = item(node_, item_);
+    const auto node = static_cast<std::uint8_t>(node_ + 1);
+    if (!in_flight_) {
+      const bool ok = reading_ ? m_.sdo_upload(node, it.index, it.sub, now_ns)
+                               : m_.sdo_download(node, it.index, it.sub, it.value, it.size, now_ns);
+      if (!ok) return fail({it.step, StepError::kSendFailed, node, it.index, it.sub, 0, it.value, 0, now_ns});
+      in_flight_ = true;
+      ++transfers_;
+      return status_;
+    }
+    m_.sdo_poll(now_ns);
+    const auto& r = m_.sdo_result();
+    using St = hal::sdo::Client::Status;
+    if (r.status == St::kBusy) return status_;
+    in_flight_ = false;
+    if (r.status == St::kAborted) {
+      const bool timeout = r.abort_code == hal::sdo::abort_code::kTimeout;
+      return fail({reading_ ? Step::kReadBack : it.step, timeout ? StepError::kSdoTimeout : StepError::kSdoAbort,
+                   node, it.index, it.sub, r.abort_code, it.value, 0, now_ns});
+    }
+    if (reading_) {
+      const std::uint32_t mask = it.size >= 4 ? 0xFFFFFFFFu : ((1u << (8u * it.size)) - 1u);
+      if ((r.data & mask) != (it.value & mask)) {
+        return fail({Step::kReadBack, StepError::kMismatch, node, it.index, it.sub, 0, it.value, r.data, now_ns});
+      }
+      reading_ = false;
+      if (++item_ >= items_of(node_)) {
+        item_ = 0;
+        ++node_;
+      }
+    } else {
+      reading_ = true;
+    }
+    return configure(now_ns);
+  }
+
+  hal::canopen::Master& m_;
+  StartupParams p_;
+  std::array<ConfigItem, kDriveItems> drive_items_{};
+  ConfigItem gauge_item_{};
+  Phase phase_ = Phase::kWaitBoot;
+  Status status_ = Status::kBusy;
+  StartupError error_{};
+  std::uint64_t t0_ns_ = 0;
+  bool started_ = false;
+  std::size_t node_ = 0;
+  std::size_t item_ = 0;
+  bool reading_ = false;
+  bool in_flight_ = false;
+  std::uint32_t transfers_ = 0;
+};
+
+}  // namespace flexarm::fw
