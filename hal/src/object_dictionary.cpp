@@ -59,7 +59,7 @@ constexpr Entry kDrive[] = {
     e(0x1400, 0, "RPDO1 communication parameter", T::kUint8, A::kRo, 5),
     e(0x1400, 1, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo1.cob_base, false, true),
     e(0x1400, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo1.transmission_type),
-    e(0x1400, 5, "Event timer", T::kUint16, A::kRo, pdo::kDriveRpdo1.event_timer_ms),
+    e(0x1400, 5, "Event timer", T::kUint16, A::kRw, pdo::kDriveRpdo1.event_timer_ms),  // deadline, 0 = off
     e(0x1401, 0, "RPDO2 communication parameter", T::kUint8, A::kRo, 2),
     e(0x1401, 1, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo2.cob_base, false, true),
     e(0x1401, 2, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo2.transmission_type),
