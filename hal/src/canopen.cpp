@@ -78,7 +78,8 @@ NmtState apply_nmt(NmtState s, NmtCommand c) {
   switch (c) {
     case NmtCommand::kStart: return NmtState::kOperational;
     case NmtCommand::kStop: return NmtState::kStopped;
-    case NmtCommand::kEnterPreOperational: return NmtState::kPreOperational;
+    // Same target state as the resets below, for a different reason: kept apart.
+    case NmtCommand::kEnterPreOperational: return NmtState::kPreOperational;  // NOLINT(bugprone-branch-clone)
     // Reset node / communication: the node re-initialises, sends its boot-up and enters
     // pre-operational autonomously (CiA 301 Fig. 48, transitions 2, 11, 12).
     case NmtCommand::kResetNode:
@@ -141,7 +142,7 @@ std::optional<CanFrame> SyncProducer::poll(std::uint64_t now_ns) {
 // ---- EMCY
 CanFrame encode_emcy(const Emcy& e) {
   CanFrame f = make(cob_id(cob::kEmcy, e.node), 8);
-  le::put_u16(&f.data[0], e.error_code);
+  le::put_u16(f.data.data(), e.error_code);
   f.data[2] = e.error_register;
   for (std::size_t i = 0; i < 5; ++i) f.data[3 + i] = e.manufacturer[i];
   return f;
@@ -153,7 +154,7 @@ DecodeStatus decode_emcy(const CanFrame& f, Emcy& out) {
   if (f.rtr) return DecodeStatus::kRtr;
   if (f.len != 8) return DecodeStatus::kWrongLen;
   out.node = info.node;
-  out.error_code = le::get_u16(&f.data[0]);
+  out.error_code = le::get_u16(f.data.data());
   out.error_register = f.data[2];
   for (std::size_t i = 0; i < 5; ++i) out.manufacturer[i] = f.data[3 + i];
   return DecodeStatus::kOk;

@@ -143,9 +143,9 @@ bool DriveStateMachine::halted() const {
 }
 
 // ---- master side
-std::uint16_t MasterStateMachine::next_controlword(State s) {
+std::uint16_t MasterStateMachine::next_controlword(State drive_state) {
   std::uint16_t c = 0;
-  if (s == State::kFault) {
+  if (drive_state == State::kFault) {
     if (fault_reset_pending && (last_controlword & cw::kFaultReset) == 0) {
       c = cw::kFaultReset;  // the rising edge
       fault_reset_pending = false;
@@ -158,7 +158,7 @@ std::uint16_t MasterStateMachine::next_controlword(State s) {
       case Goal::kDisabled: c = controlword_for(Command::kDisableVoltage); break;
       case Goal::kQuickStop: c = controlword_for(Command::kQuickStop); break;
       case Goal::kEnabled:
-        switch (s) {
+        switch (drive_state) {
           case State::kSwitchOnDisabled: c = controlword_for(Command::kShutdown); break;
           case State::kReadyToSwitchOn: c = controlword_for(Command::kSwitchOn); break;
           case State::kSwitchedOn:

@@ -1,0 +1,26 @@
+// Lint-only translation unit: includes every firmware/ and hal/ header that is under
+// static analysis (explicit list; new headers are added here when their owner is ready
+// for lint). Also checks that each header is self-contained enough to be included first.
+#include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/model.hpp"
+#include "flexarm/fw/params.hpp"
+#include "flexarm/fw/trajectory.hpp"
+#include "flexarm/fw/types.hpp"
+#include "flexarm/hal/bus_budget.hpp"
+#include "flexarm/hal/bytes.hpp"
+#include "flexarm/hal/can.hpp"
+#include "flexarm/hal/canopen.hpp"
+#include "flexarm/hal/canopen_master.hpp"
+#include "flexarm/hal/cia402.hpp"
+#include "flexarm/hal/clock.hpp"
+#include "flexarm/hal/joint_drive.hpp"
+#include "flexarm/hal/memory_can_port.hpp"
+#include "flexarm/hal/monitor.hpp"
+#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/hal/pdo.hpp"
+#include "flexarm/hal/sdo.hpp"
+#include "flexarm/hal/strain_gauge.hpp"
+#include "flexarm/hal/units.hpp"
+
+// Instantiate the class templates of the headers so their member functions are analysed.
+template class flexarm::hal::Ring<flexarm::hal::CanFrame, 8>;
