@@ -79,7 +79,13 @@ std::optional<sdo::Message> NodeCore::on_sdo(const CanFrame& f) {
 }
 
 bool NodeCore::poll_heartbeat(std::uint64_t now_ns) {
-  hb_.period_ns = static_cast<std::uint64_t>(dict_.get(kProducerHeartbeat, 0)) * co::kNsPerMs;
+  const auto period =
+      static_cast<std::uint64_t>(dict_.get(kProducerHeartbeat, 0)) * co::kNsPerMs;
+  if (hb_.booted && period != hb_.period_ns) {
+    // 0x1017 written: the next heartbeat one new period after the last one.
+    hb_.next_ns = hb_.period_ns == 0 ? now_ns : hb_.next_ns - hb_.period_ns + period;
+  }
+  hb_.period_ns = period;
   const bool was_booted = hb_.booted;
   const auto f = hb_.poll(nmt_, now_ns);
   if (!was_booted) {
