@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "flexarm/hal/canopen.hpp"
+#include "flexarm/hal/canopen_master.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/hal/clock.hpp"
 #include "flexarm/hal/memory_can_port.hpp"
@@ -625,6 +626,48 @@ TEST(Bus, CreateRejectsBadConfiguration) {
   const auto r = EmulatedBus::create(port, cfg);
   EXPECT_FALSE(r);
   EXPECT_NE(r.error.find("/nonexistent/dir/truth.csv"), std::string::npos);
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ hal's master
+namespace {
+
+TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
+  hal::ManualClock clock;
+  hal::MemoryCanPort<1024> mport{clock};  // the controller's port
+  hal::MemoryCanPort<1024> pport{clock};  // the plant's port
+  auto r = EmulatedBus::create(pport, BusConfig{});
+  ASSERT_TRUE(r) << r.error;
+  auto& bus = *r.bus;
+  hal::canopen::Master master(mport, clock);
+  auto shuttle = [&] {
+    while (auto f = mport.take_tx()) pport.inject(*f);
+    while (auto f = pport.take_tx()) mport.inject(*f);
+  };
+  bus.service(0);
+  shuttle();
+  master.start_all();
+  for (std::size_t i = 0; i < 3; ++i) master.drive(i).enable();
+  for (int k = 1; k <= 300; ++k) {
+    clock.set_ns(static_cast<std::uint64_t>(k) * kMs);
+    master.receive();
+    for (std::size_t i = 0; i < 3; ++i) master.drive(i).set_target_torque(i == 0 ? 0.02 : 0.0);
+    master.send_cycle();
+    shuttle();
+    bus.service(clock.now_ns());
+    shuttle();
+  }
+  master.receive();
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(bus.drive(i).cia402_state(), c4::State::kOperationEnabled) << i;
+    const auto st = master.drive(i).state(clock.now_ns());
+    EXPECT_TRUE(st.usable) << i;
+    EXPECT_NEAR(st.position_rad, bus.last_sample().state.q_rad[i], units::kRadPerCount) << i;
+  }
+  EXPECT_EQ(bus.drive(0).applied_torque_permille(), 2000);
+  EXPECT_GT(bus.plant().q_rad()[0], 1e-3);  // joint 1 turned under 20 mNm
+  EXPECT_EQ(bus.stats().emcy_sent, 0u);
 }
 
 }  // namespace
