@@ -151,14 +151,15 @@ void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, c
      << transport_name(base.transport.kind) << ", hold " << base.hold_s << " s. "
      << "Crossed cleanly: det A changed sign exactly once and no fault.\n\n";
   os << "| length [m] | duration [s] | crossed cleanly | det A sign changes | fault | peak deflection "
-     << strategy_name(opt.strategy) << " [m] | peak deflection vs_off [m] | ratio |\n";
-  os << "|---:|---:|:---:|---:|---|---:|---:|---:|\n";
+     << strategy_name(opt.strategy) << " [m] | peak deflection vs_off [m] | ratio | vs_off fault |\n";
+  os << "|---:|---:|:---:|---:|---|---:|---:|---:|---|\n";
   char buf[512];
   for (const SweepRow& r : rows) {
-    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %d | %s | %.3e | %.3e | %.3g |\n", r.length_m, r.duration_s,
+    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %d | %s | %.3e | %.3e | %.3g | %s |\n", r.length_m, r.duration_s,
                   r.test.crossed_cleanly() ? "yes" : "no", r.test.det_a_sign_changes,
                   r.test.fault ? r.test.fault->c_str() : "-", r.test.peak_base_deflection_m,
-                  r.baseline.peak_base_deflection_m, r.ratio());
+                  r.baseline.peak_base_deflection_m, r.ratio(),
+                  r.baseline.fault ? r.baseline.fault->c_str() : "-");
     os << buf;
   }
 }
