@@ -1,0 +1,119 @@
+// Cycle ordering (SYNC first, torques after the feedback, all three in one batch),
+// overrun counting and the period grid, on an injected clock.
+#include <gtest/gtest.h>
+
+#include "rig.hpp"
+
+using namespace flexarm;
+using namespace flexarm::test;
+
+namespace {
+bool is_rpdo1(const hal::CanFrame& f) { return co::classify(f.id).kind == co::CobKind::kRpdo1; }
+}  // namespace
+
+TEST(Cycle, SyncFirstTorquesAfterFeedbackInOneBatch) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  for (int i = 0; i < 5; ++i) r.step();
+  r.rec.batches.clear();
+  const std::size_t rx_before = r.port.counters().rx_frames;
+  const auto& rep = r.step();
+  EXPECT_TRUE(rep.all_arrived);
+  EXPECT_TRUE(rep.law_ran);
+  EXPECT_EQ(rep.phase, fw::CyclePhase::kRunning);
+  ASSERT_GE(r.rec.batches.size(), 2u);
+  // Batch 1: the SYNC (first frame of the cycle), nothing else but a due heartbeat.
+  ASSERT_FALSE(r.rec.batches[0].empty());
+  EXPECT_EQ(r.rec.batches[0][0].id, 0x080u);
+  for (const auto& f : r.rec.batches[0]) EXPECT_FALSE(is_rpdo1(f));
+  // Batch 2: the three torque RPDOs together, after the four feedback frames came in.
+  const auto& b = r.rec.batches[1];
+  std::vector<std::uint32_t> ids;
+  for (const auto& f : b) {
+    if (is_rpdo1(f)) ids.push_back(f.id);
+  }
+  EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x201, 0x202, 0x203}));
+  EXPECT_EQ(r.rec.batches.size(), 2u);
+  EXPECT_GE(r.port.counters().rx_frames - rx_before, 4u);
+  // The commands were sent compute_ns after the SYNC (latency measured on the clock).
+  EXPECT_EQ(rep.finish_ns - rep.t_start_ns, r.compute_ns);
+}
+
+TEST(Cycle, TorqueAppliedOnePeriodLater) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  for (int i = 0; i < 20; ++i) r.step();
+  const auto& rep = r.step();
+  const auto sent = rep.out.tau_Nm;
+  r.step();  // the drives latch at this SYNC what the previous cycle sent
+  const auto applied = r.bus.applied_torque_Nm();
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(applied[static_cast<std::size_t>(i)], sent[i], 0.5e-5);
+}
+
+TEST(Cycle, OverrunCountedNextCycleOnTheGrid) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  r.step();
+  const std::uint64_t t0 = r.t;
+  const std::uint64_t overruns0 = r.cycle.overruns();
+  r.compute_ns = 1500 * kUs;  // work ends 1.5 ms after SYNC
+  const auto& rep = r.step();
+  EXPECT_TRUE(rep.overrun);
+  EXPECT_EQ(r.cycle.overruns(), overruns0 + 1);
+  EXPECT_EQ(r.cycle.skipped_slots(), 1u);
+  EXPECT_EQ(r.cycle.next_start_ns(), t0 + 2 * kMs);  // slot t0+1ms skipped, grid kept
+  r.compute_ns = 3200 * kUs;
+  r.step();
+  EXPECT_EQ(r.cycle.overruns(), overruns0 + 2);
+  EXPECT_EQ(r.cycle.skipped_slots(), 4u);
+  EXPECT_EQ(r.cycle.next_start_ns(), t0 + 6 * kMs);
+  r.compute_ns = 999 * kUs;
+  r.step();
+  EXPECT_EQ(r.cycle.overruns(), overruns0 + 2);
+  EXPECT_EQ(r.cycle.next_start_ns(), t0 + 7 * kMs);
+  // The SYNC producer stayed on the same grid (counter skipped the missed slots).
+  EXPECT_EQ(r.cycle.master().sync_window().last_sync_ns, t0 + 6 * kMs);
+}
+
+TEST(Cycle, RunOnceWaitsUntilAllArrivedOrDeadline) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  r.clock.set_ns(r.t);
+  int waits = 0;
+  const auto& rep = r.cycle.run_once(r.t, [&](std::uint64_t deadline) {
+    ++waits;
+    EXPECT_EQ(deadline, r.t + r.cfg.collect_window_ns);
+    r.bus.process();  // the "plant" answers the SYNC
+    r.clock.advance_ns(100 * kUs);
+    return true;
+  });
+  EXPECT_EQ(waits, 1);
+  EXPECT_TRUE(rep.all_arrived);
+  // A silent gauge: waits until the collect deadline, the cycle is incomplete.
+  r.t = r.cycle.next_start_ns();
+  r.bus.process();
+  r.bus.nodes[3].send_tpdo = false;
+  r.clock.set_ns(r.t);
+  waits = 0;
+  const auto& rep2 = r.cycle.run_once(r.t, [&](std::uint64_t) {
+    ++waits;
+    r.bus.process();
+    r.clock.advance_ns(100 * kUs);
+    return true;
+  });
+  EXPECT_EQ(waits, 7);  // 700 us window in 100 us waits
+  EXPECT_FALSE(rep2.all_arrived);
+  EXPECT_EQ(rep2.arrived_mask, 0x07);
+  EXPECT_EQ(r.cycle.phase(), fw::CyclePhase::kRunning);  // one missing sample is tolerated
+}
+
+TEST(Cycle, StopDisablesDrives) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  for (int i = 0; i < 5; ++i) r.step();
+  r.cycle.request_stop();
+  for (int i = 0; i < 50 && r.cycle.phase() != fw::CyclePhase::kStopped; ++i) r.step();
+  EXPECT_EQ(r.cycle.phase(), fw::CyclePhase::kStopped);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(r.bus.nodes[i].sm.state, cia402::State::kSwitchOnDisabled);
+  EXPECT_FALSE(r.cycle.faulted());
+}

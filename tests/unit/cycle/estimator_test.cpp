@@ -1,0 +1,137 @@
+// Base-state observer accuracy against truth: (1) the base ODE driven by a known force,
+// integrated finely, gauge quantised to 1 nm; (2) closed loop through the cycle on the
+// fake bus with the MuJoCo (or model) plant: the neighbourhood entry fires at the time
+// of the true-state run (flexarm-sim, --transport can).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "flexarm/fw/estimator.hpp"
+#include "flexarm/sim/config.hpp"
+#include "flexarm/sim/plant.hpp"
+#include "flexarm/sim/run.hpp"
+#include "rig.hpp"
+
+using namespace flexarm;
+using namespace flexarm::test;
+
+TEST(Estimator, KalmanGainConvergesAndIsStable) {
+  fw::BaseEstimator<double> e;
+  ASSERT_TRUE(e.init(fw::ArmParams<double>{}, fw::EstimatorParams<double>{}));
+  const auto l = e.gain();
+  EXPECT_GT(l(0), 0.0);
+  EXPECT_LT(l(0), 1.0);
+  EXPECT_GT(l(1), 0.0);
+  // Error dynamics (I - L C) Phi: both eigenvalues inside the unit circle.
+  fw::Mat2<double> ikc = fw::Mat2<double>::Identity();
+  ikc(0, 0) -= l(0);
+  ikc(1, 0) -= l(1);
+  const fw::Mat2<double> f = ikc * e.phi();
+  const double tr = f.trace();
+  const double det = f.determinant();
+  const double disc = tr * tr / 4 - det;
+  const double rho = disc >= 0 ? std::abs(tr / 2) + std::sqrt(disc) : std::sqrt(det);
+  EXPECT_LT(rho, 1.0);
+  std::printf("gain l_x=%.6g l_v=%.6g 1/s, spectral radius %.6f\n", l(0), l(1), rho);
+}
+
+TEST(Estimator, KnownForceQuantisedGauge) {
+  const fw::ArmParams<double> arm{};
+  const double hb = fw::base_inertia_kg(arm);
+  const double kb = arm.base_stiffness_N_m;
+  const double db = arm.base_damping_Ns_m;
+  auto force = [](double t) { return 0.08 * std::sin(9.0 * t) + 0.05 * std::sin(31.0 * t + 0.3) + (t > 1.0 ? 0.02 : 0.0); };
+  fw::BaseEstimator<double> e;
+  ASSERT_TRUE(e.init(arm, fw::EstimatorParams<double>{}));
+  double x = 0, v = 0;
+  const double dt = 1e-3;
+  const int sub = 100;
+  double max_ev = 0, max_ea = 0, max_ex = 0, max_v = 0, max_a = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const double t = k * dt;
+    // Piecewise-linear force between samples (what the cycle assumes: the mean over the
+    // interval is the average of its end values); the step at t = 1 s is a surprise.
+    const double w_now = force(t);
+    const double w_prev = force(t - dt);
+    const double y = std::round(x * 1e9) * 1e-9;  // 1 nm gauge
+    const auto est = e.update(true, y, 0.5 * (w_prev + w_now), w_now);
+    const double a_true = (-kb * x - db * v - w_now) / hb;
+    if (t > 0.2 && std::abs(t - 1.0) > 0.05) {
+      max_ex = std::max(max_ex, std::abs(est.deflection_m - x));
+      max_ev = std::max(max_ev, std::abs(est.velocity_m_s - v));
+      max_ea = std::max(max_ea, std::abs(est.accel_m_s2 - a_true));
+    }
+    max_v = std::max(max_v, std::abs(v));
+    max_a = std::max(max_a, std::abs(a_true));
+    // Truth: RK4 on the base ODE with the force interpolated linearly in the interval.
+    for (int s = 0; s < sub; ++s) {
+      const double h = dt / sub;
+      const double ts = t + s * h;
+      auto w = [&](double tt) { return force(t) + (force(t + dt) - force(t)) * (tt - t) / dt; };
+      auto acc = [&](double xx, double vv, double tt) { return (-kb * xx - db * vv - w(tt)) / hb; };
+      const double k1x = v, k1v = acc(x, v, ts);
+      const double k2x = v + 0.5 * h * k1v, k2v = acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v, ts + 0.5 * h);
+      const double k3x = v + 0.5 * h * k2v, k3v = acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v, ts + 0.5 * h);
+      const double k4x = v + h * k3v, k4v = acc(x + h * k3x, v + h * k3v, ts + h);
+      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    }
+  }
+  std::printf("peak |v| %.3g m/s |a| %.3g m/s^2; max error x %.3g m, v %.3g m/s, a %.3g m/s^2\n", max_v,
+              max_a, max_ex, max_ev, max_ea);
+  EXPECT_LT(max_ex, 2e-9);
+  EXPECT_LT(max_ev, 2e-6);   // ~0.1 % of the peak base speed
+  EXPECT_LT(max_ea, 1e-4);   // 1 % of the robust entry threshold (0.01 m/s^2)
+}
+
+TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
+  sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
+  cfg.transport.kind = sim::TransportKind::kCan;
+  cfg.record_timeseries = false;
+  const sim::RunResult ref = sim::run_scenario(cfg);
+  ASSERT_TRUE(ref.ok()) << ref.error;
+  ASSERT_TRUE(ref.summary.t_in_s.has_value());
+  const double t_in_ref = *ref.summary.t_in_s;
+
+  std::string err;
+  std::unique_ptr<sim::Plant> plant = sim::make_plant(cfg, err);
+  ASSERT_TRUE(plant) << err;
+  sim::Joint3 q0{};
+  for (std::size_t i = 0; i < 3; ++i) q0[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
+  plant->reset(q0, 0.0, 0.0);
+  fw::CycleConfig<double> c{};
+  c.arm = cfg.arm;
+  c.control = cfg.control;
+  c.scenario = cfg.scenario;
+  Rig r(c);
+  auto sync_plant = [&]() {
+    const sim::PlantState ps = plant->state();
+    r.bus.q = ps.q_rad;
+    r.bus.qd = ps.qd_rad_s;
+    r.bus.deflection_m = ps.base_x_m;
+  };
+  sync_plant();
+  ASSERT_TRUE(r.bring_up());
+  // bring_up's last step ran the first control cycle; step the plant under what the
+  // drives latched at that SYNC, then keep going.
+  double t_in = -1, max_ea = 0, max_ev = 0, peak_a = 0;
+  for (int k = 0; k < 6000 && t_in < 0; ++k) {
+    ASSERT_TRUE(plant->step(r.bus.applied_torque_Nm(), 1e-3).empty());
+    sync_plant();
+    const auto& rep = r.step();
+    ASSERT_FALSE(r.cycle.faulted()) << fw::fault_cause_message(r.cycle.fault().cause);
+    const sim::PlantState ps = plant->state();
+    if (rep.t_s > 0.05) {
+      max_ev = std::max(max_ev, std::abs(rep.meas.base_velocity_m_s - ps.base_v_m_s));
+      max_ea = std::max(max_ea, std::abs(rep.meas.base_accel_m_s2 - ps.base_a_m_s2));
+      peak_a = std::max(peak_a, std::abs(ps.base_a_m_s2));
+    }
+    if (rep.out.mode == fw::Mode::kNeighbourhood) t_in = rep.t_s;
+  }
+  std::printf("t_in %.4f s (true-state run %.4f s); max |v err| %.3g m/s, |a err| %.3g m/s^2 (peak %.3g)\n",
+              t_in, t_in_ref, max_ev, max_ea, peak_a);
+  ASSERT_GT(t_in, 0.0);
+  EXPECT_NEAR(t_in, t_in_ref, 0.010);
+}
