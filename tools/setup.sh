@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # static analysis
-  clang-tidy cppcheck
+  clang-tidy cppcheck valgrind
   # plots
   python3 python3-matplotlib python3-numpy
   # CAN: a real vcan via user-mode-linux where the kernel has no CAN, and the tools
