@@ -218,6 +218,11 @@ std::size_t Master::send_sync(std::uint64_t t_ns) {
   return port_.send(std::span<const CanFrame>(frames.data(), n));
 }
 
+std::size_t Master::send_heartbeat(std::uint64_t t_ns) {
+  if (const auto h = hb_.poll(nmt_state_, t_ns)) return port_.send({&*h, 1});
+  return 0;
+}
+
 std::size_t Master::send_commands(std::uint64_t t_ns) {
   std::array<CanFrame, 3 * 2> frames{};
   std::size_t n = 0;

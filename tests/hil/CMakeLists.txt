@@ -49,3 +49,4 @@ add_test(NAME hil.with_vcan_tool
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_vcan_selftest.sh ${_with_vcan})
 set_tests_properties(hil.with_vcan_tool PROPERTIES LABELS "hil" TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/plant_smoke.cmake)  # flexarm-plant smoke test
+include(${CMAKE_CURRENT_SOURCE_DIR}/ctl_plant.cmake)  # flexarm-ctl vs flexarm-plant (docs/hil.md)

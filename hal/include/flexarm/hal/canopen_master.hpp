@@ -54,6 +54,8 @@ class CanopenJointDrive final : public JointDrive {
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
 
   [[nodiscard]] NodeId node() const { return node_; }
+  /// Heartbeat consumer time for this node (default 0x1016 250 ms).
+  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
@@ -87,6 +89,7 @@ class CanopenStrainGauge final : public StrainGauge {
   bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
+  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
 
  private:
   NodeId node_;
@@ -115,6 +118,8 @@ class Master {
   /// The drives' command frames (3 x RPDO1 + due RPDO2), one batch; frames accepted.
   std::size_t send_commands(std::uint64_t t_ns);
   [[nodiscard]] bool sync_sent() const { return sync_sent_; }
+  /// Only the master heartbeat (boot-up first), when due: start-up before SYNC runs.
+  std::size_t send_heartbeat(std::uint64_t t_ns);
   [[nodiscard]] const SyncProducer& sync_producer() const { return sync_; }
   /// NMT state the master announces in its heartbeat (operational by default).
   void set_nmt_state(NmtState s) { nmt_state_ = s; }
@@ -128,6 +133,11 @@ class Master {
   void sdo_poll(std::uint64_t now_ns);
   [[nodiscard]] const sdo::Client::Result& sdo_result() const { return sdo_.result(); }
   [[nodiscard]] CanPort& port() { return port_; }
+  /// Heartbeat consumer time of all four devices (lock-step runs use a generous one).
+  void set_heartbeat_timeout_ns(std::uint64_t ns) {
+    for (auto& d : drives_) d.set_heartbeat_timeout_ns(ns);
+    gauge_.set_heartbeat_timeout_ns(ns);
+  }
 
   [[nodiscard]] CanopenJointDrive& drive(std::size_t i) { return drives_[i]; }
   [[nodiscard]] CanopenStrainGauge& gauge() { return gauge_; }

@@ -1,0 +1,23 @@
+#!/bin/sh
+# flexarm-ctl against flexarm-plant on vcan0, lock-step, one scenario (run inside
+# tools/with-vcan). Checks: ctl exit status 0, summary.json with a neighbourhood entry,
+# a candump -l log that starts with the master's boot-up, the plant stopped cleanly.
+#   ctl_plant_lockstep.sh CTL PLANT OUTDIR [SCENARIO] [CTL ARGS...]
+set -u
+ctl=$1; plant=$2; out=$3; scen=${4:-fig7}
+shift 3; [ $# -gt 0 ] && shift
+rm -rf "$out"; mkdir -p "$out"
+"$plant" --if vcan0 --mode lockstep -q --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
+ppid=$!
+sleep 0.3
+"$ctl" "$scen" --if vcan0 --mode lockstep --out "$out" "$@" >"$out/ctl.stdout" 2>"$out/ctl.stderr"
+rc=$?
+kill -TERM $ppid 2>/dev/null; wait $ppid; prc=$?
+cat "$out/ctl.stdout"; cat "$out/ctl.stderr" >&2; cat "$out/plant.stdout"
+fail=0
+[ $rc -eq 0 ] || { echo "FAIL: flexarm-ctl exit status $rc" >&2; fail=1; }
+[ $prc -eq 0 ] || { echo "FAIL: flexarm-plant exit status $prc" >&2; fail=1; }
+grep -q '"t_in_s": [0-9]' "$out/summary.json" || { echo "FAIL: no t_in in summary.json" >&2; fail=1; }
+head -1 "$out/candump.log" | grep -Eq '^\([0-9]{10}\.[0-9]{6}\) vcan0 77F#00$' || { echo "FAIL: candump.log format" >&2; head -2 "$out/candump.log" >&2; fail=1; }
+[ -s "$out/timeseries.csv" ] || { echo "FAIL: no timeseries.csv" >&2; fail=1; }
+exit $fail
