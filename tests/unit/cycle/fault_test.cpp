@@ -189,3 +189,21 @@ TEST(Fault, ExternalStopRequest) {
   EXPECT_EQ(r.cycle.phase(), fw::CyclePhase::kSafe);
   EXPECT_STREQ(fw::fault_cause_message(r.cycle.fault().cause), "plant not answering");
 }
+
+TEST(Fault, DriveLeftOperationEnabled) {
+  Rig r;
+  const auto d = run_fault(r, [&](std::uint64_t&) {
+    r.bus.nodes[1].sm.on_controlword(0x02);  // e.g. a local quick stop at the drive
+    r.bus.status(r.bus.nodes[1]);
+  });
+  EXPECT_EQ(d.fault.cause, fw::FaultCause::kDriveNotEnabled);
+  EXPECT_EQ(d.fault.node, 2);
+  EXPECT_EQ(d.cycles, 0);
+}
+
+TEST(Fault, BusErrorPassive) {
+  Rig r;
+  const auto d = run_fault(r, [&](std::uint64_t&) { r.port.set_bus_state(hal::CanBusState::kErrorPassive); });
+  EXPECT_EQ(d.fault.cause, fw::FaultCause::kBusErrorPassive);
+  EXPECT_EQ(d.cycles, 0);
+}
