@@ -224,7 +224,7 @@ std::size_t Master::send_heartbeat(std::uint64_t t_ns) {
 }
 
 std::size_t Master::send_commands(std::uint64_t t_ns) {
-  std::array<CanFrame, 3 * 2> frames{};
+  std::array<CanFrame, std::size_t{3} * 2U> frames{};  // RPDO1 + RPDO2 per drive
   std::size_t n = 0;
   for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), t_ns);
   return port_.send(std::span<const CanFrame>(frames.data(), n));

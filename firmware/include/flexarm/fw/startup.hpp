@@ -112,50 +112,55 @@ class Startup {
   static constexpr std::size_t kNodes = 4;
   static constexpr std::size_t kDriveItems = 5;
 
-  Startup(hal::canopen::Master& master, const StartupParams& p) : m_(master), p_(p) {
-    drive_items_ = {{
-        {Step::kWriteMode, hal::cia402::kModesOfOperation, 0, 1,
-         static_cast<std::uint32_t>(hal::cia402::kModeCyclicSyncTorque)},
-        {Step::kWriteMaxTorque, 0x6072, 0, 2, p.max_torque_permille},
-        {Step::kWriteHeartbeatConsumer, 0x1016, 1, 4,
-         (static_cast<std::uint32_t>(hal::canopen::kMasterNodeId) << 16) | p.heartbeat_consumer_ms},
-        {Step::kWriteRpdoDeadline, 0x1400, 5, 2, p.rpdo_deadline_ms},
-        {Step::kWriteAbortOption, hal::cia402::kAbortConnectionOption, 0, 2,
-         static_cast<std::uint32_t>(static_cast<std::uint16_t>(p.abort_connection_option))},
-    }};
-    gauge_item_ = {Step::kWriteProducerHeartbeat, 0x1017, 0, 2, p.producer_heartbeat_ms};
-  }
+  Startup(hal::canopen::Master& master, const StartupParams& p)
+      : m_(master),
+        p_(p),
+        drive_items_{{
+            {Step::kWriteMode, hal::cia402::kModesOfOperation, 0, 1,
+             static_cast<std::uint32_t>(hal::cia402::kModeCyclicSyncTorque)},
+            {Step::kWriteMaxTorque, 0x6072, 0, 2, p.max_torque_permille},
+            {Step::kWriteHeartbeatConsumer, 0x1016, 1, 4,
+             (static_cast<std::uint32_t>(hal::canopen::kMasterNodeId) << 16) | p.heartbeat_consumer_ms},
+            {Step::kWriteRpdoDeadline, 0x1400, 5, 2, p.rpdo_deadline_ms},
+            {Step::kWriteAbortOption, hal::cia402::kAbortConnectionOption, 0, 2,
+             static_cast<std::uint32_t>(static_cast<std::uint16_t>(p.abort_connection_option))},
+        }},
+        gauge_item_{Step::kWriteProducerHeartbeat, 0x1017, 0, 2, p.producer_heartbeat_ms} {}
 
-  /// Advances the sequence at now_ns (call after master.receive()).
+  /// Advances the sequence at now_ns (call after master.receive()). Iterative: each
+  /// pass of the loop either waits (returns) or moves to the next step at once.
   Status poll(std::uint64_t now_ns) {
-    if (status_ != Status::kBusy) return status_;
     if (!started_) {
       started_ = true;
       t0_ns_ = now_ns;
     }
-    switch (phase_) {
-      case Phase::kWaitBoot: {
-        std::uint8_t missing = 0;
-        for (std::size_t i = 0; i < kNodes && missing == 0; ++i) {
-          if (!seen(i)) missing = static_cast<std::uint8_t>(i + 1);
-        }
-        if (missing == 0) {
+    while (status_ == Status::kBusy) {
+      switch (phase_) {
+        case Phase::kWaitBoot: {
+          std::uint8_t missing = 0;
+          for (std::size_t i = 0; i < kNodes && missing == 0; ++i) {
+            if (!seen(i)) missing = static_cast<std::uint8_t>(i + 1);
+          }
+          if (missing != 0) {
+            if (now_ns - t0_ns_ > p_.boot_timeout_ns) {
+              fail({Step::kWaitBoot, StepError::kTimeout, missing, 0, 0, 0, 0, 0, now_ns});
+            }
+            return status_;
+          }
           phase_ = Phase::kConfigure;
           node_ = 0;
           item_ = 0;
           reading_ = false;
-          return poll(now_ns);
+          break;
         }
-        if (now_ns - t0_ns_ > p_.boot_timeout_ns) {
-          return fail({Step::kWaitBoot, StepError::kTimeout, missing, 0, 0, 0, 0, 0, now_ns});
-        }
-        return status_;
+        case Phase::kConfigure:
+          if (!configure_step(now_ns)) return status_;
+          break;
+        case Phase::kNmtStart:
+          if (!m_.start_all()) return fail({Step::kNmtStart, StepError::kSendFailed, 0, 0, 0, 0, 0, 0, now_ns});
+          status_ = Status::kDone;
+          break;
       }
-      case Phase::kConfigure: return configure(now_ns);
-      case Phase::kNmtStart:
-        if (!m_.start_all()) return fail({Step::kNmtStart, StepError::kSendFailed, 0, 0, 0, 0, 0, 0, now_ns});
-        status_ = Status::kDone;
-        return status_;
     }
     return status_;
   }
@@ -171,11 +176,12 @@ class Startup {
   [[nodiscard]] bool seen(std::size_t i) {
     return i < 3 ? m_.drive(i).heartbeat().seen : m_.gauge().heartbeat().seen;
   }
-  [[nodiscard]] std::size_t items_of(std::size_t node_index) const {
+  [[nodiscard]] static std::size_t items_of(std::size_t node_index) {
     return node_index < 3 ? kDriveItems : 1;
   }
   [[nodiscard]] const ConfigItem& item(std::size_t node_index, std::size_t k) const {
-    return node_index < 3 ? drive_items_[k] : gauge_item_;
+    if (node_index < 3) return drive_items_[k];
+    return gauge_item_;
   }
   Status fail(const StartupError& e) {
     error_ = e;
@@ -183,35 +189,42 @@ class Startup {
     return status_;
   }
 
-  Status configure(std::uint64_t now_ns) {
+  /// One step of the SDO configuration; true: go on at once (a transfer completed or
+  /// the phase changed), false: wait for the next poll (or failed).
+  bool configure_step(std::uint64_t now_ns) {
     if (node_ >= kNodes) {
       phase_ = Phase::kNmtStart;
-      return poll(now_ns);
+      return true;
     }
     const ConfigItem& it = item(node_, item_);
     const auto node = static_cast<std::uint8_t>(node_ + 1);
     if (!in_flight_) {
       const bool ok = reading_ ? m_.sdo_upload(node, it.index, it.sub, now_ns)
                                : m_.sdo_download(node, it.index, it.sub, it.value, it.size, now_ns);
-      if (!ok) return fail({it.step, StepError::kSendFailed, node, it.index, it.sub, 0, it.value, 0, now_ns});
+      if (!ok) {
+        fail({it.step, StepError::kSendFailed, node, it.index, it.sub, 0, it.value, 0, now_ns});
+        return false;
+      }
       in_flight_ = true;
       ++transfers_;
-      return status_;
+      return false;
     }
     m_.sdo_poll(now_ns);
     const auto& r = m_.sdo_result();
     using St = hal::sdo::Client::Status;
-    if (r.status == St::kBusy) return status_;
+    if (r.status == St::kBusy) return false;
     in_flight_ = false;
     if (r.status == St::kAborted) {
       const bool timeout = r.abort_code == hal::sdo::abort_code::kTimeout;
-      return fail({reading_ ? Step::kReadBack : it.step, timeout ? StepError::kSdoTimeout : StepError::kSdoAbort,
-                   node, it.index, it.sub, r.abort_code, it.value, 0, now_ns});
+      fail({reading_ ? Step::kReadBack : it.step, timeout ? StepError::kSdoTimeout : StepError::kSdoAbort, node,
+            it.index, it.sub, r.abort_code, it.value, 0, now_ns});
+      return false;
     }
     if (reading_) {
       const std::uint32_t mask = it.size >= 4 ? 0xFFFFFFFFu : ((1u << (8u * it.size)) - 1u);
       if ((r.data & mask) != (it.value & mask)) {
-        return fail({Step::kReadBack, StepError::kMismatch, node, it.index, it.sub, 0, it.value, r.data, now_ns});
+        fail({Step::kReadBack, StepError::kMismatch, node, it.index, it.sub, 0, it.value, r.data, now_ns});
+        return false;
       }
       reading_ = false;
       if (++item_ >= items_of(node_)) {
@@ -221,7 +234,7 @@ class Startup {
     } else {
       reading_ = true;
     }
-    return configure(now_ns);
+    return true;
   }
 
   hal::canopen::Master& m_;
