@@ -36,7 +36,7 @@ case "$verb" in
     ctest --preset release
     log "building host ASan+UBSan"
     build asan
-    log "running the unit tests under ASan+UBSan"
+    log "running the unit tests under ASan+UBSan (HIL and cross tests run in the release tree only)"
     ctest --preset asan
     log "all tests passed in $(( $(date +%s) - start )) s"
     ;;
