@@ -29,6 +29,44 @@ std::uint64_t monotonic_ns() {
          static_cast<std::uint64_t>(ts.tv_nsec);
 }
 
+/// --gauge-stall-after: passes everything through except the gauge's TPDO1 (0x184) once
+/// the plant's simulated time has passed the given value (a stale gauge for fault tests;
+/// heartbeats and SDO keep going). Dropped frames are counted.
+class GaugeStallPort final : public flexarm::hal::CanPort {
+ public:
+  GaugeStallPort(flexarm::hal::CanPort& inner, double stall_after_s)
+      : inner_(inner), stall_after_s_(stall_after_s) {}
+  void set_bus(flexarm::plant::nodes::EmulatedBus* bus) { bus_ = bus; }
+  std::size_t send(std::span<const flexarm::hal::CanFrame> frames) override {
+    if (stall_after_s_ < 0.0 || bus_ == nullptr || bus_->plant().time_s() <= stall_after_s_) {
+      return inner_.send(frames);
+    }
+    std::size_t done = 0;
+    std::size_t begin = 0;
+    for (std::size_t i = 0; i <= frames.size(); ++i) {
+      if (i < frames.size() && frames[i].id != kGaugeTpdo1) continue;
+      if (i > begin) done += inner_.send(frames.subspan(begin, i - begin));
+      if (i < frames.size()) {
+        ++stalled_;
+        ++done;  // consumed on purpose, not a port drop
+      }
+      begin = i + 1;
+    }
+    return done;
+  }
+  std::size_t receive(std::span<flexarm::hal::RxFrame> out) override { return inner_.receive(out); }
+  [[nodiscard]] flexarm::hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] flexarm::hal::CanPortCounters counters() const override { return inner_.counters(); }
+  [[nodiscard]] std::uint64_t stalled() const { return stalled_; }
+
+ private:
+  static constexpr std::uint32_t kGaugeTpdo1 = 0x184;
+  flexarm::hal::CanPort& inner_;
+  double stall_after_s_;
+  flexarm::plant::nodes::EmulatedBus* bus_ = nullptr;
+  std::uint64_t stalled_ = 0;
+};
+
 const char* nmt_name(flexarm::hal::canopen::NmtState s) {
   using S = flexarm::hal::canopen::NmtState;
   switch (s) {
@@ -57,6 +95,7 @@ int main(int argc, char** argv) {
   std::string sync_window = "auto";
   double max_time_s = 0.0;
   double reaction_ms = 10.0;
+  double gauge_stall_s = -1.0;
   bool quiet = false;
   BusConfig cfg;
   auto& s = cfg.sensors;
@@ -71,8 +110,8 @@ int main(int argc, char** argv) {
                                            "until SIGTERM/SIGINT)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--encoder-cpr", s.encoder_counts_per_rev,
-                 "Emulated encoder resolution [counts/rev] (protocol: 65536)")
-      ->check(CLI::Range(1U, 65536U * 256U))->capture_default_str();
+                 "Emulated encoder resolution [counts/rev] (protocol: 1048576 = 2^20)")
+      ->check(CLI::Range(1U, 16777216U))->capture_default_str();
   app.add_option("--gauge-resolution", s.gauge_resolution_m, "Gauge quantisation step [m]")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--pos-noise", s.position_noise_rad, "Encoder noise sigma [rad]")
@@ -91,6 +130,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off", "auto"}))->capture_default_str();
   app.add_option("--reaction-ms", reaction_ms, "Quick stop / fault reaction time [ms]")
       ->check(CLI::Range(0.0, 10000.0))->capture_default_str();
+  app.add_option("--gauge-stall-after", gauge_stall_s,
+                 "Fault test: stop sending the gauge TPDO1 (0x184) once the plant's simulated "
+                 "time exceeds SECONDS (heartbeats go on); default: never")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--model", cfg.model_path, "MJCF model")->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No start-up line");
   try {
@@ -136,12 +179,14 @@ int main(int argc, char** argv) {
     return 1;
   }
   auto& port = *opened.port;
-  auto created = plant::nodes::EmulatedBus::create(port, cfg);
+  GaugeStallPort bus_port(port, gauge_stall_s);
+  auto created = plant::nodes::EmulatedBus::create(bus_port, cfg);
   if (!created) {
     std::fprintf(stderr, "flexarm-plant: %s\n", created.error.c_str());
     return 1;
   }
   auto& bus = *created.bus;
+  bus_port.set_bus(&bus);
 
   struct sigaction sa{};
   sa.sa_handler = on_signal;
@@ -172,6 +217,10 @@ int main(int argc, char** argv) {
     auto& d = bus.drive(i);
     drives += (i ? "; " : "") + std::to_string(i + 1) + " " + nmt_name(d.core().nmt()) + "/" +
               hal::cia402::name(d.cia402_state());
+  }
+  if (gauge_stall_s >= 0.0) {
+    std::printf("flexarm-plant: gauge TPDO1 stalled after plant t=%.3f s: %" PRIu64 " frames not sent\n",
+                gauge_stall_s, bus_port.stalled());
   }
   std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
               ") frames, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
