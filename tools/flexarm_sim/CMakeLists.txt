@@ -12,6 +12,7 @@ add_library(flexarm_simlib STATIC
   src/plant.cpp
   src/transport.cpp
   src/run.cpp
+  src/metrics.cpp
   src/recorder.cpp
   src/sweep.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -34,3 +35,4 @@ endif()
 
 add_executable(flexarm-sim src/main.cpp)
 target_link_libraries(flexarm-sim PRIVATE flexarm_simlib CLI11::CLI11 flexarm_warnings)
+

@@ -127,7 +127,8 @@ TEST(Fault, GaugeDataStale) {
 
 TEST(Fault, JointSpeedLimitFromControlLaw) {
   Rig r;
-  const auto d = run_fault(r, [&](std::uint64_t&) { r.bus.qd[1] = 21.0; });
+  // 3.1 rad/s: above the 3 rad/s limit, still inside the 0x2010 range (+-3.1415 rad/s).
+  const auto d = run_fault(r, [&](std::uint64_t&) { r.bus.qd[1] = 3.1; });
   EXPECT_EQ(d.fault.cause, fw::FaultCause::kControlLaw);
   EXPECT_EQ(d.fault.law, fw::Fault::kJointSpeedLimit);
   EXPECT_EQ(d.cycles, 0);

@@ -99,7 +99,9 @@ struct ControlParams {
   BaseAccelSource base_accel_source = BaseAccelSource::kModel;
   // Safety limits: exceeded -> fault, zero torque.
   S torque_limit_Nm = S(0.3);   // inside the CAN torque range +-0.328 Nm (hal units)
-  S joint_speed_limit_rad_s = S(20.0);
+  // Inside the CAN velocity range +-3.14 rad/s (0x2010, 16 counts/s per LSB, hal units), so
+  // a saturated reading still trips it; 5x the largest measured peak joint speed 0.59 rad/s.
+  S joint_speed_limit_rad_s = S(3.0);
   S base_deflection_limit_m = S(0.05);
 };
 

@@ -1,0 +1,199 @@
+// The controller loop shared by flexarm-ctl and flexarm-sim --transport canopen
+// (see include/flexarm/ctl/ctl_loop.hpp).
+#include "flexarm/ctl/ctl_loop.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "flexarm/hal/clock.hpp"
+#include "flexarm/sim/metrics.hpp"
+
+namespace flexarm::ctl {
+namespace {
+
+/// The platform's wall clock as a hal::Clock (real-time mode).
+class WallClock final : public hal::Clock {
+ public:
+  explicit WallClock(const Platform& p) : p_(p) {}
+  [[nodiscard]] std::uint64_t now_ns() const override { return p_.wall_ns(); }
+
+ private:
+  const Platform& p_;
+};
+
+/// Lock-step: received frames get the simulated time, so every monitor runs on one time base.
+class RestampPort final : public hal::CanPort {
+ public:
+  RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}
+  std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
+  std::size_t receive(std::span<hal::RxFrame> out) override {
+    const std::size_t n = inner_.receive(out);
+    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
+    return n;
+  }
+  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
+
+ private:
+  hal::CanPort& inner_;
+  const hal::Clock& clock_;
+};
+
+}  // namespace
+
+fw::StartupParams startup_params(bool lockstep) {
+  fw::StartupParams sp{};
+  if (lockstep) {
+    // The plant runs its monitors on its own (wall or step) clock and UML makes every
+    // syscall ~40 us: generous deadlines so that slowness is never a fault; a silent
+    // plant is caught by the plant timeout instead.
+    sp.heartbeat_consumer_ms = 60000;
+    sp.rpdo_deadline_ms = 10000;
+  }
+  return sp;
+}
+
+fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
+  fw::CycleConfig<double> cc{};
+  cc.arm = cfg.arm;
+  cc.control = cfg.control;
+  cc.scenario = cfg.scenario;
+  if (lockstep) cc.feedback_deadline_ns = 3 * hal::canopen::kNsPerMs;  // simulated time: exact
+  return cc;
+}
+
+LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
+                          const SampleHook& hook) {
+  LoopResult res;
+  const bool lockstep = lc.lockstep;
+  WallClock wall(platform);
+  hal::ManualClock simclock;
+  const hal::Clock& clock = lockstep ? static_cast<const hal::Clock&>(simclock) : wall;
+  RestampPort restamp(port_in, simclock);
+  hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : port_in;
+
+  const fw::CycleConfig<double> cc = cycle_config(cfg, lockstep);
+  const fw::StartupParams sp = startup_params(lockstep);
+  auto cycle = std::make_unique<fw::Cycle<double>>(port, clock, cc);
+  auto& master = cycle->master();
+  if (lockstep) master.set_heartbeat_timeout_ns(60ULL * 1000000000ULL);
+
+  const std::uint64_t wall0 = platform.wall_ns();
+  auto sim_follow_wall = [&]() { simclock.set_ns(std::max(simclock.now_ns(), platform.wall_ns() - wall0)); };
+
+  // ---------------------------------------------------------------- start-up
+  fw::Startup startup(master, sp);
+  fw::Startup::Status ss = fw::Startup::Status::kBusy;
+  while (ss == fw::Startup::Status::kBusy && !platform.stop_requested()) {
+    platform.wait_readable(hal::canopen::kNsPerMs);
+    if (lockstep) sim_follow_wall();
+    master.send_heartbeat(clock.now_ns());  // boot-up, then heartbeats; SYNC starts with the cycle
+    master.receive();
+    ss = startup.poll(clock.now_ns());
+  }
+  if (ss != fw::Startup::Status::kDone) {
+    if (platform.stop_requested()) res.interrupted = true;
+    else res.startup_error = startup.error();
+    return res;
+  }
+  res.started = true;
+
+  // ---------------------------------------------------------------- cycles
+  std::uint64_t t = lockstep ? ((simclock.now_ns() / cc.period_ns) + 1) * cc.period_ns
+                             : ((platform.wall_ns() / cc.period_ns) + 2) * cc.period_ns;
+  cycle->enable();
+  sim::RunRecorder rec(cfg, lc.plant_name, lc.transport_name);
+  std::uint64_t safe_cycles = 0;
+
+  for (;;) {
+    if (platform.stop_requested() && !cycle->faulted()) cycle->external_fault(fw::FaultCause::kStopRequested);
+    if (!lockstep) platform.sleep_until(t);
+    else simclock.set_ns(t);
+    const std::uint64_t w_sync = platform.wall_ns();
+    const bool safe = cycle->phase() == fw::CyclePhase::kSafe;
+    const std::uint64_t wait_ns = safe ? 50 * hal::canopen::kNsPerMs : lc.plant_timeout_ns;
+    bool timed_out = false;
+    const auto& rep = cycle->run_once(t, [&](std::uint64_t deadline) {
+      if (lockstep) {
+        if (!platform.wait_readable(wait_ns)) {
+          timed_out = true;
+          return false;
+        }
+        return true;
+      }
+      const std::uint64_t now = platform.wall_ns();
+      if (now >= deadline) return false;
+      platform.wait_readable(deadline - now);
+      return true;
+    });
+    res.latency_ns.push_back(platform.wall_ns() - w_sync);
+    if (timed_out && !cycle->faulted() && cycle->phase() != fw::CyclePhase::kStopped) {
+      res.plant_timeout = true;
+      cycle->external_fault(fw::FaultCause::kPlantNotAnswering);
+    }
+    if (rep.law_ran) {
+      const auto& st = cycle->controller();
+      if (cycle->run_cycles() == 1) rec.begin(st);
+      // The drives apply the previous cycle's command during this period.
+      const sim::Joint3 applied = rec.last_commanded();
+      const sim::Sample& x = rec.record(rep.t_s, rep.meas, rep.out, st, applied);
+      if (hook) hook(rep, x);
+      const double motion_end = std::max(cfg.scenario.duration_s, st.plan.t0_s + st.plan.duration_s);
+      if (x.t_s > motion_end + cfg.hold_s + 0.5e-3) cycle->request_stop();
+    }
+    const auto ph = cycle->phase();
+    if (ph == fw::CyclePhase::kStopped) break;
+    if (ph == fw::CyclePhase::kSafe) {
+      ++safe_cycles;
+      // Keep zero torque + quick stop going until the drives confirm (or 100 cycles).
+      if (cycle->drives_safe() && safe_cycles >= 10) break;
+      if (safe_cycles >= 100 || (res.plant_timeout && safe_cycles >= 3)) break;
+    }
+    t = cycle->next_start_ns();
+  }
+  master.nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
+
+  if (cycle->faulted()) {
+    rec.set_fault(fault_text(cycle->fault()),
+                  static_cast<double>(cycle->fault().t_ns - cycle->run_t0_ns()) * 1e-9);
+  }
+  res.run = rec.finish(cycle->controller(), static_cast<double>(platform.wall_ns() - wall0) * 1e-9);
+  res.cycles = cycle->cycles();
+  res.run_cycles = cycle->run_cycles();
+  res.overruns = cycle->overruns();
+  res.skipped_slots = cycle->skipped_slots();
+  res.incomplete_cycles = cycle->incomplete_cycles();
+  res.faulted = cycle->faulted();
+  res.fault = cycle->fault();
+  return res;
+}
+
+std::string fault_text(const fw::CycleFault& f) {
+  std::string s = fw::fault_cause_message(f.cause);
+  if (f.node != 0) s = "node " + std::to_string(f.node) + ": " + s;
+  if (f.cause == fw::FaultCause::kControlLaw) s += std::string(" (") + fw::fault_message(f.law) + ")";
+  if (f.cause == fw::FaultCause::kEmcy) {
+    char b[32];
+    std::snprintf(b, sizeof b, " code 0x%04X", f.emcy_code);
+    s += b;
+  }
+  return s;
+}
+
+std::string startup_text(const fw::StartupError& e) {
+  char b[160];
+  std::snprintf(b, sizeof b, "node %u: %s: %s", e.node, fw::step_name(e.step), fw::step_error_name(e.error));
+  std::string s = b;
+  if (e.error == fw::StepError::kSdoAbort || e.error == fw::StepError::kSdoTimeout) {
+    std::snprintf(b, sizeof b, " (abort code 0x%08X)", e.abort_code);
+    s += b;
+  }
+  if (e.error == fw::StepError::kMismatch) {
+    std::snprintf(b, sizeof b, " (0x%04X:%02X wrote %u, read %u)", e.index, e.sub, e.value, e.readback);
+    s += b;
+  }
+  return s;
+}
+
+}  // namespace flexarm::ctl

@@ -1,0 +1,87 @@
+// The controller loop of flexarm-ctl as a library: start-up (fw::Startup), the 1 kHz cycle
+// (fw::Cycle<double>, estimator, control law), stop / safe state and the flexarm-sim
+// recorder (sim::RunRecorder), against any hal::CanPort. What the loop needs from the
+// platform is the small Platform interface: how to wait for frames, the wall clock,
+// sleeping until a wall time, whether a stop was requested. Implementations:
+//   - flexarm-ctl (can_bridge/ctl/main.cpp): SocketCAN, ppoll, clock_nanosleep, signals;
+//   - flexarm-sim --transport canopen (tools/flexarm_sim/src/canopen_run.cpp): in-process,
+//     "waiting" runs the emulated plant (EmulatedBus) and the wall clock is virtual.
+// Both run this same code, so a lock-step HIL run and the in-process run execute the same
+// controller code path. docs/hil.md "Controller side", "HIL vs simulation".
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "flexarm/fw/cycle.hpp"
+#include "flexarm/fw/startup.hpp"
+#include "flexarm/hal/can.hpp"
+#include "flexarm/sim/config.hpp"
+#include "flexarm/sim/run.hpp"
+
+namespace flexarm::ctl {
+
+class Platform {
+ public:
+  Platform() = default;
+  Platform(const Platform&) = delete;
+  Platform& operator=(const Platform&) = delete;
+  Platform(Platform&&) = delete;
+  Platform& operator=(Platform&&) = delete;
+  virtual ~Platform() = default;
+  /// Monotonic wall clock, ns (flexarm-ctl: CLOCK_MONOTONIC; in-process: virtual).
+  [[nodiscard]] virtual std::uint64_t wall_ns() const = 0;
+  /// Blocks until the port has frames to receive or timeout_ns of wall time passed;
+  /// true when frames are (probably) readable.
+  virtual bool wait_readable(std::uint64_t timeout_ns) = 0;
+  /// Sleeps until the wall clock reaches abs_ns (returns early on a stop request).
+  virtual void sleep_until(std::uint64_t abs_ns) = 0;
+  /// A stop was requested (SIGINT / SIGTERM): the loop goes to the safe state.
+  [[nodiscard]] virtual bool stop_requested() const = 0;
+};
+
+struct LoopConfig {
+  /// lock-step: cycle k at simulated time t0 + k period (received frames restamped with
+  /// it), waiting for the plant's feedback up to plant_timeout_ns of wall time; else
+  /// real time on the platform's wall clock with the 700 us collect deadline.
+  bool lockstep = true;
+  std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
+  std::string plant_name;                   ///< summary.json "plant"
+  std::string transport_name = "can";       ///< summary.json "transport"
+};
+
+/// The start-up parameters and cycle configuration the loop uses for cfg and the mode
+/// (lock-step: generous drive-side deadlines, exact 3 ms feedback deadline).
+fw::StartupParams startup_params(bool lockstep);
+fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep);
+
+struct LoopResult {
+  bool started = false;       ///< start-up completed (otherwise nothing ran)
+  bool interrupted = false;   ///< stop requested during start-up
+  fw::StartupError startup_error{};  ///< !started && !interrupted
+  sim::RunResult run;         ///< samples + summary (base state = the estimate)
+  std::vector<std::uint64_t> latency_ns;  ///< per cycle: before the SYNC send to after the commands
+  std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
+  bool faulted = false;
+  fw::CycleFault fault{};
+  bool plant_timeout = false;
+};
+
+/// Called after every cycle whose control law ran, with the cycle's report and the
+/// recorded sample (in-process runs use it to pair the plant's truth with the sample).
+using SampleHook = std::function<void(const fw::CycleReport<double>&, const sim::Sample&)>;
+
+/// Start-up, cycles until the motion + hold is over (then stop and disable) or a fault
+/// (then the safe state until the drives confirm), NMT enter pre-operational. The port
+/// is used as given (in lock-step, received frames are restamped with the simulated time).
+LoopResult run_controller(hal::CanPort& port, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
+                          const SampleHook& hook = {});
+
+/// "node N: cause (detail)" for a cycle fault, as flexarm-ctl prints it.
+std::string fault_text(const fw::CycleFault& f);
+/// "node N: step: error (abort code / values)" for a start-up failure.
+std::string startup_text(const fw::StartupError& e);
+
+}  // namespace flexarm::ctl

@@ -1,0 +1,127 @@
+// The shared run recorder (see metrics.hpp).
+#include "flexarm/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+// WORKAROUND: fw/model.hpp calls Vec3::cross() but fw/types.hpp includes only <Eigen/Core>
+// (declaration only); the definition is in <Eigen/Geometry>. Remove once types.hpp includes it.
+#include <Eigen/Geometry>
+
+#include "flexarm/fw/model.hpp"
+
+namespace flexarm::sim {
+namespace {
+int sign_of(double v) { return v > 0.0 ? 1 : (v < 0.0 ? -1 : 0); }
+}  // namespace
+
+RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string transport) : cfg_(cfg) {
+  Summary& s = r_.summary;
+  s.scenario = cfg.scenario_name;
+  s.profile = std::string(profile_name(cfg.profile));
+  s.strategy = std::string(strategy_name(cfg.scenario.strategy));
+  s.plant = std::move(plant);
+  s.transport = std::move(transport);
+  s.duration_s = cfg.scenario.duration_s;
+  s.path_length_m = cfg.scenario.path_length_m;
+  s.hold_s = cfg.hold_s;
+  fw::ControlParams<double> cp = cfg.control;
+  fw::visit_params(cp, [&](const char* name, double& v, double, double, const char*) { s.parameters.emplace_back(name, v); });
+  fw::visit_enum_params(cp, [&](const char* name, int& v, int, int, const char*) {
+    s.parameters.emplace_back(name, static_cast<double>(v));
+  });
+  if (cfg.record_timeseries && cfg.control_period_s > 0.0) {
+    r_.samples.reserve(static_cast<std::size_t>((cfg.scenario.duration_s + cfg.hold_s) / cfg.control_period_s) + 2);
+  }
+}
+
+void RunRecorder::begin(const fw::ControllerState<double>& st) {
+  path_end_ = st.path.start_m + st.path.length_m * st.path.direction;
+  path_y_ = st.path.start_m.y();
+}
+
+const Sample& RunRecorder::record(double t_s, const fw::Measurement<double>& meas, const fw::ControlOutput<double>& out,
+                                  const fw::ControllerState<double>& st, const Joint3& tau_applied_Nm) {
+  Summary& s = r_.summary;
+  const fw::ModelTerms<double> m = fw::compute_model(cfg_.arm, meas.q_rad, meas.qd_rad_s);
+  const bool faulted = out.mode == fw::Mode::kFault;
+  Sample x{};
+  x.t_s = t_s;
+  x.com_vx_m_s = m.coupling_momentum_Ns / m.m_tot;
+  x.com_vx_abs_m_s = meas.base_velocity_m_s + x.com_vx_m_s;
+  x.base_x_m = meas.base_deflection_m;
+  x.base_v_m_s = meas.base_velocity_m_s;
+  x.base_a_m_s2 = meas.base_accel_m_s2;
+  x.det_a = m.det_a;
+  x.beta = out.beta;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const int j = static_cast<int>(i);
+    x.q_rad[i] = meas.q_rad[j];
+    x.qd_rad_s[i] = meas.qd_rad_s[j];
+    x.tau_Nm[i] = out.tau_Nm[j];
+  }
+  x.tau_applied_Nm = tau_applied_Nm;
+  const fw::Vec2<double> tip = m.tip_m + fw::Vec2<double>(meas.base_deflection_m, 0.0);
+  const fw::Vec2<double> tip_v = m.je * meas.qd_rad_s + fw::Vec2<double>(meas.base_velocity_m_s, 0.0);
+  x.tip_x_m = tip.x();
+  x.tip_y_m = tip.y();
+  x.tip_y_error_m = tip.y() - path_y_;
+  x.tip_vx_m_s = tip_v.x();
+  x.s = faulted ? last_.s : out.s;
+  x.mode = static_cast<int>(out.mode);
+  x.flags = st.flags;
+
+  s.peak_base_deflection_m = std::max(s.peak_base_deflection_m, std::abs(x.base_x_m));
+  s.peak_base_accel_m_s2 = std::max(s.peak_base_accel_m_s2, std::abs(x.base_a_m_s2));
+  sum_sq_ += x.base_x_m * x.base_x_m;
+  s.max_tip_y_error_m = std::max(s.max_tip_y_error_m, std::abs(x.tip_y_error_m));
+  const int sg = sign_of(x.det_a);
+  if (sg != 0) {
+    if (prev_sign_ != 0 && sg != prev_sign_) ++s.det_a_sign_changes;
+    prev_sign_ = sg;
+  }
+  if (out.mode == fw::Mode::kNeighbourhood && prev_mode_ != fw::Mode::kNeighbourhood) {
+    s.neighbourhood.push_back({t_s, -1.0});
+  } else if (out.mode == fw::Mode::kVibrationSuppression && prev_mode_ == fw::Mode::kNeighbourhood &&
+             !s.neighbourhood.empty()) {
+    s.neighbourhood.back().t_out_s = t_s;
+  }
+  prev_mode_ = out.mode;
+  if (!faulted) {  // the fault's zero torque is not a commanded step
+    for (std::size_t i = 0; i < 3; ++i) {
+      s.peak_torque_Nm[i] = std::max(s.peak_torque_Nm[i], std::abs(x.tau_Nm[i]));
+      if (have_prev_tau_) {
+        s.peak_torque_rate_Nm_s[i] =
+            std::max(s.peak_torque_rate_Nm_s[i], std::abs(x.tau_Nm[i] - prev_tau_[i]) / cfg_.control_period_s);
+      }
+    }
+    prev_tau_ = x.tau_Nm;
+    have_prev_tau_ = true;
+  }
+  ++s.cycles;
+  last_ = x;
+  if (cfg_.record_timeseries) r_.samples.push_back(x);
+  return last_;
+}
+
+void RunRecorder::set_fault(std::string message, double t_s) {
+  r_.summary.fault = std::move(message);
+  r_.summary.fault_time_s = t_s;
+}
+
+RunResult RunRecorder::finish(const fw::ControllerState<double>& st, double wall_s) {
+  Summary& s = r_.summary;
+  const double n = static_cast<double>(std::max<std::int64_t>(s.cycles, 1));
+  s.rms_base_deflection_m = std::sqrt(sum_sq_ / n);
+  s.simulated_s = last_.t_s;
+  if (!s.neighbourhood.empty()) {
+    s.t_in_s = s.neighbourhood.front().t_in_s;
+    if (s.neighbourhood.front().t_out_s >= 0.0) s.t_out_s = s.neighbourhood.front().t_out_s;
+  }
+  s.final_tip_error_m = std::hypot(last_.tip_x_m - path_end_.x(), last_.tip_y_m - path_end_.y());
+  s.final_com_speed_m_s = last_.com_vx_m_s;
+  s.motion_time_s = st.plan.t0_s + st.plan.duration_s;
+  s.wall_s = wall_s;
+  return std::move(r_);
+}
+
+}  // namespace flexarm::sim
