@@ -29,7 +29,7 @@ std::int32_t encoder_counts(std::uint32_t counts_per_rev, double q_rad) {
   if (counts_per_rev == 0 || counts_per_rev == hu::kEncoderCountsPerRev) {
     return hu::rad_to_counts(q_rad).raw;
   }
-  // Quantise at the encoder's resolution, then express in protocol counts (65536/rev).
+  // Quantise at the encoder's resolution, then express in protocol counts (2^20/rev).
   const double n = std::round(q_rad / (2.0 * hu::kPi) * static_cast<double>(counts_per_rev));
   const double protocol = std::round(n * static_cast<double>(hu::kEncoderCountsPerRev) /
                                      static_cast<double>(counts_per_rev));

@@ -172,16 +172,19 @@ TEST(Pdo, ControlAndStatusGolden) {
 }
 
 TEST(Pdo, FeedbackGolden) {
-  // Position: a quarter turn = 16384 counts = 0x00004000; velocity 1 rev/s = 65536 counts/s
-  // = 8192 LSB = 0x2000; torque -0.00001 Nm = -1 = 0xFFFF.
-  const pdo::Feedback fb{16384, 8192, -1};
-  EXPECT_EQ(pdo::encode(1, fb), frame(0x181, {0x00, 0x40, 0x00, 0x00, 0x00, 0x20, 0xFF, 0xFF}));
+  // Position: a quarter turn = 2^20 / 4 = 262144 counts = 0x00040000; velocity 1/4 rev/s =
+  // 262144 counts/s = 262144 / 16 = 16384 LSB = 0x4000; torque -0.00001 Nm = -1 = 0xFFFF.
+  const pdo::Feedback fb{262144, 16384, -1};
+  EXPECT_EQ(pdo::encode(1, fb), frame(0x181, {0x00, 0x00, 0x04, 0x00, 0x00, 0x40, 0xFF, 0xFF}));
   pdo::Feedback d{};
-  ASSERT_EQ(pdo::decode(frame(0x181, {0x00, 0x40, 0x00, 0x00, 0x00, 0x20, 0xFF, 0xFF}), 1, d),
+  ASSERT_EQ(pdo::decode(frame(0x181, {0x00, 0x00, 0x04, 0x00, 0x00, 0x40, 0xFF, 0xFF}), 1, d),
             DecodeStatus::kOk);
   EXPECT_EQ(d, fb);
   EXPECT_NEAR(units::counts_to_rad(d.position_counts), 3.14159265358979 / 2.0, 1e-12);
-  EXPECT_NEAR(units::velocity_lsb_to_rad_s(d.velocity_lsb), 2.0 * 3.14159265358979, 1e-9);
+  EXPECT_NEAR(units::velocity_lsb_to_rad_s(d.velocity_lsb), 3.14159265358979 / 2.0, 1e-12);
+  // Velocity -1 LSB = -16 counts/s = FF FF.
+  EXPECT_EQ(pdo::encode(2, pdo::Feedback{0, -1, 0}),
+            frame(0x182, {0x00, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0x00, 0x00}));
   EXPECT_NEAR(units::permille_to_torque_Nm(d.torque_permille), -1e-5, 1e-15);
   // Negative position -1 count = FF FF FF FF.
   EXPECT_EQ(pdo::encode(3, pdo::Feedback{-1, 0, 0}),
@@ -222,11 +225,22 @@ TEST(Pdo, RoundTripSweep) {
 TEST(Units, ScalingConstants) {
   EXPECT_EQ(units::kRatedTorque_mNm, 10u);
   EXPECT_DOUBLE_EQ(units::kTorqueNmPerLsb, 1e-5);
-  EXPECT_NEAR(units::kRadPerCount, 9.587379924285257e-05, 1e-18);
-  EXPECT_NEAR(units::kRadPerSecPerLsb, 7.669903939428206e-04, 1e-17);
+  EXPECT_EQ(units::kEncoderCountsPerRev, 1048576u);  // 2^20
+  EXPECT_EQ(units::kVelocityCountsPerSecPerLsb, 16u);
+  EXPECT_NEAR(units::kRadPerCount, 5.992112452678286e-06, 1e-20);      // 2 pi / 2^20
+  EXPECT_NEAR(units::kRadPerSecPerLsb, 9.587379924285257e-05, 1e-19);  // 16 * 2 pi / 2^20
   const auto c = units::rad_to_counts(1.0);
-  EXPECT_EQ(c.raw, 10430);  // 65536 / (2 pi) = 10430.378
-  const auto v = units::rad_s_to_velocity_lsb(20.0);
-  EXPECT_FALSE(v.saturated);  // the 20 rad/s speed limit is encodable
-  EXPECT_EQ(v.raw, 26076);    // 20 / 7.6699e-4 = 26076.0
+  EXPECT_EQ(c.raw, 166886);  // 2^20 / (2 pi) = 166886.054
+  const auto v = units::rad_s_to_velocity_lsb(3.0);
+  EXPECT_FALSE(v.saturated);  // the 3 rad/s joint speed limit is encodable
+  EXPECT_EQ(v.raw, 31291);    // 3 / 9.58738e-5 = 31291.135
+  const auto top = units::rad_s_to_velocity_lsb(3.1415);
+  EXPECT_FALSE(top.saturated);  // 3.1415 / 9.58738e-5 = 32767.03: rounds to the range end
+  EXPECT_EQ(top.raw, 32767);    // 32767 LSB = 3.14150 rad/s
+  const auto over = units::rad_s_to_velocity_lsb(3.2);
+  EXPECT_TRUE(over.saturated);  // 33377.1 LSB: beyond the range
+  EXPECT_EQ(over.raw, 32767);
+  const auto under = units::rad_s_to_velocity_lsb(-3.2);
+  EXPECT_TRUE(under.saturated);
+  EXPECT_EQ(under.raw, -32767);
 }

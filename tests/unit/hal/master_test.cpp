@@ -64,7 +64,7 @@ TEST_F(Bus, FeedbackFreshnessAndLatePdo) {
   heartbeat_all(co::NmtState::kOperational);
   status(1, 0x0237);  // operation enabled
   clock.advance_ns(200 * kUs);
-  port.inject(pdo::encode(1, pdo::Feedback{16384, 0, 100}));
+  port.inject(pdo::encode(1, pdo::Feedback{262144, 0, 100}));  // a quarter of 2^20 counts
   port.inject(pdo::encode(4, pdo::Deflection{2000}));
   master.receive();
   auto s = master.drive(0).state(clock.now_ns());

@@ -555,7 +555,7 @@ TEST(Bus, NoiseStatisticsWithinBounds) {
 
 TEST(Bus, EncoderResolutionGaugeResolutionAndDelay) {
   BusConfig cfg;
-  cfg.sensors.encoder_counts_per_rev = 4096;  // 16 protocol counts per encoder count
+  cfg.sensors.encoder_counts_per_rev = 4096;  // 2^20 / 4096 = 256 protocol counts per count
   cfg.sensors.gauge_resolution_m = 1e-6;
   cfg.sensors.delay_periods = 2;
   Rig r(cfg);
@@ -570,9 +570,9 @@ TEST(Bus, EncoderResolutionGaugeResolutionAndDelay) {
     const auto& m = samples[static_cast<std::size_t>(k - 2)];  // two periods old
     pdo::Feedback fb{};
     ASSERT_EQ(pdo::decode(with_id(out, 0x181).at(0), 1, fb), co::DecodeStatus::kOk);
-    EXPECT_EQ(fb.position_counts % 16, 0);
+    EXPECT_EQ(fb.position_counts % 256, 0);
     EXPECT_LE(std::fabs(units::counts_to_rad(fb.position_counts) - m.state.q_rad[0]),
-              0.5 * 16 * units::kRadPerCount + 1e-12);
+              0.5 * 256 * units::kRadPerCount + 1e-12);
     if (k >= 3) {  // torque actual: over the period that ended two periods ago
       EXPECT_EQ(fb.torque_permille,
                 units::torque_to_permille(samples[static_cast<std::size_t>(k - 3)].tau_Nm[0]).raw);

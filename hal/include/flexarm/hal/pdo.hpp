@@ -110,7 +110,7 @@ struct Control {
 };
 struct Feedback {
   std::int32_t position_counts = 0;   ///< 0x6064
-  std::int16_t velocity_lsb = 0;      ///< 0x2010, 8 counts/s per LSB
+  std::int16_t velocity_lsb = 0;      ///< 0x2010, 16 counts/s per LSB
   std::int16_t torque_permille = 0;   ///< 0x6077
   friend bool operator==(const Feedback&, const Feedback&) = default;
 };

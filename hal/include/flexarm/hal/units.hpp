@@ -21,16 +21,21 @@ inline constexpr std::int16_t kInt16Invalid = -32768;
 inline constexpr std::int16_t kInt16Max = 32767;
 
 // ---- position: CiA 402 0x6064 INT32 encoder increments at the joint output.
-/// 0x608F:01 encoder increments per 0x608F:02 = 1 revolution (16-bit absolute encoder
-/// at the joint output). 1 count = 2 pi / 65536 = 9.587e-5 rad; range +-32768 rev.
-inline constexpr std::uint32_t kEncoderCountsPerRev = 65536;
+/// 0x608F:01 encoder increments per 0x608F:02 = 1 revolution (20-bit absolute encoder
+/// at the joint output). 1 count = 2 pi / 2^20 = 5.992e-6 rad; range +-2048 rev.
+inline constexpr std::uint32_t kEncoderCountsPerRev = 1048576;  // 2^20
 inline constexpr double kRadPerCount = 2.0 * kPi / static_cast<double>(kEncoderCountsPerRev);
 
 // ---- velocity: manufacturer object 0x2010 INT16 (0x606C is INT32 and does not fit the
 // 8-byte feedback PDO). 1 LSB = kVelocityCountsPerSecPerLsb counts/s (0x2011).
-/// 8 counts/s = 7.67e-4 rad/s per LSB; range +-262136 counts/s = +-25.1 rad/s, above the
-/// controller's 20 rad/s joint speed limit (fw::ControlParams::joint_speed_limit_rad_s).
-inline constexpr std::uint16_t kVelocityCountsPerSecPerLsb = 8;
+/// 16 counts/s = 9.587e-5 rad/s per LSB; range +-524272 counts/s = +-3.1415 rad/s. The
+/// LSB is multiplied by the tip feedback gain K_d = 200 1/s in the control law, so it sets
+/// the torque noise floor: 9.6e-5 rad/s is 8x finer than the former 8 counts/s at 65536
+/// counts/rev (7.7e-4 rad/s). The measured peak joint speeds of the paper's four runs
+/// (flexarm-sim fig3/4/6/7) are at most 0.59 rad/s, so the range is 5x the largest peak;
+/// the controller's joint speed limit (fw::ControlParams::joint_speed_limit_rad_s =
+/// 3.0 rad/s) lies inside it, so even a saturated reading trips the limit.
+inline constexpr std::uint16_t kVelocityCountsPerSecPerLsb = 16;
 inline constexpr double kRadPerSecPerLsb =
     kRadPerCount * static_cast<double>(kVelocityCountsPerSecPerLsb);
 

@@ -15,8 +15,8 @@ namespace flexarm::plant::nodes {
 
 struct SensorConfig {
   /// Resolution of the emulated joint encoder (counts per joint revolution). The value is
-  /// quantised at this resolution, then expressed in protocol counts (0x608F: 65536/rev).
-  /// Default: the protocol's own 65536 (1 count = 9.587e-5 rad).
+  /// quantised at this resolution, then expressed in protocol counts (0x608F: 2^20/rev).
+  /// Default: the protocol's own 1048576 (1 count = 5.992e-6 rad).
   std::uint32_t encoder_counts_per_rev = hal::units::kEncoderCountsPerRev;
   /// Strain-gauge quantisation step [m]; default the PDO LSB 1 nm (0x2101).
   double gauge_resolution_m = hal::units::kDeflectionMPerLsb;
