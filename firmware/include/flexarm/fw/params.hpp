@@ -71,8 +71,9 @@ struct ControlParams {
   // d_max = 1.5e3 on det(A A^T), never reachable; robust exits at |det A| >= 3.3e-5
   // (docs/interpretation.md, "exit threshold").
   S exit_beta_inv_kgm3 = S(3.0e4);
-  // |beta| clamp (robust): beta = 1/det A unclamped explodes at the crossing.
-  // 0 disables the clamp (paper).
+  // |beta| bound (robust): beta = det A / (det A^2 + lambda^2), lambda = 1/(2 beta_max),
+  // smooth through det A = 0 (vibration_suppression_beta). 1/det A unbounded explodes at
+  // the crossing. 0: beta = 1/det A (paper).
   S beta_max_inv_kgm3 = S(3.0e4);
   // How many neighbourhoods one run may enter (paths longer than ~35 mm meet several
   // folds; docs/results.md). Stored as a scalar so every parameter has one type.
