@@ -50,3 +50,5 @@ add_test(NAME hil.with_vcan_tool
 set_tests_properties(hil.with_vcan_tool PROPERTIES LABELS "hil" TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/plant_smoke.cmake)  # flexarm-plant smoke test
 include(${CMAKE_CURRENT_SOURCE_DIR}/ctl_plant.cmake)  # flexarm-ctl vs flexarm-plant (docs/hil.md)
+include(${CMAKE_CURRENT_SOURCE_DIR}/faults.cmake)  # fault injection on vcan (docs/hil.md)
+include(${CMAKE_CURRENT_SOURCE_DIR}/ctl_sim_compare.cmake)  # HIL vs flexarm-sim --transport canopen (docs/hil.md)
