@@ -36,3 +36,15 @@ endif()
 add_executable(flexarm-sim src/main.cpp)
 target_link_libraries(flexarm-sim PRIVATE flexarm_simlib CLI11::CLI11 flexarm_warnings)
 
+# flexarm_sim_canopen: --transport canopen, the CANopen controller loop of flexarm-ctl
+# (flexarm_ctl_loop, can_bridge/ctl) against the emulated nodes (flexarm_plant_nodes) in
+# one process. A separate library: flexarm_ctl_loop links flexarm_simlib.
+if(TARGET flexarm_ctl_loop AND TARGET flexarm_plant_nodes)
+  add_library(flexarm_sim_canopen STATIC src/canopen_run.cpp)
+  target_link_libraries(flexarm_sim_canopen PUBLIC flexarm_simlib PRIVATE flexarm_ctl_loop flexarm_plant_nodes
+    flexarm_warnings)
+  target_link_libraries(flexarm-sim PRIVATE flexarm_sim_canopen)
+  target_compile_definitions(flexarm-sim PRIVATE FLEXARM_SIM_HAVE_CANOPEN=1)
+else()
+  message(STATUS "flexarm-sim: flexarm_ctl_loop or flexarm_plant_nodes missing; no --transport canopen")
+endif()

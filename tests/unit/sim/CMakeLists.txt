@@ -1,5 +1,5 @@
 # Unit tests of flexarm-sim (tools/flexarm_sim): configuration errors and overrides,
-# transport model, determinism, summary fields, CLI exit status.
+# transport model, determinism, summary fields, CLI exit status, --transport canopen.
 if(NOT TARGET flexarm_simlib)
   return()
 endif()
@@ -8,6 +8,10 @@ add_executable(flexarm_sim_tests
   transport_test.cpp
   run_test.cpp
   cli_test.cpp)
+if(TARGET flexarm_sim_canopen)
+  target_sources(flexarm_sim_tests PRIVATE canopen_test.cpp)
+  target_link_libraries(flexarm_sim_tests PRIVATE flexarm_sim_canopen)
+endif()
 target_link_libraries(flexarm_sim_tests PRIVATE flexarm_simlib GTest::gtest_main flexarm_warnings)
 target_compile_definitions(flexarm_sim_tests PRIVATE FLEXARM_SIM_EXE="$<TARGET_FILE:flexarm-sim>")
 add_dependencies(flexarm_sim_tests flexarm-sim)

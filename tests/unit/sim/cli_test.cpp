@@ -72,4 +72,13 @@ TEST_F(SimCli, ShortRunWritesOutputs) {
   EXPECT_TRUE(std::filesystem::exists(out() + "/summary.json"));
 }
 
+TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
+  const Outcome o = run_cli("fig7 --transport canopen --plant model --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("canopen"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+  EXPECT_EQ(run_cli("sweep --lengths 0.02 --durations 3.5 --transport canopen --no-progress --out " + out(),
+                    dir_.string()).status, 2);
+}
+
 }  // namespace

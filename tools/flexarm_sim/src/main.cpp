@@ -15,6 +15,9 @@
 #include "flexarm/sim/recorder.hpp"
 #include "flexarm/sim/run.hpp"
 #include "flexarm/sim/sweep.hpp"
+#ifdef FLEXARM_SIM_HAVE_CANOPEN
+#include "flexarm/sim/canopen_run.hpp"
+#endif
 
 namespace {
 
@@ -69,9 +72,10 @@ int main(int argc, char** argv) {
   app.add_option("--set", common.sets,
                  "Override NAME=VALUE (repeatable): a control parameter name, scenario.<key> or sim.<key>; "
                  "see --list");
-  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal, or can (1-period delay, "
-                                                    "torque quantisation)")
-      ->check(CLI::IsMember({"ideal", "can"}));
+  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal; can (1-period delay, "
+                                                    "torque quantisation); canopen (flexarm-ctl's CANopen loop "
+                                                    "against the emulated drives and gauge, in-process lock-step)")
+      ->check(CLI::IsMember({"ideal", "can", "canopen"}));
   app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport can [Nm] (default: one CiA 402 torque LSB, 1e-5)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
@@ -119,6 +123,7 @@ int main(int argc, char** argv) {
       for (double l : opt.lengths_m) apply_set(base, "scenario.path_length_m=" + std::to_string(l));
       for (double d : opt.durations_s) apply_set(base, "scenario.duration_s=" + std::to_string(d));
       opt.strategy = parse_strategy(strategy);
+      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
     } catch (const ConfigError& e) {
       std::cerr << "flexarm-sim: error: " << e.what() << '\n';
       return 2;
@@ -141,6 +146,9 @@ int main(int argc, char** argv) {
   SimConfig cfg;
   try {
     cfg = build_config(common, scenario_arg);
+    if (cfg.transport.kind == TransportKind::kCanopen && cfg.plant != PlantKind::kMujoco) {
+      throw ConfigError("transport canopen runs the emulated CANopen nodes around the MuJoCo plant: --plant model is not available with it");
+    }
   } catch (const ConfigError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << '\n';
     return 2;
@@ -151,7 +159,31 @@ int main(int argc, char** argv) {
   }
   if (out_dir.empty()) out_dir = "out/" + cfg.scenario_name + "-" + common.profile;
 
-  const RunResult r = run_scenario(cfg);
+  RunResult r;
+  if (cfg.transport.kind == TransportKind::kCanopen) {
+#ifdef FLEXARM_SIM_HAVE_CANOPEN
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec) {
+      std::cerr << "flexarm-sim: error: cannot create " << out_dir << ": " << ec.message() << '\n';
+      return 1;
+    }
+    CanopenOptions copt;
+    copt.truth_csv = out_dir + "/truth.csv";
+    CanopenResult cr = run_canopen(cfg, copt);
+    r = std::move(cr.run);
+    if (r.ok() && !quiet) {
+      std::cout << "  canopen           " << cr.cycles << " cycles (" << cr.run_cycles << " running), "
+                << cr.incomplete_cycles << " incomplete, " << cr.syncs << " SYNCs, run from SYNC "
+                << cr.run_start_sync << ", virtual wall " << cr.virtual_wall_s << " s\n";
+    }
+#else
+    std::cerr << "flexarm-sim: error: --transport canopen is not built in (needs flexarm_ctl_loop and flexarm_plant_nodes)\n";
+    return 1;
+#endif
+  } else {
+    r = run_scenario(cfg);
+  }
   if (!r.ok()) {
     std::cerr << "flexarm-sim: error: " << r.error << '\n';
     return 1;
@@ -164,7 +196,8 @@ int main(int argc, char** argv) {
   }
   if (!quiet) {
     print_summary(std::cout, r.summary);
-    std::cout << "  outputs           " << out_dir << "/timeseries.csv, summary.json\n";
+    std::cout << "  outputs           " << out_dir << "/timeseries.csv, summary.json"
+              << (cfg.transport.kind == TransportKind::kCanopen ? ", truth.csv" : "") << '\n';
   }
   if (plot) {
     const std::string msg = run_plot_script(out_dir);

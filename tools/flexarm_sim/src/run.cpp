@@ -23,9 +23,16 @@ fw::Measurement<double> measure(const PlantState& ps) {
   return m;
 }
 
+RunResult canopen_not_here() {
+  RunResult r;
+  r.error = "transport canopen runs the CANopen controller loop: use run_canopen() (flexarm_sim_canopen)";
+  return r;
+}
+
 }  // namespace
 
 RunResult run_scenario(const SimConfig& cfg) {
+  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
   std::string err;
   std::unique_ptr<Plant> plant = make_plant(cfg, err);
   if (!plant) {
@@ -38,6 +45,7 @@ RunResult run_scenario(const SimConfig& cfg) {
 
 RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
   const auto wall0 = std::chrono::steady_clock::now();
+  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
   RunRecorder rec(cfg, plant.name(), std::string(transport_name(cfg.transport.kind)));
 
   const double dt = cfg.control_period_s;

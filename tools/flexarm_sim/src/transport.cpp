@@ -10,10 +10,18 @@ namespace flexarm::sim {
 TransportKind parse_transport(std::string_view name) {
   if (name == "ideal") return TransportKind::kIdeal;
   if (name == "can") return TransportKind::kCan;
-  throw ConfigError("unknown transport '" + std::string(name) + "' (ideal or can)");
+  if (name == "canopen") return TransportKind::kCanopen;
+  throw ConfigError("unknown transport '" + std::string(name) + "' (ideal, can or canopen)");
 }
 
-std::string_view transport_name(TransportKind k) { return k == TransportKind::kCan ? "can" : "ideal"; }
+std::string_view transport_name(TransportKind k) {
+  switch (k) {
+    case TransportKind::kIdeal: return "ideal";
+    case TransportKind::kCan: return "can";
+    case TransportKind::kCanopen: return "canopen";
+  }
+  return "ideal";
+}
 
 double quantise_torque(double tau_Nm, double step_Nm) {
   if (!(step_Nm > 0.0)) return tau_Nm;
@@ -21,7 +29,7 @@ double quantise_torque(double tau_Nm, double step_Nm) {
 }
 
 Joint3 Transport::apply(const Joint3& commanded_Nm) {
-  if (cfg_.kind == TransportKind::kIdeal) return commanded_Nm;
+  if (cfg_.kind != TransportKind::kCan) return commanded_Nm;
   const Joint3 applied = pending_;  // one control period of actuation delay
   for (std::size_t i = 0; i < 3; ++i) pending_[i] = quantise_torque(commanded_Nm[i], cfg_.torque_step_Nm);
   return applied;

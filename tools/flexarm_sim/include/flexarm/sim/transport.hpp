@@ -2,7 +2,11 @@
 // the plant in the same control period. "can": one control period of actuation delay
 // (the command computed at cycle k acts during cycle k+1) and the torque quantised to
 // the bus resolution (default: one LSB of the CiA 402 torque PDO, hal::units), as a CAN
-// drive interface would.
+// drive interface would. "canopen": not a model but the real thing in one process: the
+// firmware's CANopen controller loop (fw::Cycle, fw::Startup, the estimator) against the
+// emulated drives and gauge of plant_sim (EmulatedBus, lock-step) over in-memory CAN
+// ports; run by run_canopen() (canopen_run.hpp, library flexarm_sim_canopen), not by
+// run_scenario() / Transport.
 #pragma once
 
 #include <array>
@@ -14,7 +18,7 @@ namespace flexarm::sim {
 
 using Joint3 = std::array<double, 3>;
 
-enum class TransportKind { kIdeal, kCan };
+enum class TransportKind { kIdeal, kCan, kCanopen };
 
 struct TransportConfig {
   TransportKind kind = TransportKind::kIdeal;
@@ -22,7 +26,7 @@ struct TransportConfig {
   double torque_step_Nm = hal::units::kTorqueNmPerLsb;
 };
 
-TransportKind parse_transport(std::string_view name);  // "ideal" | "can"; throws ConfigError
+TransportKind parse_transport(std::string_view name);  // "ideal" | "can" | "canopen"; throws ConfigError
 std::string_view transport_name(TransportKind k);
 
 /// Round to the nearest multiple of step (ties away from zero); step <= 0: unchanged.
@@ -32,7 +36,8 @@ double quantise_torque(double tau_Nm, double step_Nm);
 class Transport {
  public:
   explicit Transport(const TransportConfig& cfg) : cfg_(cfg) {}
-  /// Command computed this period -> torque applied to the plant during this period.
+  /// Command computed this period -> torque applied to the plant during this period
+  /// ("canopen": unchanged; the emulated drives do the delay and quantisation).
   Joint3 apply(const Joint3& commanded_Nm);
   const TransportConfig& config() const { return cfg_; }
 
