@@ -220,7 +220,9 @@ ctl_kill() {  # SIGKILL flexarm-ctl: the drives' RPDO1 deadline -> EMCY 0x8250 +
     note "drive $n: last RPDO1 -> EMCY 0x8250 $d1 ms (kill -> EMCY $d2 ms; deadline $DL ms);" \
          "quick stop active $([ -n "$qs" ] && echo "$(ms "$emcy" "$qs") ms" || echo never)," \
          "switch on disabled $([ -n "$sod" ] && echo "$(ms "$emcy" "$sod") ms" || echo never) after the EMCY"
-    within "$d1" "$DL" $((DL + 100)) || fail "drive $n: EMCY $d1 ms after the last RPDO1, bound ($DL, $((DL + 100))] ms"
+    # not before the deadline; late by the plant's wall-clock polling in a loaded guest
+    # (measured 207-347 ms for 200 ms at load 4-5)
+    within "$d1" "$DL" $((DL + 300)) || fail "drive $n: EMCY $d1 ms after the last RPDO1, bound ($DL, $((DL + 300))] ms"
     [ -n "$qs" ] || fail "drive $n did not report quick stop active"
     [ -n "$sod" ] || fail "drive $n did not reach switch on disabled"
     if grep -E " 08$n#" "$b" | grep -vq '#5082'; then note "drive $n: other EMCYs: $(grep -E " 08$n#" "$b" | grep -v '#5082' | head -2 | tr '\n' ' ')"; fi
