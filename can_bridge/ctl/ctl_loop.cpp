@@ -114,12 +114,23 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
     const bool safe = cycle->phase() == fw::CyclePhase::kSafe;
     const std::uint64_t wait_ns = safe ? 50 * hal::canopen::kNsPerMs : lc.plant_timeout_ns;
     bool timed_out = false;
+    bool got_any = false;
+    const std::uint64_t wait_start = platform.wall_ns();
     const auto& rep = cycle->run_once(t, [&](std::uint64_t deadline) {
       if (lockstep) {
-        if (!platform.wait_readable(wait_ns)) {
-          timed_out = true;
+        // Bound the whole cycle, not each wait: heartbeats keep arriving while one
+        // node's PDO is missing, and the cycle must then finish incomplete so that its
+        // deadline monitors (simulated time) report the stale node.
+        const std::uint64_t spent = platform.wall_ns() - wait_start;
+        if (spent >= wait_ns) return false;
+        if (!platform.wait_readable(wait_ns - spent)) {
+          // Nothing at all within the bound: the plant is not answering (unless a stop
+          // was requested). Some frames but not all: the cycle ends incomplete and the
+          // feedback deadlines name the silent node.
+          timed_out = !got_any && !platform.stop_requested();
           return false;
         }
+        got_any = true;
         return true;
       }
       const std::uint64_t now = platform.wall_ns();
@@ -148,14 +159,20 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
       ++safe_cycles;
       // Keep zero torque + quick stop going until the drives confirm (or 100 cycles).
       if (cycle->drives_safe() && safe_cycles >= 10) break;
-      if (safe_cycles >= 100 || (res.plant_timeout && safe_cycles >= 3)) break;
+      // Nothing reaches the drives through a dead interface or a bus-off controller.
+      const bool bus_gone = cycle->fault().cause == fw::FaultCause::kInterfaceDown ||
+                            cycle->fault().cause == fw::FaultCause::kBusOff;
+      if (safe_cycles >= 100 || ((res.plant_timeout || bus_gone) && safe_cycles >= 3)) break;
     }
     t = cycle->next_start_ns();
   }
   master.nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
 
+  for (std::size_t i = 0; i < 3; ++i) res.rx_rejected += master.drive(i).stats().rejected();
+  res.rx_rejected += master.gauge().stats().rejected();
+  res.rx_unknown = master.unknown().accepted + master.unknown().rejected();
   if (cycle->faulted()) {
-    rec.set_fault(fault_text(cycle->fault()),
+    rec.set_fault(fault_text(cycle->fault(), lc.ifname),
                   static_cast<double>(cycle->fault().t_ns - cycle->run_t0_ns()) * 1e-9);
   }
   res.run = rec.finish(cycle->controller(), static_cast<double>(platform.wall_ns() - wall0) * 1e-9);
@@ -169,8 +186,11 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   return res;
 }
 
-std::string fault_text(const fw::CycleFault& f) {
+std::string fault_text(const fw::CycleFault& f, const std::string& ifname) {
   std::string s = fw::fault_cause_message(f.cause);
+  const bool bus = f.cause == fw::FaultCause::kInterfaceDown || f.cause == fw::FaultCause::kBusOff ||
+                   f.cause == fw::FaultCause::kBusErrorPassive;
+  if (bus && !ifname.empty()) s += " on " + ifname;
   if (f.node != 0) s = "node " + std::to_string(f.node) + ": " + s;
   if (f.cause == fw::FaultCause::kControlLaw) s += std::string(" (") + fw::fault_message(f.law) + ")";
   if (f.cause == fw::FaultCause::kEmcy) {

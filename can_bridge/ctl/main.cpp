@@ -60,6 +60,9 @@ class LoggingPort final : public hal::CanPort {
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
     for (std::size_t i = 0; i < n; ++i) write(frames[i]);
+    // Flushed at every send (SYNC, commands: twice a cycle), so a killed or crashed
+    // controller leaves a log complete up to its last frame on the bus.
+    log_.flush();
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
@@ -226,6 +229,7 @@ int main(int argc, char** argv) {
   lc.plant_timeout_ns = static_cast<std::uint64_t>(timeout_ms) * 1000000ULL;
   lc.plant_name = "CAN " + ifname + " (flexarm-ctl " + mode + ")";
   lc.transport_name = "can";
+  lc.ifname = ifname;
   if (!quiet) std::fprintf(stderr, "flexarm-ctl: %s, %s, scenario %s: waiting for nodes 1-4\n", ifname.c_str(), mode.c_str(), cfg.scenario_name.c_str());
   ctl::LoopResult loop = ctl::run_controller(port, platform, cfg, lc);
   port.flush();
@@ -259,8 +263,10 @@ int main(int argc, char** argv) {
     j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
                                {"p99", static_cast<double>(p99) * 1e-3},
                                {"max", static_cast<double>(pmax) * 1e-3}};
-    j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault)) : nlohmann::json(nullptr);
+    j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
+    j["rx_rejected_frames"] = loop.rx_rejected;
+    j["rx_unknown_frames"] = loop.rx_unknown;
     j["rt_warning"] = rt_warn;
     std::ofstream f(out_dir + "/ctl.json");
     f << j.dump(2) << '\n';
@@ -276,7 +282,7 @@ int main(int argc, char** argv) {
   }
   if (loop.faulted) {
     std::fprintf(stderr, "flexarm-ctl: FAULT: %s; safe state: zero torque, quick stop on all drives; logs in %s\n",
-                 ctl::fault_text(loop.fault).c_str(), out_dir.c_str());
+                 ctl::fault_text(loop.fault, ifname).c_str(), out_dir.c_str());
     return 3;
   }
   return rc;

@@ -50,6 +50,7 @@ struct LoopConfig {
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
   std::string plant_name;                   ///< summary.json "plant"
   std::string transport_name = "can";       ///< summary.json "transport"
+  std::string ifname;                       ///< named in bus / interface fault messages
 };
 
 /// The start-up parameters and cycle configuration the loop uses for cfg and the mode
@@ -67,6 +68,10 @@ struct LoopResult {
   bool faulted = false;
   fw::CycleFault fault{};
   bool plant_timeout = false;
+  /// Frames the master received and rejected (wrong length/id, RTR, out of range,
+  /// late), summed over the drives and the gauge, and frames with an unknown COB-ID.
+  std::uint64_t rx_rejected = 0;
+  std::uint64_t rx_unknown = 0;
 };
 
 /// Called after every cycle whose control law ran, with the cycle's report and the
@@ -80,7 +85,7 @@ LoopResult run_controller(hal::CanPort& port, Platform& platform, const sim::Sim
                           const SampleHook& hook = {});
 
 /// "node N: cause (detail)" for a cycle fault, as flexarm-ctl prints it.
-std::string fault_text(const fw::CycleFault& f);
+std::string fault_text(const fw::CycleFault& f, const std::string& ifname = {});
 /// "node N: step: error (abort code / values)" for a start-up failure.
 std::string startup_text(const fw::StartupError& e);
 
