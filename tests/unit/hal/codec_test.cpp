@@ -5,6 +5,7 @@
 #include <initializer_list>
 #include <limits>
 
+#include "golden_frame.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/units.hpp"
@@ -16,14 +17,7 @@ using flexarm::hal::CanFrame;
 using co::DecodeStatus;
 
 namespace {
-CanFrame frame(std::uint32_t id, std::initializer_list<int> bytes) {
-  CanFrame f{};
-  f.id = id;
-  f.len = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (int b : bytes) f.data[i++] = static_cast<std::uint8_t>(b);
-  return f;
-}
+using flexarm::test::frame;
 }  // namespace
 
 TEST(Cob, ClassifyPredefinedSet) {

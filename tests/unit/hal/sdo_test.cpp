@@ -3,6 +3,7 @@
 
 #include <initializer_list>
 
+#include "golden_frame.hpp"
 #include "flexarm/hal/object_dictionary.hpp"
 #include "flexarm/hal/sdo.hpp"
 
@@ -12,14 +13,7 @@ namespace od = flexarm::hal::od;
 using flexarm::hal::CanFrame;
 
 namespace {
-CanFrame frame(std::uint32_t id, std::initializer_list<int> bytes) {
-  CanFrame f{};
-  f.id = id;
-  f.len = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (int b : bytes) f.data[i++] = static_cast<std::uint8_t>(b);
-  return f;
-}
+using flexarm::test::frame;
 
 struct DriveServer : ::testing::Test {
   od::Dictionary dict{od::drive_entries(), 2};
