@@ -198,10 +198,13 @@ ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> 
   return out;
 }
 
-/// One control cycle at time t_s.
+/// One control cycle at time t_s, with the model terms m = compute_model(arm,
+/// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
+/// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
 ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                              ControllerState<S>& st, const Measurement<S>& meas, S t_s) {
+                              ControllerState<S>& st, const Measurement<S>& meas, S t_s,
+                              const ModelTerms<S>& m) {
   ControlOutput<S> out{};
   if (st.mode == Mode::kFault) return fault_output(st, st.fault, out);
 
@@ -214,7 +217,6 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   }
   if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m)) return fault_output(st, Fault::kBaseDeflectionLimit, out);
 
-  const ModelTerms<S> m = compute_model(arm, meas.q_rad, meas.qd_rad_s);
   Mat32<S> je_pinv;
   if (!right_pinv(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
 
@@ -344,6 +346,13 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     if (cp.torque_limit_Nm < math::abs(out.tau_Nm[i])) return fault_output(st, Fault::kTorqueLimit, out);
   }
   return out;
+}
+
+/// One control cycle at time t_s (evaluates the model itself).
+template <class S>
+ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
+                              ControllerState<S>& st, const Measurement<S>& meas, S t_s) {
+  return control_step(arm, cp, st, meas, t_s, compute_model(arm, meas.q_rad, meas.qd_rad_s));
 }
 
 }  // namespace flexarm::fw

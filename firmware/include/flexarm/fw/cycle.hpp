@@ -400,7 +400,7 @@ class Cycle {
 
     const S t_s = static_cast<S>(static_cast<double>(t_start_ns_ - run_t0_ns_) * 1e-9);
     if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
-    const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s);
+    const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
     ++run_cycles_;
     rep_.law_ran = true;
     rep_.t_s = t_s;
