@@ -14,8 +14,12 @@ packages=(
   clang-tidy cppcheck valgrind
   # plots
   python3 python3-matplotlib python3-numpy
-  # CAN: a real vcan via user-mode-linux where the kernel has no CAN, and the tools
+  # CAN: a real vcan where the host kernel has no CAN: Debian's kernel booted in qemu
+  # (tools/with-vcan, docs/vcan.md), or user-mode-linux; and the CAN tools
+  qemu-system-x86 linux-image-amd64 busybox-static cpio
   user-mode-linux kmod iproute2 can-utils tshark python3-can util-linux procps
+  # load beside the HIL tests (docs/hil.md "Under load")
+  stress-ng
   # Cortex-M4F cross build and its emulator
   gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi
   libstdc++-arm-none-eabi-newlib qemu-system-arm
