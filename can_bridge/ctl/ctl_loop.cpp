@@ -12,6 +12,11 @@
 namespace flexarm::ctl {
 namespace {
 
+/// Safe phase: wall-clock wait per cycle for the drives' answers (nothing is recorded any
+/// more, so this is not a lock-step bound: a slow answer only ends the phase sooner).
+/// With fw::kSafeMaxCycles it bounds the safe phase: <= 50 x 20 ms of waiting.
+constexpr std::uint64_t kSafeWait_ns = 20 * hal::canopen::kNsPerMs;
+
 /// The platform's wall clock as a hal::Clock (real-time mode).
 class WallClock final : public hal::Clock {
  public:
@@ -43,14 +48,12 @@ class RestampPort final : public hal::CanPort {
 }  // namespace
 
 fw::StartupParams startup_params(bool lockstep) {
+  // The CiA values of docs/can-protocol.md in both modes: in lock-step every node-side
+  // monitor runs on simulated time too (flexarm-plant: one period per SYNC), so a slow
+  // machine is never a fault there.
+  (void)lockstep;
   fw::StartupParams sp{};
-  if (lockstep) {
-    // The plant runs its monitors on its own (wall or step) clock and UML makes every
-    // syscall ~40 us: generous deadlines so that slowness is never a fault; a silent
-    // plant is caught by the plant timeout instead.
-    sp.heartbeat_consumer_ms = 60000;
-    sp.rpdo_deadline_ms = 10000;
-  }
+  sp.reset_communication = true;
   return sp;
 }
 
@@ -59,7 +62,7 @@ fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
   cc.arm = cfg.arm;
   cc.control = cfg.control;
   cc.scenario = cfg.scenario;
-  if (lockstep) cc.feedback_deadline_ns = 3 * hal::canopen::kNsPerMs;  // simulated time: exact
+  cc.lockstep = lockstep;
   return cc;
 }
 
@@ -77,20 +80,26 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   const fw::StartupParams sp = startup_params(lockstep);
   auto cycle = std::make_unique<fw::Cycle<double>>(port, clock, cc);
   auto& master = cycle->master();
-  if (lockstep) master.set_heartbeat_timeout_ns(60ULL * 1000000000ULL);
-
   const std::uint64_t wall0 = platform.wall_ns();
-  auto sim_follow_wall = [&]() { simclock.set_ns(std::max(simclock.now_ns(), platform.wall_ns() - wall0)); };
 
   // ---------------------------------------------------------------- start-up
+  // Lock-step: one simulated millisecond per step; each step waits for the answer the
+  // sequencer is waiting for (boot-up, SDO response) up to the plant timeout. Only when
+  // nothing came that long does simulated time jump by the wall time that passed, so the
+  // sequencer's own timeouts (SDO 50 ms, boot 5 s) name the silent node.
   fw::Startup startup(master, sp);
   fw::Startup::Status ss = fw::Startup::Status::kBusy;
-  while (ss == fw::Startup::Status::kBusy && !platform.stop_requested()) {
-    platform.wait_readable(hal::canopen::kNsPerMs);
-    if (lockstep) sim_follow_wall();
+  for (;;) {
     master.send_heartbeat(clock.now_ns());  // boot-up, then heartbeats; SYNC starts with the cycle
     master.receive();
     ss = startup.poll(clock.now_ns());
+    if (ss != fw::Startup::Status::kBusy || platform.stop_requested()) break;
+    if (lockstep) {
+      if (!platform.wait_readable(lc.plant_timeout_ns)) simclock.advance_ns(lc.plant_timeout_ns);
+      simclock.advance_ns(hal::canopen::kNsPerMs);
+    } else {
+      platform.wait_readable(hal::canopen::kNsPerMs);
+    }
   }
   if (ss != fw::Startup::Status::kDone) {
     if (platform.stop_requested()) res.interrupted = true;
@@ -104,45 +113,34 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
                              : ((platform.wall_ns() / cc.period_ns) + 2) * cc.period_ns;
   cycle->enable();
   sim::RunRecorder rec(cfg, lc.plant_name, lc.transport_name);
-  std::uint64_t safe_cycles = 0;
 
   for (;;) {
     if (platform.stop_requested() && !cycle->faulted()) cycle->external_fault(fw::FaultCause::kStopRequested);
     if (!lockstep) platform.sleep_until(t);
     else simclock.set_ns(t);
     const std::uint64_t w_sync = platform.wall_ns();
-    const bool safe = cycle->phase() == fw::CyclePhase::kSafe;
-    const std::uint64_t wait_ns = safe ? 50 * hal::canopen::kNsPerMs : lc.plant_timeout_ns;
-    bool timed_out = false;
-    bool got_any = false;
-    const std::uint64_t wait_start = platform.wall_ns();
+    // Lock-step: the whole cycle waits for the plant at most plant_timeout_ns of wall
+    // clock (a bound only a dead plant reaches); the cycle itself decides what an
+    // incomplete cycle means (fw::CycleConfig::lockstep). In the safe phase nothing is
+    // recorded any more: each cycle waits at most kSafeWait for the drives' answer.
+    const std::uint64_t bound = cycle->phase() == fw::CyclePhase::kSafe ? kSafeWait_ns : lc.plant_timeout_ns;
     const auto& rep = cycle->run_once(t, [&](std::uint64_t deadline) {
+      const std::uint64_t now = platform.wall_ns();
+      if (platform.stop_requested()) {
+        if (!cycle->faulted()) cycle->external_fault(fw::FaultCause::kStopRequested);
+        return false;
+      }
       if (lockstep) {
-        // Bound the whole cycle, not each wait: heartbeats keep arriving while one
-        // node's PDO is missing, and the cycle must then finish incomplete so that its
-        // deadline monitors (simulated time) report the stale node.
-        const std::uint64_t spent = platform.wall_ns() - wait_start;
-        if (spent >= wait_ns) return false;
-        if (!platform.wait_readable(wait_ns - spent)) {
-          // Nothing at all within the bound: the plant is not answering (unless a stop
-          // was requested). Some frames but not all: the cycle ends incomplete and the
-          // feedback deadlines name the silent node.
-          timed_out = !got_any && !platform.stop_requested();
-          return false;
-        }
-        got_any = true;
+        const std::uint64_t spent = now - w_sync;
+        if (spent >= bound) return false;
+        platform.wait_readable(bound - spent);
         return true;
       }
-      const std::uint64_t now = platform.wall_ns();
       if (now >= deadline) return false;
       platform.wait_readable(deadline - now);
       return true;
     });
     res.latency_ns.push_back(platform.wall_ns() - w_sync);
-    if (timed_out && !cycle->faulted() && cycle->phase() != fw::CyclePhase::kStopped) {
-      res.plant_timeout = true;
-      cycle->external_fault(fw::FaultCause::kPlantNotAnswering);
-    }
     if (rep.law_ran) {
       const auto& st = cycle->controller();
       if (cycle->run_cycles() == 1) rec.begin(st);
@@ -153,17 +151,7 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
       const double motion_end = std::max(cfg.scenario.duration_s, st.plan.t0_s + st.plan.duration_s);
       if (x.t_s > motion_end + cfg.hold_s + 0.5e-3) cycle->request_stop();
     }
-    const auto ph = cycle->phase();
-    if (ph == fw::CyclePhase::kStopped) break;
-    if (ph == fw::CyclePhase::kSafe) {
-      ++safe_cycles;
-      // Keep zero torque + quick stop going until the drives confirm (or 100 cycles).
-      if (cycle->drives_safe() && safe_cycles >= 10) break;
-      // Nothing reaches the drives through a dead interface or a bus-off controller.
-      const bool bus_gone = cycle->fault().cause == fw::FaultCause::kInterfaceDown ||
-                            cycle->fault().cause == fw::FaultCause::kBusOff;
-      if (safe_cycles >= 100 || ((res.plant_timeout || bus_gone) && safe_cycles >= 3)) break;
-    }
+    if (cycle->phase() == fw::CyclePhase::kStopped || cycle->safe_complete()) break;
     t = cycle->next_start_ns();
   }
   master.nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
@@ -181,8 +169,10 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   res.overruns = cycle->overruns();
   res.skipped_slots = cycle->skipped_slots();
   res.incomplete_cycles = cycle->incomplete_cycles();
+  res.safe_cycles = cycle->safe_cycles();
   res.faulted = cycle->faulted();
   res.fault = cycle->fault();
+  res.plant_timeout = res.fault.cause == fw::FaultCause::kPlantNotAnswering;
   return res;
 }
 

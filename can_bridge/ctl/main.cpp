@@ -164,8 +164,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--set", sets, "Override NAME=VALUE (repeatable), as flexarm-sim --set");
   app.add_option("--out", out_dir, "Output directory (default out/ctl-<scenario>-<profile>)");
-  app.add_option("--timeout-ms", timeout_ms, "Lock-step: wall-clock wait for the plant's feedback before the "
-                                             "fault 'plant not answering'")
+  app.add_option("--timeout-ms", timeout_ms, "Lock-step: wall-clock bound of one cycle's wait for the plant's "
+                                             "feedback (nothing at all: 'plant not answering', some: the silent "
+                                             "node's 'PDO missing'); only a dead plant reaches it")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
@@ -205,7 +206,14 @@ int main(int argc, char** argv) {
                  lockstep ? " (harmless in lock-step)" : "");
   }
 
-  auto opened = can_bridge::SocketCanPort::open(ifname.c_str());
+  // Kernel filters: only what the nodes 1-4 send, and SYNC / NMT (which only another
+  // master could send: a fault). A flood of other ids never reaches the receive queue.
+  can_bridge::SocketCanOptions so;
+  so.filters = {{hal::canopen::cob::kNmt, 0x7FF}, {hal::canopen::cob::kSync, 0x7FF}};
+  for (std::uint32_t n = 1; n <= 4; ++n) {
+    for (std::uint32_t fc : {0x080U, 0x180U, 0x280U, 0x580U, 0x700U}) so.filters.push_back({fc + n, 0x7FF});
+  }
+  auto opened = can_bridge::SocketCanPort::open(ifname.c_str(), so);
   if (!opened) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", opened.error.c_str());
     return 1;
@@ -260,6 +268,9 @@ int main(int argc, char** argv) {
     j["overruns"] = loop.overruns;
     j["skipped_slots"] = loop.skipped_slots;
     j["incomplete_cycles"] = loop.incomplete_cycles;
+    j["safe_cycles"] = loop.safe_cycles;
+    j["rx_overflow_frames"] = sock.counters().rx_overflow;
+    j["link_down_events"] = sock.counters().link_down_events;
     j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
                                {"p99", static_cast<double>(p99) * 1e-3},
                                {"max", static_cast<double>(pmax) * 1e-3}};

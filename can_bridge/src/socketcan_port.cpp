@@ -286,7 +286,7 @@ bool SocketCanPort::accepted(std::uint32_t id) const {
 void SocketCanPort::note_os_error(int err, const char* what) const {
   last_error_ = std::string(what) + " on '" + ifname_ + "': " + errno_text(err);
   if (err == ENETDOWN || err == ENODEV || err == ENXIO) {
-    state_ = CanBusState::kInterfaceDown;
+    mark_down();
     if (err != ENETDOWN) need_reopen_ = true;  // unregistered: binding is gone
   }
 }
@@ -299,7 +299,7 @@ void SocketCanPort::try_recover() const {
     return;
   }
   if ((flags & IFF_UP) == 0) {
-    state_ = CanBusState::kInterfaceDown;
+    mark_down();
     return;
   }
   if (need_reopen_) return;  // up again, but send()/receive() must re-create the socket
@@ -318,7 +318,17 @@ CanBusState SocketCanPort::bus_state() const {
   return state_;
 }
 
-hal::CanPortCounters SocketCanPort::counters() const { return counters_; }
+void SocketCanPort::mark_down() const {
+  if (state_ != CanBusState::kInterfaceDown) ++link_down_events_;
+  state_ = CanBusState::kInterfaceDown;
+}
+
+hal::CanPortCounters SocketCanPort::counters() const {
+  hal::CanPortCounters c = counters_;
+  c.rx_overflow = rx_overflow_;
+  c.link_down_events = link_down_events_;
+  return c;
+}
 
 bool SocketCanPort::wait_readable(int timeout_ms) const {
   if (fd_ < 0) return false;

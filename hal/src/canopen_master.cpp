@@ -57,6 +57,7 @@ bool CanopenJointDrive::on_frame(const RxFrame& rx, const monitor::SyncWindow& w
         st_.feedback_t_ns = rx.t_ns;
         st_.has_feedback = true;
         feedback_deadline_.feed(rx.t_ns);
+        ++feedback_count_;
       }
       break;
     }
@@ -137,6 +138,7 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& 
       st_.t_ns = rx.t_ns;
       st_.has_sample = true;
       deadline_.feed(rx.t_ns);
+      ++sample_count_;
     }
   } else if (info.kind == CobKind::kHeartbeat) {
     Heartbeat h{};
@@ -174,15 +176,26 @@ std::size_t Master::receive() {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
       bool claimed = false;
-      if (classify(buf[i].frame.id).kind == CobKind::kSdoTx && sdo_.busy()) {
+      const CobKind kind = classify(buf[i].frame.id).kind;
+      if (kind == CobKind::kSync) {
+        ++foreign_syncs_;
+        continue;
+      }
+      if (kind == CobKind::kNmt) {
+        ++foreign_nmt_;
+        continue;
+      }
+      if (kind == CobKind::kSdoTx && sdo_.busy()) {
         // An answer to the running transfer goes to the client (which counts it); SDO
         // frames outside a transfer are counted as unknown below.
+        ++node_frames_;
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
       for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], window_);
       claimed = claimed || gauge_.on_frame(buf[i], window_);
-      if (!claimed) count(unknown_, DecodeStatus::kWrongId);
+      if (claimed) ++node_frames_;
+      else count(unknown_, DecodeStatus::kWrongId);
     }
     total += n;
     if (n < buf.size()) break;
@@ -202,6 +215,7 @@ std::size_t Master::send_cycle() {
   }
   if (const auto h = hb_.poll(nmt_state_, now)) frames[n++] = *h;
   for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), now);
+  last_batch_ = n;
   return port_.send(std::span<const CanFrame>(frames.data(), n));
 }
 
@@ -215,6 +229,7 @@ std::size_t Master::send_sync(std::uint64_t t_ns) {
     sync_sent_ = true;
   }
   if (const auto h = hb_.poll(nmt_state_, t_ns)) frames[n++] = *h;
+  last_batch_ = n;
   return port_.send(std::span<const CanFrame>(frames.data(), n));
 }
 
@@ -227,6 +242,7 @@ std::size_t Master::send_commands(std::uint64_t t_ns) {
   std::array<CanFrame, std::size_t{3} * 2U> frames{};  // RPDO1 + RPDO2 per drive
   std::size_t n = 0;
   for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), t_ns);
+  last_batch_ = n;
   return port_.send(std::span<const CanFrame>(frames.data(), n));
 }
 

@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
   double max_time_s = 0.0;
   double reaction_ms = 10.0;
   double gauge_stall_s = -1.0;
+  double master_silence_ms = 1000.0;
   bool quiet = false;
   BusConfig cfg;
   auto& s = cfg.sensors;
@@ -134,6 +135,11 @@ int main(int argc, char** argv) {
                  "Fault test: stop sending the gauge TPDO1 (0x184) once the plant's simulated "
                  "time exceeds SECONDS (heartbeats go on); default: never")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--master-silence-ms", master_silence_ms,
+                 "Lock-step: wall time without a frame from the master after which the nodes' "
+                 "time follows the wall clock, so that their CiA deadlines (RPDO 3 ms, heartbeat "
+                 "250 ms) detect a dead master (docs/hil.md \"Lock-step rule\")")
+      ->check(CLI::Range(1.0, 600000.0))->capture_default_str();
   app.add_option("--model", cfg.model_path, "MJCF model")->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No start-up line");
   try {
@@ -172,8 +178,18 @@ int main(int argc, char** argv) {
       sync_window == "on" || (sync_window == "auto" && cfg.mode == StepMode::kRealTime);
   cfg.node.reaction_time_ns = static_cast<std::uint64_t>(reaction_ms * 1e6);
   cfg.truth_csv = truth;
+  cfg.master_silence_ns = static_cast<std::uint64_t>(master_silence_ms * 1e6);
 
-  auto opened = can_bridge::SocketCanPort::open(ifname.c_str());
+  // Kernel filters: only what a master sends to nodes 1-4 (NMT, SYNC, RPDO1/2, SDO,
+  // its heartbeat). A flood of other ids never fills the receive queue.
+  can_bridge::SocketCanOptions so;
+  for (std::uint32_t id : {0x000U, 0x080U, 0x77FU}) so.filters.push_back({id, 0x7FF});
+  for (std::uint32_t n = 1; n <= 4; ++n) {
+    for (std::uint32_t fc : {0x200U, 0x300U, 0x600U}) {
+      if (n <= 3 || fc == 0x600U) so.filters.push_back({fc + n, 0x7FF});
+    }
+  }
+  auto opened = can_bridge::SocketCanPort::open(ifname.c_str(), so);
   if (!opened) {
     std::fprintf(stderr, "flexarm-plant: %s\n", opened.error.c_str());
     return 1;

@@ -14,7 +14,7 @@ fail() { echo "plant_smoke: FAIL: $*" >&2; echo "--- candump:" >&2; cat "$log" >
 candump -L "$if_" >"$log" &
 dump=$!
 sleep 0.5
-"$plant" --if "$if_" --mode lockstep --truth "$out/plant_smoke_truth.csv" \
+"$plant" --if "$if_" --mode lockstep --master-silence-ms 200 --truth "$out/plant_smoke_truth.csv" \
   >"$out/plant_smoke.stdout" 2>"$out/plant_smoke.stderr" &
 pid=$!
 for _ in $(seq 100); do grep -q " 704#00\$" "$log" && break; sleep 0.2; done
@@ -25,7 +25,8 @@ sleep 0.3
 cansend "$if_" 080#01                    # SYNC, counter 1
 sleep 0.3
 cansend "$if_" 77F#05                    # one master heartbeat: arms the 250 ms consumer
-sleep 1.0                                # ... which then expires on the wall clock
+sleep 1.0                                # ... which then expires: 200 ms of master silence, then
+                                         # node time follows the wall clock (+250 ms)
 kill -TERM "$pid"
 rc=0; wait "$pid" || rc=$?
 sleep 0.2

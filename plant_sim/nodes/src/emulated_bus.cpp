@@ -117,7 +117,7 @@ void EmulatedBus::step_physics() {
     // MuJoCo diverged: restart the arm at q0 and fault the drives (EMCY 0x1000).
     ++stats_.step_failures;
     plant_->reset(cfg_.q0_rad, cfg_.base_x0_m);
-    const auto now = rt_next_ns_;
+    const auto now = cfg_.mode == StepMode::kLockStep ? node_ns_ : rt_next_ns_;
     for (auto* d : drives_) d->inject_fault(co::emcy_code::kGeneric, now);
   }
 }
@@ -158,23 +158,58 @@ void EmulatedBus::handle_sync(const hal::RxFrame& rx, std::uint64_t now_ns) {
   }
 }
 
+std::uint64_t EmulatedBus::node_now(std::uint64_t now_ns) {
+  if (!lockstep_time()) return now_ns;
+  if (master_heard_ && now_ns > master_wall_ns_ + cfg_.master_silence_ns) {
+    const std::uint64_t t = master_node_ns_ + (now_ns - master_wall_ns_ - cfg_.master_silence_ns);
+    if (t > node_ns_) node_ns_ = t;
+  }
+  return node_ns_;
+}
+
+void EmulatedBus::note_master_frame(std::uint32_t id, std::uint64_t now_ns) {
+  const co::CobInfo info = co::classify(id);
+  switch (info.kind) {
+    case co::CobKind::kNmt: case co::CobKind::kSync: case co::CobKind::kRpdo1: case co::CobKind::kRpdo2:
+    case co::CobKind::kRpdo3: case co::CobKind::kRpdo4: case co::CobKind::kSdoRx: break;
+    case co::CobKind::kHeartbeat:
+      if (info.node == co::kMasterNodeId) break;
+      return;
+    default: return;
+  }
+  (void)node_now(now_ns);  // a silence that just ended still counts up to here
+  master_heard_ = true;
+  master_wall_ns_ = now_ns;
+  master_node_ns_ = node_ns_;
+}
+
 void EmulatedBus::on_frames(std::span<const hal::RxFrame> rx, std::uint64_t now_ns) {
+  const bool lockstep = lockstep_time();
   for (const auto& f : rx) {
     ++stats_.rx_frames;
     if (cfg_.mode == StepMode::kRealTime) poll(now_ns);  // physics up to now first
-    if (co::classify(f.frame.id).kind == co::CobKind::kSync) {
-      handle_sync(f, now_ns);
+    const bool sync = co::classify(f.frame.id).kind == co::CobKind::kSync;
+    hal::RxFrame g = f;
+    if (lockstep) {
+      note_master_frame(f.frame.id, now_ns);
+      if (sync) node_ns_ += cfg_.period_ns;
+      g.t_ns = node_ns_;  // every node timer on one time base
+    }
+    const std::uint64_t t = lockstep ? node_ns_ : now_ns;
+    if (sync) {
+      handle_sync(g, t);
       continue;
     }
-    for (auto* d : drives_) d->on_frame(f, now_ns);
-    gauge_.on_frame(f, now_ns);
+    for (auto* d : drives_) d->on_frame(g, t);
+    gauge_.on_frame(g, t);
   }
   flush_tx();
 }
 
 void EmulatedBus::poll(std::uint64_t now_ns) {
-  for (auto* d : drives_) d->poll(now_ns);
-  gauge_.poll(now_ns);
+  const std::uint64_t t = node_now(now_ns);
+  for (auto* d : drives_) d->poll(t);
+  gauge_.poll(t);
   if (cfg_.mode == StepMode::kRealTime && rt_started_) {
     std::size_t n = 0;
     while (now_ns >= rt_next_ns_) {
@@ -205,6 +240,15 @@ std::size_t EmulatedBus::service(std::uint64_t now_ns) {
     total += n;
     on_frames(std::span<const hal::RxFrame>(buf.data(), n), now_ns);
     if (n < buf.size()) break;
+  }
+  // Frames lost in the receive queue (a SYNC, an RPDO: lock-step would silently diverge):
+  // every drive reports CAN overrun.
+  const std::uint64_t lost = batch_.port().counters().rx_overflow;
+  if (lost != overflow_seen_) {
+    stats_.rx_overflow += lost - overflow_seen_;
+    overflow_seen_ = lost;
+    const std::uint64_t t = node_now(now_ns);
+    for (auto* d : drives_) d->on_rx_overflow(t);
   }
   poll(now_ns);
   return total;

@@ -102,6 +102,8 @@ TEST(RandomFrames, MasterCountsEverything) {
     seen += master.drive(d).stats().accepted + master.drive(d).stats().rejected();
   }
   seen += master.gauge().stats().accepted + master.gauge().stats().rejected();
+  // SYNC (0x080) and NMT (0x000) only another master sends: counted apart.
+  seen += master.foreign_syncs() + master.foreign_nmt();
   // SDO responses (0x581..0x584) are not claimed by the devices: counted as unknown.
   EXPECT_EQ(seen, injected);
 }

@@ -36,13 +36,20 @@ namespace units = hal::units;
 constexpr std::uint64_t kMs = 1000000;
 constexpr std::uint64_t kUs = 1000;
 
+/// The nodes' own timing is tested on the caller's clock (BusConfig::sync_node_time off);
+/// the lock-step node time has its own tests (LockstepNodeTime*).
+BusConfig caller_time(BusConfig c = {}) {
+  c.sync_node_time = false;
+  return c;
+}
+
 struct Rig {
   hal::ManualClock clock;
   hal::MemoryCanPort<1024> port{clock};
   std::unique_ptr<EmulatedBus> bus;
   std::uint8_t sync_counter = 0;
 
-  explicit Rig(const BusConfig& cfg = {}) {
+  explicit Rig(const BusConfig& cfg = caller_time()) {
     auto r = EmulatedBus::create(port, cfg);
     EXPECT_TRUE(r) << r.error;
     bus = std::move(r.bus);
@@ -435,7 +442,7 @@ TEST(Bus, NSyncsAdvanceThePlantByNPeriods) {
 }
 
 TEST(Bus, RealTimeModeStepsOnTheClock) {
-  BusConfig cfg;
+  BusConfig cfg = caller_time();
   cfg.mode = StepMode::kRealTime;
   Rig r(cfg);
   r.boot_and_start();
@@ -521,7 +528,7 @@ TEST(Bus, NoiseOffRerunsAreBitIdentical) {
 }
 
 TEST(Bus, NoiseStatisticsWithinBounds) {
-  BusConfig cfg;
+  BusConfig cfg = caller_time();
   cfg.sensors.position_noise_rad = 2e-3;
   cfg.sensors.velocity_noise_rad_s = 5e-2;
   cfg.sensors.deflection_noise_m = 1e-5;
@@ -554,7 +561,7 @@ TEST(Bus, NoiseStatisticsWithinBounds) {
 }
 
 TEST(Bus, EncoderResolutionGaugeResolutionAndDelay) {
-  BusConfig cfg;
+  BusConfig cfg = caller_time();
   cfg.sensors.encoder_counts_per_rev = 4096;  // 2^20 / 4096 = 256 protocol counts per count
   cfg.sensors.gauge_resolution_m = 1e-6;
   cfg.sensors.delay_periods = 2;
@@ -587,7 +594,7 @@ TEST(Bus, EncoderResolutionGaugeResolutionAndDelay) {
 
 TEST(Bus, TruthLogOneRowPerPeriod) {
   const std::string path = testing::TempDir() + "flexarm_nodes_truth.csv";
-  BusConfig cfg;
+  BusConfig cfg = caller_time();
   cfg.truth_csv = path;
   {
     Rig r(cfg);
@@ -612,7 +619,7 @@ TEST(Bus, TruthLogOneRowPerPeriod) {
 TEST(Bus, CreateRejectsBadConfiguration) {
   hal::ManualClock clock;
   hal::MemoryCanPort<16> port{clock};
-  BusConfig cfg;
+  BusConfig cfg = caller_time();
   cfg.model_path = "/nonexistent/model.xml";
   EXPECT_FALSE(EmulatedBus::create(port, cfg));
   cfg = {};

@@ -109,6 +109,8 @@ class SocketCanPort final : public hal::CanPort {
   std::string setup_socket(int* error_code);
   bool accepted(std::uint32_t id) const;
   void note_os_error(int err, const char* what) const;
+  /// State interface-down; counts the transition (CanPortCounters::link_down_events).
+  void mark_down() const;
   void handle_error_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t len);
   /// While the interface is down: look at IFF_UP, re-create the socket if needed.
   void try_recover() const;
@@ -133,6 +135,7 @@ class SocketCanPort final : public hal::CanPort {
   mutable std::uint64_t last_if_check_ns_ = 0;
   hal::CanPortCounters counters_{};
   std::uint64_t rx_overflow_ = 0;
+  mutable std::uint64_t link_down_events_ = 0;
   std::uint32_t last_ovfl_raw_ = 0;
   bool have_ovfl_raw_ = false;
   std::uint64_t rx_extended_ = 0;

@@ -67,6 +67,9 @@ enum class FaultCause : std::uint8_t {
   kPlantNotAnswering,  ///< platform: no feedback within the wall-clock timeout (lock-step)
   kStopRequested,      ///< platform: SIGINT / SIGTERM
   kEstimator,          ///< estimator could not be initialised (bad parameters)
+  kForeignMaster,      ///< a SYNC or NMT frame from another master on the bus
+  kFramesLost,         ///< the port's receive queue overflowed (rx_overflow)
+  kDuplicateNode,      ///< lock-step: two TPDO1 of one node for one SYNC (node id twice)
 };
 
 constexpr const char* fault_cause_message(FaultCause c) {
@@ -88,6 +91,9 @@ constexpr const char* fault_cause_message(FaultCause c) {
     case FaultCause::kPlantNotAnswering: return "plant not answering";
     case FaultCause::kStopRequested: return "stop requested (signal)";
     case FaultCause::kEstimator: return "estimator parameters unusable";
+    case FaultCause::kForeignMaster: return "SYNC or NMT from another master on the bus";
+    case FaultCause::kFramesLost: return "received frames lost (receive queue overflow)";
+    case FaultCause::kDuplicateNode: return "two feedback PDOs for one SYNC (node id used twice)";
   }
   return "unknown";
 }
@@ -113,7 +119,21 @@ struct CycleConfig {
   std::uint64_t enable_timeout_ns = 2'000'000'000;
   std::uint64_t disable_timeout_ns = 500'000'000;
   bool fault_on_error_passive = true;
+  /// Lock-step (docs/hil.md "Lock-step"): time is simulated and every SYNC is answered by
+  /// exactly one TPDO1 of each of the four nodes in the same cycle. A cycle that ends
+  /// without all four is a fault at once (no frame from any node: kPlantNotAnswering,
+  /// else kPdoMissing / kGaugeStale naming the first silent node), and a second TPDO1 of
+  /// a node in one cycle is kDuplicateNode.
+  bool lockstep = false;
 };
+
+/// The safe phase after a fault (both modes): zero torque and quick stop go out in the
+/// fault cycle's command batch and in every cycle after it; the phase is complete after
+/// kSafeMinCycles cycles once the drives report they left operation enabled, or once a
+/// cycle got no frame from any node or the bus is gone (nothing can confirm), and after
+/// kSafeMaxCycles cycles in any case. docs/hil.md "Faults".
+inline constexpr std::uint64_t kSafeMinCycles = 10;
+inline constexpr std::uint64_t kSafeMaxCycles = 50;
 
 template <class S>
 struct CycleReport {
@@ -125,6 +145,7 @@ struct CycleReport {
   bool all_arrived = false;
   bool sync_sent = false;
   bool law_ran = false;
+  std::uint64_t node_frames = 0;    ///< frames from the nodes received in this cycle
   bool overrun = false;
   std::size_t commands_sent = 0;    ///< frames the port accepted in the command batch
   S t_s = S(0);                     ///< control-law time
@@ -152,6 +173,7 @@ class Cycle {
     phase_ = CyclePhase::kEnabling;
     phase_t0_set_ = false;
     for (std::size_t i = 0; i < 3; ++i) master_.drive(i).enable();
+    base_ = baseline();
     if (!estimator_ok_) enter_safe(FaultCause::kEstimator, 0, clock_.now_ns());
   }
   /// Zero torque, then disable voltage; ends in kStopped.
@@ -175,15 +197,21 @@ class Cycle {
     rep_.t_start_ns = t_start_ns;
     t_start_ns_ = t_start_ns;
     const std::size_t n = master_.send_sync(t_start_ns);
-    rep_.sync_sent = master_.sync_sent() && n > 0;
+    rep_.sync_sent = master_.sync_sent() && n == master_.last_batch_size();
     sync_ok_ = rep_.sync_sent;
+    cycle_start_ = counts();
   }
-  /// Drains the port; true when all four synchronous PDOs of this SYNC are in.
+  /// Drains the port and checks for faults; true when the wait is over: all four
+  /// synchronous PDOs of this SYNC are in, or a fault was detected in this cycle (a fault
+  /// ends the wait at once: its quick stop goes out in this cycle's batch).
   bool poll() {
     master_.receive();
     rep_.arrived_mask = arrived_mask();
     rep_.all_arrived = rep_.arrived_mask == kAllArrived;
-    return rep_.all_arrived;
+    rep_.node_frames = master_.node_frames() - cycle_start_.node_frames;
+    const bool was_safe = phase_ == CyclePhase::kSafe;
+    check_faults(clock_.now_ns());
+    return rep_.all_arrived || (!was_safe && phase_ == CyclePhase::kSafe);
   }
   [[nodiscard]] std::uint64_t collect_deadline_ns() const { return t_start_ns_ + cfg_.collect_window_ns; }
 
@@ -191,7 +219,7 @@ class Cycle {
   const CycleReport<S>& finish() {
     poll();
     const std::uint64_t now = clock_.now_ns();
-    check_faults(now);
+    if (cfg_.lockstep && !rep_.all_arrived && active()) lockstep_incomplete(now);
     switch (phase_) {
       case CyclePhase::kEnabling: enabling(now); break;
       case CyclePhase::kRunning: running(now); break;
@@ -203,10 +231,15 @@ class Cycle {
     }
     if (phase_ != CyclePhase::kIdle && phase_ != CyclePhase::kStopped) {
       rep_.commands_sent = master_.send_commands(now);
-      if (rep_.commands_sent == 0 && phase_ != CyclePhase::kSafe) {
+      // A refused command frame is a lost command (lock-step: a different result).
+      if (rep_.commands_sent != master_.last_batch_size() && phase_ != CyclePhase::kSafe) {
         enter_safe(FaultCause::kSendFailed, 0, now);
         rep_.commands_sent = master_.send_commands(now);
       }
+    }
+    if (phase_ == CyclePhase::kSafe) {
+      ++safe_cycles_;
+      if (rep_.node_frames == 0) safe_silent_ = true;
     }
     const std::uint64_t end = clock_.now_ns();
     rep_.finish_ns = end;
@@ -248,6 +281,17 @@ class Cycle {
   [[nodiscard]] std::uint64_t skipped_slots() const { return skipped_slots_; }
   [[nodiscard]] std::uint64_t incomplete_cycles() const { return incomplete_cycles_; }
   [[nodiscard]] std::uint64_t run_cycles() const { return run_cycles_; }
+  /// Cycles ended in the safe phase (the fault cycle included).
+  [[nodiscard]] std::uint64_t safe_cycles() const { return safe_cycles_; }
+  /// The safe phase is complete (see kSafeMinCycles): the platform stops cycling.
+  [[nodiscard]] bool safe_complete() const {
+    if (phase_ != CyclePhase::kSafe) return false;
+    if (safe_cycles_ >= kSafeMaxCycles) return true;
+    if (safe_cycles_ < kSafeMinCycles) return false;
+    const auto c = fault_.cause;
+    const bool bus_gone = c == FaultCause::kInterfaceDown || c == FaultCause::kBusOff || c == FaultCause::kSendFailed;
+    return drives_safe() || safe_silent_ || bus_gone;
+  }
   [[nodiscard]] const ControllerState<S>& controller() const { return st_; }
   [[nodiscard]] const BaseEstimator<S>& estimator() const { return estimator_; }
   [[nodiscard]] const BaseEstimate<S>& estimate() const { return est_; }
@@ -277,6 +321,48 @@ class Cycle {
     return mask;
   }
 
+  /// What the monitors compare with: counters of the master and the port.
+  struct Counts {
+    std::array<std::uint64_t, 4> boot_ups{};
+    std::array<std::uint64_t, 4> heartbeats{};
+    std::array<std::uint64_t, 4> feedback{};
+    std::uint64_t node_frames = 0;
+    std::uint64_t foreign = 0;
+    std::uint64_t rx_overflow = 0;
+    std::uint64_t link_down = 0;
+  };
+  [[nodiscard]] Counts counts() const {
+    Counts c{};
+    for (std::size_t i = 0; i < 4; ++i) {
+      const auto& hb = i < 3 ? master_.drive(i).heartbeat() : master_.gauge().heartbeat();
+      c.boot_ups[i] = hb.boot_ups;
+      c.heartbeats[i] = hb.count;
+      c.feedback[i] = i < 3 ? master_.drive(i).feedback_count() : master_.gauge().sample_count();
+    }
+    c.node_frames = master_.node_frames();
+    c.foreign = master_.foreign_syncs() + master_.foreign_nmt();
+    const auto pc = port_.counters();
+    c.rx_overflow = pc.rx_overflow;
+    c.link_down = pc.link_down_events;
+    return c;
+  }
+  [[nodiscard]] Counts baseline() const { return counts(); }
+  [[nodiscard]] bool active() const {
+    return phase_ == CyclePhase::kEnabling || phase_ == CyclePhase::kRunning || phase_ == CyclePhase::kStopping;
+  }
+
+  /// Lock-step: the cycle ended (the platform's wall-clock bound) without all four TPDO1.
+  void lockstep_incomplete(std::uint64_t now) {
+    if (!sync_ok_) return;  // check_faults reports the refused SYNC
+    if (rep_.node_frames == 0) return enter_safe(FaultCause::kPlantNotAnswering, 0, now);
+    for (std::size_t i = 0; i < 3; ++i) {
+      if ((rep_.arrived_mask & (1u << i)) == 0) {
+        return enter_safe(FaultCause::kPdoMissing, static_cast<std::uint8_t>(i + 1), now);
+      }
+    }
+    enter_safe(FaultCause::kGaugeStale, hal::canopen::kGaugeNodeId, now);
+  }
+
   void enter_safe(FaultCause c, std::uint8_t node, std::uint64_t now, Fault law = Fault::kNone,
                   std::uint16_t code = 0) {
     if (fault_.cause == FaultCause::kNone) fault_ = {c, node, law, code, now, cycles_};
@@ -296,13 +382,26 @@ class Cycle {
       return enter_safe(FaultCause::kBusErrorPassive, 0, now);
     }
     if (!sync_ok_) return enter_safe(FaultCause::kSendFailed, 0, now);
+    const Counts c = counts();
+    if (c.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
+    if (c.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
+    if (c.foreign != base_.foreign) return enter_safe(FaultCause::kForeignMaster, 0, now);
     const bool stopping = phase_ == CyclePhase::kStopping;
     for (std::size_t i = 0; i < 4; ++i) {
       const auto node = static_cast<std::uint8_t>(i + 1);
       const auto& hb = i < 3 ? master_.drive(i).heartbeat() : master_.gauge().heartbeat();
       if (hb.lost(now)) return enter_safe(FaultCause::kHeartbeatLost, node, now);
-      if (phase_ == CyclePhase::kRunning && hb.seen && hb.state != hal::canopen::NmtState::kOperational) {
-        return enter_safe(FaultCause::kNodeNotOperational, node, now);
+      // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
+      // operational, after one that did, means the node was stopped or sent to
+      // pre-operational (one sent before the node processed NMT start may still arrive).
+      if (c.heartbeats[i] != base_.heartbeats[i] && hb.state == hal::canopen::NmtState::kOperational) {
+        op_seen_[i] = true;
+      }
+      const bool reset = c.boot_ups[i] != base_.boot_ups[i];
+      const bool left = op_seen_[i] && hb.state != hal::canopen::NmtState::kOperational;
+      if (reset || left) return enter_safe(FaultCause::kNodeNotOperational, node, now);
+      if (cfg_.lockstep && c.feedback[i] - cycle_start_.feedback[i] > 1) {
+        return enter_safe(FaultCause::kDuplicateNode, node, now);
       }
     }
     for (std::size_t i = 0; i < 3; ++i) {
@@ -431,6 +530,11 @@ class Cycle {
   CyclePhase phase_ = CyclePhase::kIdle;
   CycleFault fault_{};
   CycleReport<S> rep_{};
+  Counts base_{};         ///< at enable()
+  Counts cycle_start_{};  ///< at begin()
+  std::array<bool, 4> op_seen_{};  ///< an operational heartbeat arrived after enable()
+  std::uint64_t safe_cycles_ = 0;
+  bool safe_silent_ = false;
   std::array<std::uint64_t, 3> emcy_seen_{};
   std::uint64_t t_start_ns_ = 0;
   std::uint64_t next_start_ns_ = 0;

@@ -1,5 +1,9 @@
 // Start-up as real drives need it (docs/hil.md "Start-up"), heap-free, on injected time:
-//   1. wait for boot-up (0x700+N, 0x00) or a heartbeat of every node 1..4;
+//   0. (reset_communication) NMT reset communication to all nodes: every node answers
+//      with its boot-up message, so the sequence does not depend on whether the nodes
+//      booted before or after the master (CiA 302-style master boot);
+//   1. wait for boot-up (0x700+N, 0x00) or a heartbeat of every node 1..4 (after a reset:
+//      a boot-up sent after it);
 //   2. configure each drive by SDO expedited writes, reading each value back:
 //        0x6060 = 10 (CST), 0x6072 max torque, 0x1016:01 heartbeat consumer of the master,
 //        0x1400:05 RPDO1 deadline, 0x6007 = 3 (quick stop on connection loss);
@@ -95,6 +99,7 @@ struct StartupParams {
   std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;          ///< 0x1400:05
   std::int16_t abort_connection_option = 3;       ///< 0x6007: quick stop
   std::uint16_t producer_heartbeat_ms = hal::canopen::kHeartbeatProducer_ms;  ///< 0x1017
+  bool reset_communication = false;  ///< step 0: NMT reset communication first
 };
 
 /// One SDO configuration item.
@@ -133,6 +138,13 @@ class Startup {
     if (!started_) {
       started_ = true;
       t0_ns_ = now_ns;
+      if (p_.reset_communication) {
+        for (std::size_t i = 0; i < kNodes; ++i) boot_ups0_[i] = heartbeat(i).boot_ups;
+        if (!m_.nmt(hal::canopen::NmtCommand::kResetCommunication, 0)) {
+          return fail({Step::kWaitBoot, StepError::kSendFailed, 0, 0, 0, 0, 0, 0, now_ns});
+        }
+        return status_;
+      }
     }
     while (status_ == Status::kBusy) {
       switch (phase_) {
@@ -173,8 +185,11 @@ class Startup {
  private:
   enum class Phase : std::uint8_t { kWaitBoot, kConfigure, kNmtStart };
 
-  [[nodiscard]] bool seen(std::size_t i) {
-    return i < 3 ? m_.drive(i).heartbeat().seen : m_.gauge().heartbeat().seen;
+  [[nodiscard]] const hal::monitor::HeartbeatConsumer& heartbeat(std::size_t i) const {
+    return i < 3 ? m_.drive(i).heartbeat() : m_.gauge().heartbeat();
+  }
+  [[nodiscard]] bool seen(std::size_t i) const {
+    return p_.reset_communication ? heartbeat(i).boot_ups > boot_ups0_[i] : heartbeat(i).seen;
   }
   [[nodiscard]] static std::size_t items_of(std::size_t node_index) {
     return node_index < 3 ? kDriveItems : 1;
@@ -245,6 +260,7 @@ class Startup {
   Status status_ = Status::kBusy;
   StartupError error_{};
   std::uint64_t t0_ns_ = 0;
+  std::array<std::uint64_t, kNodes> boot_ups0_{};
   bool started_ = false;
   std::size_t node_ = 0;
   std::size_t item_ = 0;

@@ -45,6 +45,12 @@ struct CanPortCounters {
   std::uint64_t tx_dropped = 0;      ///< send refused (buffer full, interface down)
   std::uint64_t rx_filtered = 0;     ///< frames dropped by the (user-space) filter
   std::uint64_t error_frames = 0;    ///< error frames / controller error reports seen
+  /// Frames the receive queue lost (SocketCAN: SO_RXQ_OVFL; memory port: ring full).
+  /// A lost frame is a fault for the cycle: it may have been any node's feedback.
+  std::uint64_t rx_overflow = 0;
+  /// Times the interface was seen going down (ENETDOWN / link flags), even if it is up
+  /// again by the next bus_state(): frames sent or received meanwhile are lost.
+  std::uint64_t link_down_events = 0;
 };
 
 /// The CAN port the firmware talks through. Implementations: in-memory (unit tests),

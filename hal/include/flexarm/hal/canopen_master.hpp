@@ -60,6 +60,8 @@ class CanopenJointDrive final : public JointDrive {
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
   [[nodiscard]] const Emcy& last_emcy() const { return last_emcy_; }
+  /// Feedback TPDO1s accepted so far (lock-step: exactly one per SYNC).
+  [[nodiscard]] std::uint64_t feedback_count() const { return feedback_count_; }
   [[nodiscard]] std::int16_t target_torque_permille() const { return target_.target_torque_permille; }
   [[nodiscard]] JointDriveState evaluate(std::uint64_t now_ns) const;
   bool set_torque(double torque_Nm);
@@ -77,6 +79,7 @@ class CanopenJointDrive final : public JointDrive {
   RxStats stats_{};
   Emcy last_emcy_{};
   std::uint64_t emcy_count_ = 0;
+  std::uint64_t feedback_count_ = 0;
 };
 
 class CanopenStrainGauge final : public StrainGauge {
@@ -90,9 +93,12 @@ class CanopenStrainGauge final : public StrainGauge {
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
+  /// Deflection TPDO1s accepted so far (lock-step: exactly one per SYNC).
+  [[nodiscard]] std::uint64_t sample_count() const { return sample_count_; }
 
  private:
   NodeId node_;
+  std::uint64_t sample_count_ = 0;
   StrainGaugeState st_{};
   monitor::Deadline deadline_{};
   monitor::HeartbeatConsumer hb_;
@@ -118,6 +124,9 @@ class Master {
   /// The drives' command frames (3 x RPDO1 + due RPDO2), one batch; frames accepted.
   std::size_t send_commands(std::uint64_t t_ns);
   [[nodiscard]] bool sync_sent() const { return sync_sent_; }
+  /// Frames built by the last send_sync / send_commands / send_cycle (the port may have
+  /// accepted fewer: the return value).
+  [[nodiscard]] std::size_t last_batch_size() const { return last_batch_; }
   /// Only the master heartbeat (boot-up first), when due: start-up before SYNC runs.
   std::size_t send_heartbeat(std::uint64_t t_ns);
   [[nodiscard]] const SyncProducer& sync_producer() const { return sync_; }
@@ -145,6 +154,13 @@ class Master {
   [[nodiscard]] const CanopenStrainGauge& gauge() const { return gauge_; }
   [[nodiscard]] const monitor::SyncWindow& sync_window() const { return window_; }
   [[nodiscard]] const RxStats& unknown() const { return unknown_; }
+  /// Frames a device of this bus claimed (drives, gauge, SDO answers): what proves the
+  /// nodes are alive, unlike other traffic on the bus.
+  [[nodiscard]] std::uint64_t node_frames() const { return node_frames_; }
+  /// SYNC (0x080) and NMT (0x000) frames received: this master is the only producer of
+  /// both, so each one comes from another master on the bus.
+  [[nodiscard]] std::uint64_t foreign_syncs() const { return foreign_syncs_; }
+  [[nodiscard]] std::uint64_t foreign_nmt() const { return foreign_nmt_; }
 
  private:
   CanPort& port_;
@@ -155,9 +171,13 @@ class Master {
   monitor::SyncWindow window_{};
   monitor::HeartbeatProducer hb_{};
   RxStats unknown_{};  ///< frames no device claimed (wrong_id)
+  std::uint64_t node_frames_ = 0;
+  std::uint64_t foreign_syncs_ = 0;
+  std::uint64_t foreign_nmt_ = 0;
   sdo::Client sdo_{};
   NmtState nmt_state_ = NmtState::kOperational;
   bool sync_sent_ = false;
+  std::size_t last_batch_ = 0;
 };
 
 }  // namespace flexarm::hal::canopen

@@ -74,11 +74,18 @@ class MemoryCanPort final : public CanPort {
   [[nodiscard]] CanPortCounters counters() const override { return counters_; }
 
   // ---- test side
-  bool inject(const CanFrame& f) { return rx_.push(RxFrame{f, clock_.now_ns()}); }
-  bool inject_at(const CanFrame& f, std::uint64_t t_ns) { return rx_.push(RxFrame{f, t_ns}); }
+  bool inject(const CanFrame& f) { return inject_at(f, clock_.now_ns()); }
+  bool inject_at(const CanFrame& f, std::uint64_t t_ns) {
+    const bool ok = rx_.push(RxFrame{f, t_ns});
+    if (!ok) ++counters_.rx_overflow;  // as a socket's full receive queue
+    return ok;
+  }
   std::optional<CanFrame> take_tx() { return tx_.pop(); }
   [[nodiscard]] std::size_t tx_pending() const { return tx_.size(); }
-  void set_bus_state(CanBusState s) { state_ = s; }
+  void set_bus_state(CanBusState s) {
+    if (s == CanBusState::kInterfaceDown && state_ != s) ++counters_.link_down_events;
+    state_ = s;
+  }
 
  private:
   const Clock& clock_;

@@ -47,6 +47,7 @@ struct HeartbeatConsumer {
   canopen::NmtState state = canopen::NmtState::kBootUp;
   bool seen = false;
   std::uint64_t boot_ups = 0;  ///< boot-up messages seen (a node reset: reconfigure it)
+  std::uint64_t count = 0;     ///< heartbeats (boot-ups included) seen
 
   HeartbeatConsumer() = default;
   HeartbeatConsumer(canopen::NodeId n, std::uint64_t timeout_ns) : node(n) {
@@ -55,6 +56,7 @@ struct HeartbeatConsumer {
   void on_heartbeat(const canopen::Heartbeat& h, std::uint64_t t_ns) {
     if (h.node != node) return;
     if (h.state == canopen::NmtState::kBootUp) ++boot_ups;
+    ++count;
     state = h.state;
     seen = true;
     deadline.feed(t_ns);

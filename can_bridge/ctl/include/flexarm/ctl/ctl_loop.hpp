@@ -44,8 +44,10 @@ class Platform {
 
 struct LoopConfig {
   /// lock-step: cycle k at simulated time t0 + k period (received frames restamped with
-  /// it), waiting for the plant's feedback up to plant_timeout_ns of wall time; else
-  /// real time on the platform's wall clock with the 700 us collect deadline.
+  /// it); each cycle waits for all four TPDO1 up to plant_timeout_ns of wall time in all
+  /// (a bound only a dead plant reaches; fw::CycleConfig::lockstep says what an incomplete
+  /// cycle means); else real time on the platform's wall clock with the 700 us collect
+  /// deadline.
   bool lockstep = true;
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
   std::string plant_name;                   ///< summary.json "plant"
@@ -54,7 +56,8 @@ struct LoopConfig {
 };
 
 /// The start-up parameters and cycle configuration the loop uses for cfg and the mode
-/// (lock-step: generous drive-side deadlines, exact 3 ms feedback deadline).
+/// (the CiA deadlines of docs/can-protocol.md in both modes; lock-step: every SYNC must
+/// be answered in its cycle).
 fw::StartupParams startup_params(bool lockstep);
 fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep);
 
@@ -65,6 +68,7 @@ struct LoopResult {
   sim::RunResult run;         ///< samples + summary (base state = the estimate)
   std::vector<std::uint64_t> latency_ns;  ///< per cycle: before the SYNC send to after the commands
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
+  std::uint64_t safe_cycles = 0;  ///< cycles in the safe phase (fault cycle included)
   bool faulted = false;
   fw::CycleFault fault{};
   bool plant_timeout = false;

@@ -10,9 +10,14 @@
 //      0 unless operation enabled);
 //   4. truth row k (state at t_k + the torques now applied);
 //   5. MujocoPlant::step(applied torques, T): the plant reaches t_{k+1}.
-// RPDOs received after this SYNC are applied at the next one. Wall-clock time plays no part
-// in the physics; watchdogs (heartbeat consumer, RPDO deadline), heartbeats and TPDO2 run on
-// the now_ns the caller passes (flexarm-plant: CLOCK_MONOTONIC).
+// RPDOs received after this SYNC are applied at the next one. Wall-clock time plays no part:
+// the nodes' timers (heartbeat producer and consumer, RPDO deadline, TPDO2 inhibit and event
+// timers, reaction times) run on the lock-step node time, which starts at 0 and advances
+// one period per SYNC. Only while the master has been silent (no frame of its COB-IDs) for
+// more than master_silence_ns of the caller's now_ns (flexarm-plant: CLOCK_MONOTONIC) does
+// node time follow now_ns, so that a dead master is detected by the nodes' CiA deadlines
+// (RPDO 3 ms, heartbeat 250 ms) that long after its last frame. A lock-step run therefore
+// gives the same frames at the same SYNCs however fast the machine is.
 //
 // Real-time rule (StepMode::kRealTime): the physics follows now_ns: from the first SYNC on,
 // one period is integrated (with the torques applied at that moment) whenever a period of
@@ -48,6 +53,12 @@ struct BusConfig {
   NodeOptions node{};
   std::string model_path = default_model_path();
   std::string truth_csv;  ///< write the true state per period here (empty: off)
+  /// Lock-step: wall time without a frame from the master after which node time follows
+  /// the wall clock (a dead master; see the lock-step rule above).
+  std::uint64_t master_silence_ns = 1'000'000'000;
+  /// Lock-step: the nodes' timers run on node time (the rule above). false: on the
+  /// caller's now_ns, as in real time (unit tests of the nodes' own timing).
+  bool sync_node_time = true;
 };
 
 /// The true state at one SYNC (lock-step) / step (real time), what the truth CSV holds.
@@ -68,6 +79,7 @@ struct BusStats {
   std::uint64_t skipped_steps = 0;  ///< real time: periods not caught up
   std::uint64_t step_failures = 0;  ///< MuJoCo divergence (plant reset to q0, drives fault)
   std::uint64_t emcy_sent = 0;
+  std::uint64_t rx_overflow = 0;    ///< frames the port's receive queue lost (EMCY 0x8110)
 };
 
 class EmulatedBus {
@@ -104,6 +116,9 @@ class EmulatedBus {
   MujocoPlant& plant() { return *plant_; }
   [[nodiscard]] const BusConfig& config() const { return cfg_; }
   [[nodiscard]] BusStats stats() const;
+  /// The nodes' time at the caller's now_ns (lock-step: see the rule above; real time:
+  /// now_ns itself).
+  [[nodiscard]] std::uint64_t node_now(std::uint64_t now_ns);
   /// Sample taken at the last SYNC (lock-step) / step.
   [[nodiscard]] const TruthSample& last_sample() const { return last_; }
   /// Flushes and closes the truth CSV (also done by the destructor).
@@ -116,6 +131,8 @@ class EmulatedBus {
   void step_physics();
   void write_truth(const TruthSample& s);
   void flush_tx();
+  void note_master_frame(std::uint32_t id, std::uint64_t now_ns);
+  [[nodiscard]] bool lockstep_time() const { return cfg_.mode == StepMode::kLockStep && cfg_.sync_node_time; }
 
   BusConfig cfg_;
   TxBatch batch_;
@@ -130,6 +147,11 @@ class EmulatedBus {
   BusStats stats_{};
   bool rt_started_ = false;
   std::uint64_t rt_next_ns_ = 0;
+  std::uint64_t node_ns_ = 0;            ///< lock-step node time
+  bool master_heard_ = false;
+  std::uint64_t master_wall_ns_ = 0;     ///< caller's now_ns of the master's last frame
+  std::uint64_t master_node_ns_ = 0;     ///< node time then
+  std::uint64_t overflow_seen_ = 0;
   std::uint64_t truth_rows_ = 0;
   std::FILE* truth_ = nullptr;
 };

@@ -134,6 +134,9 @@ class EmulatedDrive {
   void poll(std::uint64_t now_ns);
   /// A device fault (e.g. over current 0x2310): EMCY with `code`, fault reaction, fault.
   void inject_fault(std::uint16_t code, std::uint64_t now_ns);
+  /// The node's receive queue lost frames: EMCY 0x8110 (CAN overrun), then the 0x6007
+  /// connection-loss action, as for a lost heartbeat or RPDO.
+  void on_rx_overflow(std::uint64_t now_ns) { comm_error(hal::canopen::emcy_code::kCanOverrun, now_ns); }
 
   /// The torque the power stage applies right now (per mille of 0x6076; 0 when not
   /// following the target).
