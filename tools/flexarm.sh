@@ -30,14 +30,38 @@ case "$verb" in
     log "installing dependencies (tools/setup.sh)"
     bash tools/setup.sh
     start=$(date +%s)
+    # Every stage runs even when an earlier one failed; the summary names what failed.
+    failed=()
+    failed_tests=()
+    stage() {  # stage NAME COMMAND...: runs it, records NAME when it fails
+      local name=$1 rc=0
+      shift
+      "$@" || rc=$?
+      if ((rc != 0)); then failed+=("$name (exit $rc)"); fi
+      return 0
+    }
+    tests() {  # tests PRESET: ctest, then the names of the tests that failed
+      local rc=0
+      ctest --preset "$1" || rc=$?
+      if ((rc != 0)) && [[ -f build/$1/Testing/Temporary/LastTestsFailed.log ]]; then
+        local t
+        while IFS= read -r t; do failed_tests+=("$1: ${t#*:}"); done <"build/$1/Testing/Temporary/LastTestsFailed.log"
+      fi
+      return "$rc"
+    }
     log "building host release (unit, HIL on vcan, cross, lint tests)"
-    build release
+    stage "release build" build release
     log "running every test (release)"
-    ctest --preset release
+    stage "release tests" tests release
     log "building host ASan+UBSan"
-    build asan
+    stage "asan build" build asan
     log "running the unit tests under ASan+UBSan (HIL and cross tests run in the release tree only)"
-    ctest --preset asan
+    stage "asan tests" tests asan
+    if ((${#failed[@]})); then
+      log "FAILED after $(( $(date +%s) - start )) s: ${failed[*]}"
+      ((${#failed_tests[@]})) && printf '  failed test: %s\n' "${failed_tests[@]}"
+      exit 1
+    fi
     log "all tests passed in $(( $(date +%s) - start )) s"
     ;;
   *)
