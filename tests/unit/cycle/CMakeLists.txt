@@ -4,6 +4,7 @@ add_executable(flexarm_cycle_tests
   cycle_test.cpp
   startup_test.cpp
   fault_test.cpp
+  lockstep_test.cpp
   estimator_test.cpp)
 target_link_libraries(flexarm_cycle_tests PRIVATE flexarm_firmware flexarm_simlib
   GTest::gtest_main flexarm_warnings)

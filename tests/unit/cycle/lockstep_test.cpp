@@ -1,0 +1,214 @@
+// Lock-step rules of fw::Cycle (CycleConfig::lockstep) and the monitors that catch lost,
+// foreign and duplicate frames (docs/hil.md "Faults and detection times", "Lock-step"):
+// each fault is detected in the cycle that shows it, names its cause and node, and the
+// safe phase ends within kSafeMaxCycles.
+#include <gtest/gtest.h>
+
+#include "rig.hpp"
+
+using namespace flexarm;
+using namespace flexarm::test;
+
+namespace {
+
+hal::CanFrame frame(std::uint32_t id, std::uint8_t len) {
+  hal::CanFrame f{};
+  f.id = id;
+  f.len = len;
+  return f;
+}
+
+fw::CycleConfig<double> lockstep() {
+  fw::CycleConfig<double> c{};
+  c.lockstep = true;
+  return c;
+}
+
+/// Brings the rig up and runs 10 clean cycles.
+void up(Rig& r) {
+  ASSERT_TRUE(r.bring_up());
+  for (int i = 0; i < 10; ++i) r.step();
+  ASSERT_FALSE(r.cycle.faulted()) << fw::fault_cause_message(r.cycle.fault().cause);
+}
+
+/// Steps until the fault (at most n cycles); returns the cycles it took (0: the next one).
+int until_fault(Rig& r, int n = 20) {
+  for (int k = 0; k < n; ++k) {
+    r.step();
+    if (r.cycle.faulted()) return k;
+  }
+  return -1;
+}
+
+}  // namespace
+
+TEST(Lockstep, MissingDrivePdoIsAFaultInTheSameCycle) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.nodes[2].send_tpdo = false;
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kPdoMissing);
+  EXPECT_EQ(r.cycle.fault().node, 3);
+}
+
+TEST(Lockstep, RealTimeWaitsForTheDeadlineInstead) {
+  Rig r;  // not lock-step: one missing PDO is within the 3 ms deadline
+  up(r);
+  r.bus.nodes[2].send_tpdo = false;
+  EXPECT_EQ(until_fault(r), 2);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kPdoMissing);
+}
+
+TEST(Lockstep, MissingGaugeSampleNamesNode4) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.nodes[3].send_tpdo = false;
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kGaugeStale);
+  EXPECT_EQ(r.cycle.fault().node, 4);
+}
+
+TEST(Lockstep, NoFrameFromAnyNodeIsPlantNotAnswering) {
+  Rig r(lockstep());
+  up(r);
+  for (auto& n : r.bus.nodes) n.silent = true;
+  // Other traffic on the bus does not count as an answer.
+  r.bus.send(frame(0x7E0, 1));
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kPlantNotAnswering);
+  EXPECT_EQ(r.cycle.report().node_frames, 0u);
+}
+
+TEST(Lockstep, SecondTpdo1OfANodeInOneCycleIsADuplicateNode) {
+  Rig r(lockstep());
+  up(r);
+  // A second producer of node 2's TPDO1 (e.g. a second plant on the bus) answers this SYNC.
+  r.clock.set_ns(r.t);
+  r.cycle.begin(r.t);
+  r.bus.process();
+  r.bus.send(pdo::encode(2, pdo::Feedback{}));
+  r.cycle.poll();
+  r.clock.set_ns(r.t + r.compute_ns);
+  r.cycle.finish();
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kDuplicateNode);
+  EXPECT_EQ(r.cycle.fault().node, 2);
+}
+
+TEST(Lockstep, ForeignSyncIsAFaultInBothModes) {
+  for (const bool ls : {true, false}) {
+    fw::CycleConfig<double> c{};
+    c.lockstep = ls;
+    Rig r(c);
+    up(r);
+    r.bus.send(co::encode_sync({7}));
+    EXPECT_EQ(until_fault(r), 0) << ls;
+    EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kForeignMaster) << ls;
+  }
+}
+
+TEST(Lockstep, ForeignNmtIsAFault) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.send(co::encode_nmt({co::NmtCommand::kStop, 1}));
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kForeignMaster);
+}
+
+TEST(Lockstep, BootUpAfterStartIsAFaultInTheCycleThatReceivesIt) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.send(co::encode_heartbeat({1, co::NmtState::kBootUp}));  // node 1 was reset
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kNodeNotOperational);
+  EXPECT_EQ(r.cycle.fault().node, 1);
+}
+
+TEST(Lockstep, StoppedHeartbeatIsAFault) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.heartbeat_all();  // operational heartbeats seen after the start
+  r.step();
+  ASSERT_FALSE(r.cycle.faulted());
+  r.bus.send(co::encode_heartbeat({2, co::NmtState::kStopped}));
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kNodeNotOperational);
+  EXPECT_EQ(r.cycle.fault().node, 2);
+}
+
+TEST(Lockstep, ReceiveOverflowIsFramesLost) {
+  Rig r(lockstep());
+  up(r);
+  // Fill the port's receive ring until it refuses a frame (the socket's SO_RXQ_OVFL).
+  while (r.port.inject(frame(0x7E0, 0))) {}
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kFramesLost);
+}
+
+TEST(Lockstep, InterfaceDownAndUpBetweenCyclesIsStillAFault) {
+  Rig r(lockstep());
+  up(r);
+  r.port.set_bus_state(hal::CanBusState::kInterfaceDown);
+  r.port.set_bus_state(hal::CanBusState::kErrorActive);  // up again before the next cycle
+  EXPECT_EQ(until_fault(r), 0);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kInterfaceDown);
+}
+
+TEST(Lockstep, AFaultEndsTheWait) {
+  Rig r(lockstep());
+  up(r);
+  r.clock.set_ns(r.t);
+  r.cycle.begin(r.t);
+  // The plant has not answered yet, but an EMCY came: poll() says stop waiting.
+  r.bus.send(co::encode_emcy({3, 0x2310, 0x03, {}}));
+  EXPECT_TRUE(r.cycle.poll());
+  EXPECT_FALSE(r.cycle.report().all_arrived);
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kEmcy);
+  r.cycle.finish();
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kEmcy);  // not overwritten by "incomplete"
+}
+
+TEST(Lockstep, SafePhaseEndsWhenDrivesConfirm) {
+  Rig r(lockstep());
+  up(r);
+  r.bus.send(co::encode_emcy({1, 0x2310, 0x03, {}}));
+  std::uint64_t cycles = 0;
+  while (!r.cycle.safe_complete() && cycles < 2 * fw::kSafeMaxCycles) {
+    r.step();
+    ++cycles;
+  }
+  ASSERT_TRUE(r.cycle.safe_complete());
+  EXPECT_EQ(r.cycle.safe_cycles(), fw::kSafeMinCycles);  // the fake drives confirm at once
+  EXPECT_TRUE(r.cycle.drives_safe());
+}
+
+TEST(Lockstep, SafePhaseEndsEarlyWhenTheNodesAreSilent) {
+  Rig r(lockstep());
+  up(r);
+  for (auto& n : r.bus.nodes) n.silent = true;
+  std::uint64_t cycles = 0;
+  while (!r.cycle.safe_complete() && cycles < 2 * fw::kSafeMaxCycles) {
+    r.step();
+    ++cycles;
+  }
+  EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kPlantNotAnswering);
+  EXPECT_EQ(r.cycle.safe_cycles(), fw::kSafeMinCycles);
+}
+
+TEST(Lockstep, SafePhaseIsBoundedWhenDrivesNeverConfirm) {
+  Rig r(lockstep());
+  up(r);
+  // Drive 2 ignores the quick stop (stays operation enabled) but keeps answering.
+  r.cycle.external_fault(fw::FaultCause::kStopRequested);
+  for (std::uint64_t k = 0; k < 2 * fw::kSafeMaxCycles && !r.cycle.safe_complete(); ++k) {
+    r.bus.nodes[1].sm = {};
+    r.bus.nodes[1].sm.on_init_complete();
+    r.bus.nodes[1].sm.on_controlword(0x06);
+    r.bus.nodes[1].sm.on_controlword(0x07);
+    r.bus.nodes[1].sm.on_controlword(0x0F);
+    r.bus.status(r.bus.nodes[1]);
+    r.step();
+  }
+  EXPECT_TRUE(r.cycle.safe_complete());
+  EXPECT_FALSE(r.cycle.drives_safe());
+  EXPECT_EQ(r.cycle.safe_cycles(), fw::kSafeMaxCycles);
+}
