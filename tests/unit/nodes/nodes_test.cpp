@@ -678,3 +678,91 @@ TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
 }
 
 }  // namespace
+
+// ------------------------------------------------------------------ lock-step node time
+// EmulatedBus in lock-step (BusConfig::sync_node_time, the default): the nodes' timers run
+// on node time, one period per SYNC; the caller's wall clock only counts once the master
+// has been silent for master_silence_ns (docs/hil.md "Lock-step rule").
+
+/// Frames a lock-step bus sends over `syncs` SYNCs with an RPDO1 to drive 1 after each,
+/// the wall clock advancing wall_step_ns per SYNC (how fast the machine is).
+std::vector<CanFrame> lockstep_trace(std::uint64_t wall_step_ns, int syncs) {
+  Rig r{BusConfig{}};
+  std::vector<CanFrame> all;
+  auto keep = [&](const std::vector<CanFrame>& v) { all.insert(all.end(), v.begin(), v.end()); };
+  keep(r.run());
+  keep(r.run({co::encode_nmt({co::NmtCommand::kStart, 0})}));
+  keep(r.run({pdo::encode(1, pdo::Control{0x06})}));
+  keep(r.run({pdo::encode(1, pdo::Control{0x0F})}));
+  for (int k = 0; k < syncs; ++k) {
+    r.clock.advance_ns(wall_step_ns);
+    keep(r.sync());
+    keep(r.run({torque(1, 10)}));
+  }
+  return all;
+}
+
+TEST(LockstepNodeTime, SameFramesHoweverFastTheWallClockRuns) {
+  // 0.2 ms or 40 ms of wall per SYNC (both below the 1 s master silence): same frames,
+  // heartbeats and TPDO2 refreshes at the same SYNCs.
+  const auto fast = lockstep_trace(200 * kUs, 450);
+  const auto slow = lockstep_trace(40 * kMs, 450);
+  ASSERT_EQ(fast.size(), slow.size());
+  for (std::size_t i = 0; i < fast.size(); ++i) {
+    EXPECT_EQ(fast[i].id, slow[i].id) << i;
+    EXPECT_EQ(fast[i].len, slow[i].len) << i;
+    EXPECT_EQ(fast[i].data, slow[i].data) << i;
+  }
+  // Heartbeats every 100 ms of node time = every 100 SYNCs: 4 rounds in 450 SYNCs.
+  EXPECT_EQ(with_id(fast, 0x701).size(), 1u + 4u);  // boot-up + 4
+  EXPECT_FALSE(emcy_of(slow, 1));                   // 40 ms per SYNC is no RPDO timeout
+}
+
+TEST(LockstepNodeTime, RpdoDeadlineCountsSyncs) {
+  Rig r{BusConfig{}};
+  r.boot_and_start();
+  r.enable(1);
+  r.sync();
+  r.run({torque(1, 10)});
+  // Wall time alone (below the master silence) changes nothing.
+  EXPECT_FALSE(emcy_of(r.at(r.clock.now_ns() + 900 * kMs), 1));
+  // Three SYNCs without an RPDO1: node time 3 ms after the last one, not yet (> 3 ms).
+  for (int k = 0; k < 3; ++k) EXPECT_FALSE(emcy_of(r.sync(), 1)) << k;
+  const auto e = emcy_of(r.sync(), 1);  // the 4th: 4 ms > 3 ms
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->error_code, co::emcy_code::kRpdoTimeout);
+}
+
+TEST(LockstepNodeTime, DeadMasterDetectedAfterTheSilenceBound) {
+  BusConfig cfg;
+  cfg.master_silence_ns = 500 * kMs;
+  Rig r(cfg);
+  r.boot_and_start();
+  r.enable(1);
+  r.sync();
+  const std::uint64_t last = r.clock.now_ns();
+  r.run({torque(1, 10)});  // the master's last frame
+  // Silent for 500 ms: node time still at the last SYNC; then it follows the wall clock
+  // and the 3 ms RPDO deadline expires (more than 3 ms: at 504 ms with 1 ms polls).
+  for (std::uint64_t t = last + kMs; t <= last + 503 * kMs; t += kMs) {
+    ASSERT_FALSE(emcy_of(r.at(t), 1)) << (t - last) / kMs;
+  }
+  const auto e = emcy_of(r.at(last + 504 * kMs), 1);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->error_code, co::emcy_code::kRpdoTimeout);
+}
+
+TEST(LockstepNodeTime, ReceiveOverflowSendsCanOverrun) {
+  Rig r{BusConfig{}};
+  r.boot_and_start();
+  CanFrame other{};
+  other.id = 0x7E0;
+  while (r.port.inject(other)) {}  // the receive queue overflows (a lost SYNC would not show)
+  const auto out = r.run();
+  for (co::NodeId n = 1; n <= 3; ++n) {
+    const auto e = emcy_of(out, n);
+    ASSERT_TRUE(e) << int{n};
+    EXPECT_EQ(e->error_code, co::emcy_code::kCanOverrun);
+  }
+  EXPECT_GT(r.bus->stats().rx_overflow, 0u);
+}
