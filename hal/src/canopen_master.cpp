@@ -183,6 +183,8 @@ std::size_t Master::receive() {
       }
       if (kind == CobKind::kNmt) {
         ++foreign_nmt_;
+        NmtMessage m{};
+        foreign_nmt_node_ = decode_nmt(buf[i].frame, m) == DecodeStatus::kOk ? m.node : 0;
         continue;
       }
       if (kind == CobKind::kSdoTx && sdo_.busy()) {

@@ -109,9 +109,10 @@ TEST(Lockstep, ForeignSyncIsAFaultInBothModes) {
 TEST(Lockstep, ForeignNmtIsAFault) {
   Rig r(lockstep());
   up(r);
-  r.bus.send(co::encode_nmt({co::NmtCommand::kStop, 1}));
+  r.bus.send(co::encode_nmt({co::NmtCommand::kResetNode, 2}));
   EXPECT_EQ(until_fault(r), 0);
   EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kForeignMaster);
+  EXPECT_EQ(r.cycle.fault().node, 2);  // the node it addressed
 }
 
 TEST(Lockstep, BootUpAfterStartIsAFaultInTheCycleThatReceivesIt) {

@@ -328,6 +328,7 @@ class Cycle {
     std::array<std::uint64_t, 4> feedback{};
     std::uint64_t node_frames = 0;
     std::uint64_t foreign = 0;
+    std::uint64_t foreign_nmt = 0;
     std::uint64_t rx_overflow = 0;
     std::uint64_t link_down = 0;
   };
@@ -341,6 +342,7 @@ class Cycle {
     }
     c.node_frames = master_.node_frames();
     c.foreign = master_.foreign_syncs() + master_.foreign_nmt();
+    c.foreign_nmt = master_.foreign_nmt();
     const auto pc = port_.counters();
     c.rx_overflow = pc.rx_overflow;
     c.link_down = pc.link_down_events;
@@ -385,7 +387,11 @@ class Cycle {
     const Counts c = counts();
     if (c.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
     if (c.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
-    if (c.foreign != base_.foreign) return enter_safe(FaultCause::kForeignMaster, 0, now);
+    if (c.foreign != base_.foreign) {
+      // An NMT command names the node it addressed (e.g. a reset of drive 1).
+      const bool nmt = c.foreign_nmt != base_.foreign_nmt;
+      return enter_safe(FaultCause::kForeignMaster, nmt ? master_.foreign_nmt_node() : 0, now);
+    }
     const bool stopping = phase_ == CyclePhase::kStopping;
     for (std::size_t i = 0; i < 4; ++i) {
       const auto node = static_cast<std::uint8_t>(i + 1);

@@ -161,6 +161,8 @@ class Master {
   /// both, so each one comes from another master on the bus.
   [[nodiscard]] std::uint64_t foreign_syncs() const { return foreign_syncs_; }
   [[nodiscard]] std::uint64_t foreign_nmt() const { return foreign_nmt_; }
+  /// Node the last foreign NMT command addressed (0: all nodes).
+  [[nodiscard]] NodeId foreign_nmt_node() const { return foreign_nmt_node_; }
 
  private:
   CanPort& port_;
@@ -174,6 +176,7 @@ class Master {
   std::uint64_t node_frames_ = 0;
   std::uint64_t foreign_syncs_ = 0;
   std::uint64_t foreign_nmt_ = 0;
+  NodeId foreign_nmt_node_ = 0;
   sdo::Client sdo_{};
   NmtState nmt_state_ = NmtState::kOperational;
   bool sync_sent_ = false;
