@@ -36,7 +36,7 @@ rc=0
 if ((offline)); then
   "$build/tools/flexarm_sim/flexarm-sim" "$scenario" --profile "$profile" --out "$out" -q || rc=$?
 else
-  echo "run-demo: HIL, scenario $scenario, profile $profile: flexarm-ctl and flexarm-plant in lock-step on a vcan (tools/with-vcan: the host's vcan, else user-mode-linux)"
+  echo "run-demo: HIL, scenario $scenario, profile $profile: flexarm-ctl and flexarm-plant in lock-step on a vcan (tools/with-vcan: the host's vcan, else a qemu guest)"
   "$root/tools/with-vcan" --timeout 1200 -- "$root/tools/hil-session.sh" "$build" "$out" "$scenario" "$profile" || rc=$?
 fi
 if [[ -f $out/summary.json ]]; then
