@@ -47,11 +47,10 @@ class RestampPort final : public hal::CanPort {
 
 }  // namespace
 
-fw::StartupParams startup_params(bool lockstep) {
+fw::StartupParams startup_params() {
   // The CiA values of docs/can-protocol.md in both modes: in lock-step every node-side
   // monitor runs on simulated time too (flexarm-plant: one period per SYNC), so a slow
   // machine is never a fault there.
-  (void)lockstep;
   fw::StartupParams sp{};
   sp.reset_communication = true;
   return sp;
@@ -77,7 +76,7 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : port_in;
 
   const fw::CycleConfig<double> cc = cycle_config(cfg, lockstep);
-  const fw::StartupParams sp = startup_params(lockstep);
+  const fw::StartupParams sp = startup_params();
   auto cycle = std::make_unique<fw::Cycle<double>>(port, clock, cc);
   auto& master = cycle->master();
   const std::uint64_t wall0 = platform.wall_ns();

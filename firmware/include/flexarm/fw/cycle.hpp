@@ -64,7 +64,7 @@ enum class FaultCause : std::uint8_t {
   kInterfaceDown,      ///< CanPort::bus_state() interface down
   kEnableTimeout,      ///< drive did not reach operation enabled in time
   kSendFailed,         ///< the port refused cycle frames (SYNC / commands)
-  kPlantNotAnswering,  ///< platform: no feedback within the wall-clock timeout (lock-step)
+  kPlantNotAnswering,  ///< lock-step: a cycle ended (platform's wall bound) with no frame from any node
   kStopRequested,      ///< platform: SIGINT / SIGTERM
   kEstimator,          ///< estimator could not be initialised (bad parameters)
   kForeignMaster,      ///< a SYNC or NMT frame from another master on the bus
@@ -173,7 +173,7 @@ class Cycle {
     phase_ = CyclePhase::kEnabling;
     phase_t0_set_ = false;
     for (std::size_t i = 0; i < 3; ++i) master_.drive(i).enable();
-    base_ = baseline();
+    base_ = counts();
     if (!estimator_ok_) enter_safe(FaultCause::kEstimator, 0, clock_.now_ns());
   }
   /// Zero torque, then disable voltage; ends in kStopped.
@@ -348,7 +348,6 @@ class Cycle {
     c.link_down = pc.link_down_events;
     return c;
   }
-  [[nodiscard]] Counts baseline() const { return counts(); }
   [[nodiscard]] bool active() const {
     return phase_ == CyclePhase::kEnabling || phase_ == CyclePhase::kRunning || phase_ == CyclePhase::kStopping;
   }

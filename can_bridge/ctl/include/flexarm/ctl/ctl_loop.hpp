@@ -58,7 +58,7 @@ struct LoopConfig {
 /// The start-up parameters and cycle configuration the loop uses for cfg and the mode
 /// (the CiA deadlines of docs/can-protocol.md in both modes; lock-step: every SYNC must
 /// be answered in its cycle).
-fw::StartupParams startup_params(bool lockstep);
+fw::StartupParams startup_params();
 fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep);
 
 struct LoopResult {
