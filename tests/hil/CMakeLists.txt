@@ -23,18 +23,18 @@ target_link_libraries(flexarm_hil_socketcan PRIVATE flexarm_socketcan flexarm_wa
 
 # Classical CAN interface (mtu 16); also captures one CANopen cycle for tshark.
 add_test(NAME hil.socketcan
-  COMMAND ${_with_vcan} --timeout 300 -- $<TARGET_FILE:flexarm_hil_socketcan>
+  COMMAND ${_with_vcan} --timeout 600 -- $<TARGET_FILE:flexarm_hil_socketcan>
           --gtest_output=xml:${_hil_out}/socketcan.xml)
-set_tests_properties(hil.socketcan PROPERTIES LABELS "hil" TIMEOUT 360
+set_tests_properties(hil.socketcan PROPERTIES LABELS "hil" TIMEOUT 660
   ENVIRONMENT "FLEXARM_HIL_OUT_DIR=${_hil_out};FLEXARM_HIL_PCAP=${_hil_out}/canopen_cycle.pcapng"
   FIXTURES_SETUP hil_canopen_capture)
 
 # CAN FD interface (mtu 72): the same checks with FD frames added.
 add_test(NAME hil.socketcan_fd
-  COMMAND ${_with_vcan} --fd --timeout 300 -- $<TARGET_FILE:flexarm_hil_socketcan>
+  COMMAND ${_with_vcan} --fd --timeout 600 -- $<TARGET_FILE:flexarm_hil_socketcan>
           --gtest_filter=-Hil.CanopenControlCycleCapture
           --gtest_output=xml:${_hil_out}/socketcan_fd.xml)
-set_tests_properties(hil.socketcan_fd PROPERTIES LABELS "hil" TIMEOUT 360
+set_tests_properties(hil.socketcan_fd PROPERTIES LABELS "hil" TIMEOUT 660
   ENVIRONMENT "FLEXARM_HIL_OUT_DIR=${_hil_out};FLEXARM_HIL_FLOOD_FRAMES=10000")
 
 # Decode the capture on the host: tshark -d can.subdissector,canopen.

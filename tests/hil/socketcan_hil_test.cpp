@@ -209,7 +209,11 @@ TEST_F(Hil, CandumpSeesOurFramesByteForByte) {
   // Wait until candump is listening: send a start marker until it shows up.
   const CanFrame start = make(0x7F0, {0xAA});
   bool ready = false;
-  for (int i = 0; i < 200 && !ready; ++i) {
+  // Bounds only a candump that cannot start reaches (an emulated guest on a loaded machine
+  // takes seconds to start it): 120 s.
+  const std::uint64_t w0 = mono_ns();
+  constexpr std::uint64_t kStartBound_ns = 120ULL * 1000000000ULL;
+  while (!ready && mono_ns() - w0 < kStartBound_ns) {
     port->send({&start, 1});
     sleep_ms(50);
     ready = slurp(log).find(" 7F0#AA") != std::string::npos;
@@ -220,7 +224,7 @@ TEST_F(Hil, CandumpSeesOurFramesByteForByte) {
   const CanFrame end = make(0x7F1, {0x55});
   port->send({&end, 1});
   bool done = false;
-  for (int i = 0; i < 200 && !done; ++i) {
+  while (!done && mono_ns() - t0 < kStartBound_ns) {
     sleep_ms(20);
     done = slurp(log).find(" 7F1#55") != std::string::npos;
   }
@@ -312,11 +316,14 @@ TEST_F(Hil, CanopenControlCycleCapture) {
   ASSERT_GT(dc, 0);
   struct stat st{};
   bool ready = false;
-  for (int i = 0; i < 600 && !ready; ++i) {
+  // dumpcap's start-up (tens of libraries read over 9p, in an emulated guest, on a loaded
+  // machine) is not what this test measures: wait up to 180 s, a bound only a dumpcap that
+  // cannot start reaches.
+  while (!ready && mono_ns() - t0 < 180ULL * 1000000000ULL) {
     sleep_ms(20);
     ready = ::stat(pcap.c_str(), &st) == 0 && st.st_size > 0;
   }
-  ASSERT_TRUE(ready) << "dumpcap did not start";
+  ASSERT_TRUE(ready) << "dumpcap did not start within 180 s";
   sleep_ms(300);
   const double t_ready = static_cast<double>(mono_ns() - t0) / 1e9;
 
