@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   double max_time_s = 0.0;
   double reaction_ms = 10.0;
   double gauge_stall_s = -1.0;
-  double master_silence_ms = 1000.0;
+  double master_silence_ms = 5000.0;  // as flexarm-ctl --timeout-ms: the same dead-peer bound both ways
   bool quiet = false;
   BusConfig cfg;
   auto& s = cfg.sensors;
