@@ -96,7 +96,9 @@ int main(int argc, char** argv) {
   double max_time_s = 0.0;
   double reaction_ms = 10.0;
   double gauge_stall_s = -1.0;
-  double master_silence_ms = 5000.0;  // as flexarm-ctl --timeout-ms: the same dead-peer bound both ways
+  // More than flexarm-ctl's --timeout-ms (5000): a stall of both processes longer than that
+  // is then reported by the controller ("plant not answering"), not by the drives.
+  double master_silence_ms = 6000.0;
   bool quiet = false;
   BusConfig cfg;
   auto& s = cfg.sensors;

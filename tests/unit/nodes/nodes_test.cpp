@@ -703,7 +703,7 @@ std::vector<CanFrame> lockstep_trace(std::uint64_t wall_step_ns, int syncs) {
 }
 
 TEST(LockstepNodeTime, SameFramesHoweverFastTheWallClockRuns) {
-  // 0.2 ms or 40 ms of wall per SYNC (both below the 5 s master silence): same frames,
+  // 0.2 ms or 40 ms of wall per SYNC (both below the 6 s master silence): same frames,
   // heartbeats and TPDO2 refreshes at the same SYNCs.
   const auto fast = lockstep_trace(200 * kUs, 450);
   const auto slow = lockstep_trace(40 * kMs, 450);

@@ -55,7 +55,7 @@ struct BusConfig {
   std::string truth_csv;  ///< write the true state per period here (empty: off)
   /// Lock-step: wall time without a frame from the master after which node time follows
   /// the wall clock (a dead master; see the lock-step rule above).
-  std::uint64_t master_silence_ns = 5'000'000'000;
+  std::uint64_t master_silence_ns = 6'000'000'000;  // > flexarm-ctl --timeout-ms 5000
   /// Lock-step: the nodes' timers run on node time (the rule above). false: on the
   /// caller's now_ns, as in real time (unit tests of the nodes' own timing).
   bool sync_node_time = true;
