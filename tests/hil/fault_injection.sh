@@ -5,7 +5,7 @@
 #   fault_injection.sh CTL PLANT SIM OUTDIR FAULT...
 # FAULT: one of the case functions below (plant_stop plant_kill plant_kill_traffic ctl_kill
 #        gauge_stale second_plant corrupt_rpdo corrupt_dlc nmt_reset nmt_stop foreign_sync
-#        flood flood_one_id if_bounce if_down), or "all" (every one, if_* last).
+#        flood flood_one_id if_bounce if_down_50ms if_down), or "all" (every one, if_* last).
 # SIM (flexarm-sim) computes the reference of the short scenario (flexarm-sim --transport
 # canopen, lazily, once per invocation, in OUTDIR/reference) for the cases that compare a
 # completed run with it byte for byte.
@@ -58,7 +58,7 @@ SAFE_MAX=50  # fw::kSafeMaxCycles
 SHORT=(fig7 --set scenario.duration_s=0.6 --set scenario.hold_s=0 --set scenario.path_length_m=0.005)
 CTL_ARGS=("${SHORT[@]}" --if "$IF" --mode lockstep --timeout-ms "$TMO")
 ALL=(plant_stop plant_kill plant_kill_traffic ctl_kill gauge_stale second_plant corrupt_rpdo
-     corrupt_dlc nmt_reset nmt_stop foreign_sync flood flood_one_id if_bounce if_down)
+     corrupt_dlc nmt_reset nmt_stop foreign_sync flood flood_one_id if_bounce if_down_50ms if_down)
 faults=("$@")
 [ "${faults[0]}" = all ] && faults=("${ALL[@]}")
 for f in "${faults[@]}"; do
@@ -273,7 +273,7 @@ end_run() {
     last_line "$run/$name.stdout"
     note "$name exit $prc; ${REPLY##*drives }"
     [ "$prc" = 0 ] || fail "$name exit status $prc"
-    if [[ $REPLY == *"operational/operation enabled"* ]]; then
+    if [[ $REPLY =~ [0-9]\ operational/operation\ enabled ]]; then
       fail "$name left a drive able to apply torque (operational/operation enabled): ${REPLY##*drives }"
     elif [[ $REPLY == *"operation enabled"* ]]; then
       if [ "$mode" = strict ]; then fail "$name left a drive in operation enabled: ${REPLY##*drives }"
@@ -728,6 +728,36 @@ if_bounce() {
   [ "$REPLY" = "$SAFE_MIN" ] || fail "safe_cycles $REPLY, expected $SAFE_MIN (bus gone)"
   json_get "$run/ctl.json" link_down_events; note "ctl.json link_down_events $REPLY"
   [ "$REPLY" -ge 1 ] || fail "ctl.json link_down_events $REPLY"
+  wall_notes
+  end_run
+}
+
+# if_down_50ms: vcan0 down, and up again 50 ms after the kernel reports it down (one
+# ip -batch reading its second command from a pipe). Reaction: "CAN interface down on
+# vcan0"; the fault cycle's batch (with the quick stop) cannot go out, but the link is back
+# within the safe phase (10 cycles of <= 20 ms): the quick stop must reach the drives then
+# (fw/cycle.hpp: zero torque and quick stop go out in the fault cycle's batch and in every
+# cycle after it), and the safe state holds as in every other case.
+if_down_50ms() {
+  start_run && wait_syncs "$AT" || { end_run; return; }
+  now_us; t_inj=$REPLY
+  {
+    printf 'link set %s down\n' "$IF"
+    while if_state; [ "$REPLY" = up ]; do nap 0.005; done
+    now_us; t_done=$REPLY
+    nap 0.05
+    printf 'link set %s up\n' "$IF"
+  } | ip -batch -
+  wait_ctl
+  analyze
+  expect_rc 3; expect_fault "CAN interface down on $IF"; check_csv
+  json_get "$run/ctl.json" safe_cycles
+  [ "$REPLY" = "$SAFE_MIN" ] || fail "safe_cycles $REPLY, expected $SAFE_MIN (bus gone)"
+  local l n=0
+  while IFS= read -r l; do [[ $l == *" 080#"* ]] && n=$((n + 1)); done <"$run/candump.log"
+  json_get "$run/ctl.json" cycles
+  note "$((REPLY - n)) of the $REPLY cycles' SYNCs refused while the link was down"
+  check_safe
   wall_notes
   end_run
 }

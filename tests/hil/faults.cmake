@@ -14,10 +14,10 @@ if(TARGET flexarm-ctl AND TARGET flexarm-plant AND TARGET flexarm-sim)
     COMMAND ${_with_vcan} --timeout 900 -- ${_faults_cmd} ${_hil_out}/faults_nodes
             plant_stop plant_kill plant_kill_traffic ctl_kill gauge_stale second_plant)
   # Another master and the link: corrupt RPDO1 (EMCY 0x8210), foreign NMT (reset node 1,
-  # stop node 2), foreign SYNC, interface bounced and down (last: it takes vcan0 down).
+  # stop node 2), foreign SYNC, interface bounced, down for 50 ms, down (last).
   add_test(NAME hil.faults_bus
     COMMAND ${_with_vcan} --timeout 900 -- ${_faults_cmd} ${_hil_out}/faults_bus
-            corrupt_rpdo nmt_reset nmt_stop foreign_sync if_bounce if_down)
+            corrupt_rpdo nmt_reset nmt_stop foreign_sync if_bounce if_down_50ms if_down)
   # Complete runs compared with the flexarm-sim reference: corrupt feedback DLC
   # (rejected), flood of one unused id (filtered), random flood (same result or a fault).
   add_test(NAME hil.faults_traffic
