@@ -26,8 +26,9 @@
 # safe_cycles - 1, safe_cycles within [fw::kSafeMinCycles, fw::kSafeMaxCycles] = [10, 50];
 # the detection count (SYNCs between the injection, as seen in the log, and the first
 # quick stop) as the lock-step rule implies it (fw::CycleConfig::lockstep); the CSV ends
-# with the cycle before the fault cycle; a surviving plant has no drive left in operation
-# enabled. Wall-clock detection times are measured and printed as notes only.
+# with the cycle before the fault cycle; a surviving plant has no drive that can apply
+# torque (NMT operational + operation enabled; second_plant: none in operation enabled).
+# Wall-clock detection times are measured and printed as notes only.
 #
 # Env: FLEXARM_FAULT_AT_SYNCS (SYNCs logged by flexarm-ctl before the injection, default
 # 200: enabling ends at SYNC ~101, so the injection lands ~100 ms into the motion; an
@@ -77,7 +78,8 @@ overall=0
 # Every background process is registered in BG (pid -> name) until it has been waited
 # for: a signal only goes to a registered pid (errors silenced: it may just have exited),
 # a pid is waited for once (reap), and the EXIT trap kills and reaps what is left, and
-# brings vcan0 up again.
+# brings vcan0 up again. (bash may reap an exited child before we signal it; its pid is
+# then free but not reused before pid_max wraps, so the silenced kill hits nothing.)
 declare -A BG=()
 bg() {  # bg NAME OUT ERR CMD...: start CMD in the background; REPLY = its pid
   local name=$1 o=$2 e=$3
