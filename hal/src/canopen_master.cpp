@@ -98,7 +98,9 @@ std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64
   if (n < out.size()) out[n++] = pdo::encode(node_, target_);
   const std::uint16_t c = sm_.next_controlword(st_.state);
   const std::uint64_t since = now_ns - controlword_t_ns_;
-  const bool due = !controlword_sent_ || c != sent_controlword_ ||
+  // Quick stop goes out in every batch: the safe state must reach the drive even if an
+  // earlier batch was refused (interface down for a moment) or lost.
+  const bool due = !controlword_sent_ || c != sent_controlword_ || sm_.goal == cia402::Goal::kQuickStop ||
                    (!settled(sm_.goal, st_.state) && since >= kControlwordRetry_ns) ||
                    since >= kStatusEventTimer_ms * kNsPerMs;
   if (due && n < out.size()) {

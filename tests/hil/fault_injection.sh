@@ -579,7 +579,10 @@ second_plant() {
          note "SEEN: exit 1, $REPLY" || fail "exit 1 without 'start-up failed: node N: ...'"
        [ "$nsync" -eq 0 ] || fail "start-up failed after $nsync SYNCs";;
     3) analyze
-       expect_fault "node [1-4]: two feedback PDOs for one SYNC \\(node id used twice\\)"
+       # Which check fires first depends on when the second plant's nodes answer the
+       # reset: both plants' TPDO1 in one cycle (duplicate node), or a boot-up of the
+       # slower one after NMT start (a reset of that node id): both name a node.
+       expect_fault "node [1-4]: (two feedback PDOs for one SYNC \\(node id used twice\\)|node left NMT operational)"
        json_get "$run/ctl.json" run_cycles
        [ "$REPLY" = 0 ] || fail "the fault came after $REPLY running cycles (expected during enabling)"
        note "SEEN: exit 3 during enabling at SYNC $A_qs_at ($(json_get "$run/ctl.json" fault; echo "$REPLY"))"

@@ -213,3 +213,29 @@ TEST(Lockstep, SafePhaseIsBoundedWhenDrivesNeverConfirm) {
   EXPECT_FALSE(r.cycle.drives_safe());
   EXPECT_EQ(r.cycle.safe_cycles(), fw::kSafeMaxCycles);
 }
+
+TEST(Lockstep, QuickStopGoesOutInEverySafeBatch) {
+  // Even when an earlier batch was refused (interface down for a moment), every command
+  // batch of the safe phase carries quick stop (RPDO2 0x0002) to all three drives.
+  Rig r(lockstep());
+  up(r);
+  r.port.set_bus_state(hal::CanBusState::kInterfaceDown);
+  r.step();  // the fault cycle: its batch is refused
+  ASSERT_EQ(r.cycle.fault().cause, fw::FaultCause::kInterfaceDown);
+  r.port.set_bus_state(hal::CanBusState::kErrorActive);
+  const std::size_t first = r.rec.batches.size();
+  for (int k = 0; k < 5; ++k) r.step();
+  int command_batches = 0;
+  for (std::size_t b = first; b < r.rec.batches.size(); ++b) {
+    int rpdo1 = 0, quick_stop = 0;
+    for (const auto& f : r.rec.batches[b]) {
+      const auto kind = co::classify(f.id).kind;
+      if (kind == co::CobKind::kRpdo1) ++rpdo1;
+      if (kind == co::CobKind::kRpdo2 && f.len == 2 && f.data[0] == 0x02 && f.data[1] == 0x00) ++quick_stop;
+    }
+    if (rpdo1 == 0) continue;  // the SYNC batch
+    ++command_batches;
+    EXPECT_EQ(quick_stop, 3) << "batch " << b;
+  }
+  EXPECT_EQ(command_batches, 5);
+}
