@@ -305,14 +305,16 @@ analyze() {
            after_t nonzero_after_qs fc_nodes csv_rows csv_gap; do printf -v "A_$v" 0; done
   A_qs_drives=; A_zero_drives=; A_last12_zero=; A_last=none; A_fc_tpdo=; A_csv_last=none
   [ -f "$run/timeseries.csv" ] && csv=("$run/timeseries.csv")
-  out=$(awk -v logf="$run/candump.log" -v mark="${1:-}" -v t_us="${2:-0}" '
+  # SYNC_TOL: how far ahead of the expected counter an own SYNC may be (1: in sequence).
+  # The link cases set it: SYNCs the port refused while vcan0 was down are not on the bus.
+  out=$(awk -v logf="$run/candump.log" -v mark="${1:-}" -v t_us="${2:-0}" -v tol="${SYNC_TOL:-1}" '
     function us(s) { gsub(/[()]/, "", s); sub(/\./, "", s); return s + 0 }
     BEGIN { for (i = 0; i < 256; i++) H[sprintf("%02X", i)] = i; nown = 0; qs = 0 }
     FILENAME == logf {
       n++; split($3, f, "#"); id = f[1]; d = f[2]; fr = id "#" d
       L[n % 12] = fr; last = fr
       if (id == "080") {
-        if (nown == 0 || H[d] == expct) { own = 1; nown++; expct = H[d] % 240 + 1 }
+        if (nown == 0 || (H[d] - expct + 240) % 240 < tol) { own = 1; nown++; expct = H[d] % 240 + 1 }
         else { own = 0; foreign++; if (mark == "foreign" && !mk) { mk = n; mk_at = nown } }
         if (own && qs) sq++
         if (own && !qs) { fc_nodes = 0; fc_tp = "" }
@@ -720,6 +722,7 @@ flood_one_id() {
 # before the quick stop, or 1 when the bounce fell between two waits (the next SYNC goes out
 # before its poll sees the pending ENETDOWN); safe phase: kSafeMinCycles (bus gone).
 if_bounce() {
+  local SYNC_TOL=60  # SYNCs refused while vcan0 was down are missing from the log
   start_run && wait_syncs "$AT" || { end_run; return; }
   now_us; t_inj=$REPLY
   printf 'link set %s down\nlink set %s up\n' "$IF" "$IF" | ip -batch -
@@ -744,6 +747,7 @@ if_bounce() {
 # (fw/cycle.hpp: zero torque and quick stop go out in the fault cycle's batch and in every
 # cycle after it), and the safe state holds as in every other case.
 if_down_50ms() {
+  local SYNC_TOL=60  # SYNCs refused while vcan0 was down are missing from the log
   start_run && wait_syncs "$AT" || { end_run; return; }
   now_us; t_inj=$REPLY
   {
@@ -772,6 +776,7 @@ if_down_50ms() {
 # sent: the safe phase lasts kSafeMinCycles and none of its frames is on the bus (the log
 # holds only frames the kernel accepted); the drives' own deadlines make them safe.
 if_down() {
+  local SYNC_TOL=60  # SYNCs refused while vcan0 was down are missing from the log
   start_run && wait_syncs "$AT" || { end_run; return; }
   now_us; t_inj=$REPLY
   ip link set "$IF" down
