@@ -361,7 +361,11 @@ check_safe() {
   json_get "$run/ctl.json" safe_cycles; local sc=$REPLY
   note "safe phase: $sc cycles (ctl.json safe_cycles), $A_after_qs SYNCs after the first quick stop (bound: <= $SAFE_MAX)"
   [ "$A_after_qs" -le "$SAFE_MAX" ] || fail "$A_after_qs SYNCs after the first quick stop > $SAFE_MAX"
-  [ "$A_after_qs" -eq $((sc - 1)) ] || fail "$A_after_qs SYNCs after the first quick stop, ctl.json safe_cycles $sc (expected safe_cycles - 1)"
+  if [ "${SYNC_TOL:-1}" -gt 1 ]; then  # link cases: refused SYNCs are not in the log
+    [ "$A_after_qs" -le $((sc - 1)) ] || fail "$A_after_qs SYNCs after the first quick stop, ctl.json safe_cycles $sc (expected <= safe_cycles - 1)"
+  else
+    [ "$A_after_qs" -eq $((sc - 1)) ] || fail "$A_after_qs SYNCs after the first quick stop, ctl.json safe_cycles $sc (expected safe_cycles - 1)"
+  fi
   [ "$sc" -ge "$SAFE_MIN" ] && [ "$sc" -le "$SAFE_MAX" ] || fail "safe_cycles $sc outside [$SAFE_MIN, $SAFE_MAX]"
 }
 
