@@ -3,6 +3,7 @@
 // Exit status: 0 after SIGTERM/SIGINT or --max-time, 1 on a run-time error (interface,
 // model, truth file), 2 on bad flags.
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cerrno>
 #include <cinttypes>
 #include <csignal>
@@ -219,6 +220,13 @@ int main(int argc, char** argv) {
   }
   const std::uint64_t t0 = monotonic_ns();
   const auto max_ns = static_cast<std::uint64_t>(max_time_s * 1e9);
+  // The nodes power up now: frames queued while the model was loading were sent before
+  // they existed (a real node never sees those; e.g. a master's NMT reset communication
+  // would reboot them again in the middle of its configuration).
+  {
+    std::array<hal::RxFrame, 64> before{};
+    while (port.receive(before) > 0) {}
+  }
   bus.poll(t0);  // boot-up messages
   // Wake at least every millisecond: heartbeats, watchdogs, real-time physics.
   while (g_stop == 0) {

@@ -192,7 +192,15 @@ void EmulatedBus::on_frames(std::span<const hal::RxFrame> rx, std::uint64_t now_
     hal::RxFrame g = f;
     if (lockstep) {
       note_master_frame(f.frame.id, now_ns);
-      if (sync) node_ns_ += cfg_.period_ns;
+      if (sync) {
+        // Everything the nodes send for this SYNC goes out before its TPDO1s: what the
+        // frames before it caused (TPDO2 on a statusword change), then what is due at the
+        // new node time (heartbeats, deadlines). The TPDO1s are then the last frames of
+        // the answer: a controller that has all four has all of it, whatever the timing.
+        poll_nodes(node_ns_);
+        node_ns_ += cfg_.period_ns;
+        poll_nodes(node_ns_);
+      }
       g.t_ns = node_ns_;  // every node timer on one time base
     }
     const std::uint64_t t = lockstep ? node_ns_ : now_ns;
@@ -206,10 +214,13 @@ void EmulatedBus::on_frames(std::span<const hal::RxFrame> rx, std::uint64_t now_
   flush_tx();
 }
 
+void EmulatedBus::poll_nodes(std::uint64_t node_ns) {
+  for (auto* d : drives_) d->poll(node_ns);
+  gauge_.poll(node_ns);
+}
+
 void EmulatedBus::poll(std::uint64_t now_ns) {
-  const std::uint64_t t = node_now(now_ns);
-  for (auto* d : drives_) d->poll(t);
-  gauge_.poll(t);
+  poll_nodes(node_now(now_ns));
   if (cfg_.mode == StepMode::kRealTime && rt_started_) {
     std::size_t n = 0;
     while (now_ns >= rt_next_ns_) {

@@ -17,7 +17,8 @@
 // more than master_silence_ns of the caller's now_ns (flexarm-plant: CLOCK_MONOTONIC) does
 // node time follow now_ns, so that a dead master is detected by the nodes' CiA deadlines
 // (RPDO 3 ms, heartbeat 250 ms) that long after its last frame. A lock-step run therefore
-// gives the same frames at the same SYNCs however fast the machine is.
+// gives the same frames at the same SYNCs however fast the machine is. At each SYNC the
+// nodes' other frames (TPDO2, heartbeats) go out before its TPDO1s, which end the answer.
 //
 // Real-time rule (StepMode::kRealTime): the physics follows now_ns: from the first SYNC on,
 // one period is integrated (with the torques applied at that moment) whenever a period of
@@ -132,6 +133,7 @@ class EmulatedBus {
   void write_truth(const TruthSample& s);
   void flush_tx();
   void note_master_frame(std::uint32_t id, std::uint64_t now_ns);
+  void poll_nodes(std::uint64_t node_ns);  ///< the nodes' timers at node time node_ns
   [[nodiscard]] bool lockstep_time() const { return cfg_.mode == StepMode::kLockStep && cfg_.sync_node_time; }
 
   BusConfig cfg_;
