@@ -89,7 +89,19 @@ bg() {  # bg NAME OUT ERR CMD...: start CMD in the background; REPLY = its pid
   BG[$REPLY]=$name
 }
 sig() { [ -n "${BG[$2]:-}" ] && kill -"$1" "$2" 2>/dev/null; return 0; }  # sig SIG PID
-alive() { [ -n "${BG[$1]:-}" ] && kill -0 "$1" 2>/dev/null; }
+# alive PID: running (not a zombie: kill -0 succeeds on an exited child that bash has not
+# reaped yet, which under load lasted until the next wait, i.e. a false "hang")
+alive() {
+  [ -n "${BG[$1]:-}" ] || return 1
+  local st
+  if [ -r "/proc/$1/stat" ]; then
+    read -r st <"/proc/$1/stat" 2>/dev/null || return 1
+    st=${st##*) }; st=${st%% *}
+    [ "$st" != Z ] && [ "$st" != X ]
+  else
+    kill -0 "$1" 2>/dev/null
+  fi
+}
 reap() {  # reap PID: wait for it (once); REPLY = its exit status
   REPLY=
   [ -n "${BG[$1]:-}" ] || return 0
