@@ -7,10 +7,12 @@ set -u
 ctl=$1; plant=$2; out=$3; scen=${4:-fig7}
 shift 3; [ $# -gt 0 ] && shift
 rm -rf "$out"; mkdir -p "$out"
-"$plant" --if vcan0 --mode lockstep -q --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
+# Dead-peer bounds far above any stall of a living process (a guest on a loaded host was
+# seen stalling 6.1 s): 60 s for the controller's wait, 61 s of master silence for the plant.
+"$plant" --if vcan0 --mode lockstep -q --master-silence-ms 61000 --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
 ppid=$!
 sleep 0.3
-"$ctl" "$scen" --if vcan0 --mode lockstep --out "$out" "$@" >"$out/ctl.stdout" 2>"$out/ctl.stderr"
+"$ctl" "$scen" --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" "$@" >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
 kill -TERM $ppid 2>/dev/null; wait $ppid; prc=$?
 cat "$out/ctl.stdout"; cat "$out/ctl.stderr" >&2; cat "$out/plant.stdout"

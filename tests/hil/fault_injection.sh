@@ -33,10 +33,10 @@
 # Env: FLEXARM_FAULT_AT_SYNCS (SYNCs logged by flexarm-ctl before the injection, default
 # 200: enabling ends at SYNC ~101, so the injection lands ~100 ms into the motion; an
 # injection by a program (cansend, ip, cangen) lands up to ~60 SYNCs later: its exec),
-# FLEXARM_FAULT_TIMEOUT_MS (flexarm-ctl --timeout-ms, default 10000: a live plant in a
-# guest on a loaded host was measured silent for up to 5.4 s), FLEXARM_FAULT_SILENCE_MS
-# (flexarm-plant --master-silence-ms, default --timeout-ms + 1000), FLEXARM_FAULT_HANG_S
-# (30), FLEXARM_FAULT_CTL_KILL_SILENCE_MS (ctl_kill's --master-silence-ms, 500),
+# FLEXARM_FAULT_TIMEOUT_MS (flexarm-ctl --timeout-ms, default 30000: a live plant in a
+# guest on a loaded host was measured silent for up to 5.4 s, a live controller for 6.1 s
+# with four guests on two cores), FLEXARM_FAULT_SILENCE_MS (flexarm-plant
+# --master-silence-ms, default --timeout-ms + 1000), FLEXARM_FAULT_HANG_S (--timeout-ms + 30 s), FLEXARM_FAULT_CTL_KILL_SILENCE_MS (ctl_kill's --master-silence-ms, 500),
 # FLEXARM_FAULT_EMCY_MARGIN_MS (ctl_kill: scheduling margin of the drives' dead-master
 # EMCY, default 1000),
 # FLEXARM_FAULT_FLOOD_FRAMES (flood, 5000), FLEXARM_FAULT_WORK (tmpfs parent, /dev/shm).
@@ -46,8 +46,8 @@ set -u
 ctl=$1; plant=$2; sim=$3; top=$4; shift 4
 IF=vcan0
 AT=${FLEXARM_FAULT_AT_SYNCS:-200}
-TMO=${FLEXARM_FAULT_TIMEOUT_MS:-10000}
-HANG_S=${FLEXARM_FAULT_HANG_S:-30}
+TMO=${FLEXARM_FAULT_TIMEOUT_MS:-30000}
+HANG_S=${FLEXARM_FAULT_HANG_S:-$((TMO / 1000 + 30))}
 # flexarm-plant --master-silence-ms: must exceed --timeout-ms, or a cycle waiting for one
 # silent node (gauge_stale) outlasts the drives' patience: their dead-master RPDO1 deadline
 # (EMCY 0x8250) is then reported instead of the silent node.
