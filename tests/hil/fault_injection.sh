@@ -10,8 +10,8 @@
 # canopen, lazily, once per invocation, in OUTDIR/reference) for the cases that compare a
 # completed run with it byte for byte.
 #
-# Every run uses the SHORT scenario (703 SYNCs without a fault; enabling takes ~100 of
-# them). It works in a tmpfs directory (in the qemu guest each exec or open on the 9p root
+# Runs that must complete use the SHORT scenario (703 SYNCs without a fault; enabling takes
+# ~100 of them); runs that a fault must end the same motion with a 30 s hold (LONG). It works in a tmpfs directory (in the qemu guest each exec or open on the 9p root
 # costs 0.2-2 s) and is copied to OUTDIR/FAULT/ at its end: flexarm-ctl's candump.log,
 # ctl.json, summary.json, timeseries.csv, ctl.stdout/.stderr, plant*.stdout/.stderr,
 # bus.log (ctl_kill: candump -L), report.txt. One PASS/FAIL line per fault; exit 0 only if
@@ -57,7 +57,11 @@ KILL_SILENCE_MS=${FLEXARM_FAULT_CTL_KILL_SILENCE_MS:-500}
 SAFE_MIN=10  # fw::kSafeMinCycles
 SAFE_MAX=50  # fw::kSafeMaxCycles
 SHORT=(fig7 --set scenario.duration_s=0.6 --set scenario.hold_s=0 --set scenario.path_length_m=0.005)
-CTL_ARGS=("${SHORT[@]}" --if "$IF" --mode lockstep --timeout-ms "$TMO")
+# Runs that a fault must end: the same motion, then 30 s of hold, so that an injection by a
+# program whose exec takes seconds (measured up to ~20 s under stress-ng) still lands
+# inside the run; a fault that is not detected ends at the hang bound.
+LONG=(fig7 --set scenario.duration_s=0.6 --set scenario.hold_s=30 --set scenario.path_length_m=0.005)
+CTL_COMMON=(--if "$IF" --mode lockstep --timeout-ms "$TMO")
 ALL=(plant_stop plant_kill plant_kill_traffic ctl_kill gauge_stale second_plant corrupt_rpdo
      corrupt_dlc nmt_reset nmt_stop foreign_sync flood flood_one_id if_bounce if_down_50ms if_down)
 faults=("$@")
@@ -204,19 +208,23 @@ start_plant() {
   REPLY=$pid
 }
 
-# start_run [PLANT ARGS...]: plant, then flexarm-ctl; returns once flexarm-ctl has sent its
+# start_run [PLANT ARGS...]: plant, then flexarm-ctl (scenario LONG, or SHORT after
+# short_run); returns once flexarm-ctl has sent its
 # first SYNC (start-up done: lock-step start-up does not depend on the wall clock, so a
 # failure is a FAIL, never retried). Sets ppid cpid.
 new_run() {
-  ok=1; cpid=; ppid=; rc=; prc=; t_inj=; t_done=; t_exit=
+  ok=1; cpid=; ppid=; rc=; prc=; t_inj=; t_done=; t_exit=; SCEN=("${LONG[@]}")
   unset "${!A_@}" "${!K_@}"
   follow_reset
 }
+short_run() { SHORT_RUN=1; }
 start_run() {
   new_run
+  [ "${SHORT_RUN:-0}" = 1 ] && SCEN=("${SHORT[@]}")
+  SHORT_RUN=0
   start_plant plant "$@" || return 1
   ppid=$REPLY
-  bg ctl "$run/ctl.stdout" "$run/ctl.stderr" "$ctl" "${CTL_ARGS[@]}" --out "$run"
+  bg ctl "$run/ctl.stdout" "$run/ctl.stderr" "$ctl" "${SCEN[@]}" "${CTL_COMMON[@]}" --out "$run"
   cpid=$REPLY
   local lim=$((SECONDS + 120))
   while follow; [ $nsync -eq 0 ]; do
@@ -404,6 +412,12 @@ detection() {
   note "detection: $2 SYNC(s) from $1 to the first quick stop (rule: $3)"
   [ "$2" = "$3" ] || fail "detection $2 SYNCs from $1 to the first quick stop, expected $3"
 }
+# injected WHAT: the injection is in flexarm-ctl's log (it landed inside the run)
+injected() {
+  [ "$A_mark_line" -gt 0 ] && return 0
+  fail "$1 never reached flexarm-ctl during its run (the injecting program's exec outlasted the run?)"
+  return 1
+}
 # wall-clock notes: injection -> first quick stop -> exit
 wall_notes() {
   local s=
@@ -588,7 +602,8 @@ second_plant() {
   new_run
   start_plant plant || { end_run; return; }
   start_plant plant2 || { end_run; return; }
-  bg ctl "$run/ctl.stdout" "$run/ctl.stderr" "$ctl" "${CTL_ARGS[@]}" --out "$run"
+  SCEN=("${SHORT[@]}")
+  bg ctl "$run/ctl.stdout" "$run/ctl.stderr" "$ctl" "${SCEN[@]}" "${CTL_COMMON[@]}" --out "$run"
   cpid=$REPLY; now_us; t_inj=$REPLY
   wait_ctl 120
   follow
@@ -620,7 +635,7 @@ corrupt_rpdo() {
   cansend "$IF" 201#00
   wait_ctl
   analyze '^081#1082'
-  note "EMCY 081#1082 received after SYNC $A_mark_at"
+  injected "EMCY 081#1082" && note "EMCY 081#1082 received after SYNC $A_mark_at"
   expect_rc 3; expect_fault "node 1: emergency message \\(EMCY\\) code 0x8210"; check_safe; check_csv
   detection "the EMCY" $((A_qs_at - A_mark_at)) 0
   wall_notes
@@ -631,7 +646,7 @@ corrupt_rpdo() {
 # counted (ctl.json rx_rejected_frames), nothing else: exit 0 and timeseries.csv
 # byte-identical to the flexarm-sim reference.
 corrupt_dlc() {
-  start_run && wait_syncs "$AT" || { end_run; return; }
+  short_run; start_run && wait_syncs "$AT" || { end_run; return; }
   now_us; t_inj=$REPLY
   cangen "$IF" -I 181 -L 1 -D 00 -n 10 -g 2  # 10 x 181#00, 2 ms apart
   wait_ctl 120
@@ -655,7 +670,7 @@ nmt_foreign() {  # nmt_foreign FRAME NODE
   cansend "$IF" "$1"
   wait_ctl
   analyze "^$1\$"
-  note "$1 received after SYNC $A_mark_at"
+  injected "$1" && note "$1 received after SYNC $A_mark_at"
   expect_rc 3; expect_fault "node $2: SYNC or NMT from another master on the bus"; check_safe; check_csv
   detection "the NMT frame" $((A_qs_at - A_mark_at)) 0
   wall_notes
@@ -673,7 +688,7 @@ foreign_sync() {
   for i in 1 2 3 4 5; do cansend "$IF" 080#05; done
   wait_ctl
   analyze foreign
-  note "first foreign SYNC received after SYNC $A_mark_at; $A_foreign foreign SYNCs in flexarm-ctl's log"
+  injected "a foreign SYNC" && note "first foreign SYNC received after SYNC $A_mark_at; $A_foreign foreign SYNCs in flexarm-ctl's log"
   expect_rc 3; expect_fault "SYNC or NMT from another master on the bus"; check_safe; check_csv
   detection "the first foreign SYNC" $((A_qs_at - A_mark_at)) 0
   wall_notes
@@ -684,20 +699,23 @@ foreign_sync() {
 # Reaction: the run completes with the reference result (exit 0, byte-identical CSV) or
 # faults cleanly (exit 3, a named cause, safe state, safe phase bounds); the plant survives.
 flood() {
-  start_run && wait_syncs "$AT" || { end_run; return; }
+  short_run; start_run && wait_syncs "$AT" || { end_run; return; }
   local n=${FLEXARM_FAULT_FLOOD_FRAMES:-5000}
   now_us; t_inj=$REPLY
   cangen "$IF" -g 0 -I r -L r -D r -n "$n"
   now_us; t_done=$REPLY; ms_of $((t_done - t_inj))
   note "cangen: $n random frames (exec included) in $REPLY ms"
+  alive "$cpid" || { follow; note "flexarm-ctl had ended (after $nsync SYNCs) when cangen returned"; }
   alive "$ppid" || fail "flexarm-plant died under the flood"
   wait_ctl 120
   analyze
   json_get "$run/ctl.json" rx_unknown_frames; local unk=$REPLY
-  json_get "$run/ctl.json" rx_rejected_frames
-  note "ctl.json: rx_rejected_frames $REPLY, rx_unknown_frames $unk; $A_foreign foreign SYNCs logged"
+  json_get "$run/ctl.json" rx_rejected_frames; local rej=$REPLY
+  note "ctl.json: rx_rejected_frames $rej, rx_unknown_frames $unk; $A_foreign foreign SYNCs logged"
   case $rc in
-    0) note "the run completed under the flood"; check_csv; expect_identical;;
+    0) note "the run completed under the flood"; check_csv; expect_identical
+       [ $((A_foreign + ${unk:-0} + ${rej:-0})) -gt 0 ] ||
+         fail "no flood frame reached flexarm-ctl during its run (cangen's exec outlasted the run?)";;
     3) json_get "$run/ctl.json" fault; note "faulted: $REPLY"
        [ -n "$REPLY" ] && [ "$REPLY" != null ] || fail "exit 3 without a fault in ctl.json"
        grep_line "$run/ctl.stderr" "FAULT: " || fail "exit 3 without a FAULT: line"
@@ -710,7 +728,7 @@ flood() {
 # flood_one_id: 5 s of cangen -I 7E0 -L 8 -D r -g 0 (an id nobody uses; both sides' kernel
 # filters drop it). Reaction: none: exit 0, timeseries.csv byte-identical to the reference.
 flood_one_id() {
-  start_run && wait_syncs "$AT" || { end_run; return; }
+  short_run; start_run && wait_syncs "$AT" || { end_run; return; }
   local tx0 tx1 cg
   tx_rate
   now_us; t_inj=$REPLY
@@ -718,6 +736,7 @@ flood_one_id() {
   cg=$REPLY
   wait_cangen "$cg" 1000
   sysfs_stat tx_packets; tx0=$REPLY; follow; note "cangen flooding 0x7E0 from SYNC $nsync on"
+  alive "$cpid" || fail "the flood started after flexarm-ctl's run had ended"
   nap 5
   alive "$cg" || fail "cangen ended before 5 s: $(last_line "$run/cangen.stderr"; echo "$REPLY")"
   sig INT "$cg"; reap "$cg"
