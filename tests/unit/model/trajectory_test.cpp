@@ -6,7 +6,7 @@
 namespace fw = flexarm::fw;
 
 TEST(Trajectory, QuinticBoundaryConditions) {
-  const auto q = fw::quintic_to_rest(2.0, 1.5, 0.3, 0.4, -0.2, 1.0);
+  const auto q = fw::quintic_to_rest<double>(2.0, 1.5, 0.3, 0.4, -0.2, 1.0);
   const auto a = fw::evaluate(q, 2.0);
   EXPECT_NEAR(a.s, 0.3, 1e-14);
   EXPECT_NEAR(a.sd_1_s, 0.4, 1e-14);
@@ -19,13 +19,13 @@ TEST(Trajectory, QuinticBoundaryConditions) {
   EXPECT_NEAR(fw::evaluate(q, 10.0).s, 1.0, 1e-13);
   EXPECT_EQ(fw::evaluate(q, 10.0).sd_1_s, 0.0);
   // Rest-to-rest: peak speed 15/8 of the mean at mid time.
-  const auto r = fw::quintic_to_rest(0.0, 2.0, 0.0, 0.0, 0.0, 1.0);
+  const auto r = fw::quintic_to_rest<double>(0.0, 2.0, 0.0, 0.0, 0.0, 1.0);
   EXPECT_NEAR(fw::evaluate(r, 1.0).sd_1_s, 1.875 / 2.0, 1e-13);
   EXPECT_NEAR(fw::evaluate(r, 1.0).s, 0.5, 1e-13);
 }
 
 TEST(Trajectory, DerivativesAreConsistent) {
-  const auto q = fw::quintic_to_rest(0.0, 3.5, 0.0, 0.0, 0.0, 1.0);
+  const auto q = fw::quintic_to_rest<double>(0.0, 3.5, 0.0, 0.0, 0.0, 1.0);
   const double h = 1e-6;
   for (double t = 0.1; t < 3.4; t += 0.1) {
     const auto p = fw::evaluate(q, t);

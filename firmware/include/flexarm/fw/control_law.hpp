@@ -21,6 +21,7 @@
 
 #include "flexarm/fw/model.hpp"
 #include "flexarm/fw/params.hpp"
+#include "flexarm/fw/quantity.hpp"
 #include "flexarm/fw/trajectory.hpp"
 #include "flexarm/fw/types.hpp"
 
@@ -29,11 +30,11 @@ namespace flexarm::fw {
 /// Measured (or estimated) state handed to the control law each cycle.
 template <class S>
 struct Measurement {
-  Vec3<S> q_rad = Vec3<S>::Zero();
-  Vec3<S> qd_rad_s = Vec3<S>::Zero();
-  S base_deflection_m = S(0);
-  S base_velocity_m_s = S(0);
-  S base_accel_m_s2 = S(0);   ///< used by the entry test (and eq. (12) if kMeasured)
+  Vec3<Angle_rad<S>> q_rad = Vec3<Angle_rad<S>>::Zero();
+  Vec3<Rate_rad_s<S>> qd_rad_s = Vec3<Rate_rad_s<S>>::Zero();
+  Deflection_m<S> base_deflection_m = Deflection_m<S>(0);
+  BaseVelocity_m_s<S> base_velocity_m_s = BaseVelocity_m_s<S>(0);
+  BaseAccel_m_s2<S> base_accel_m_s2 = BaseAccel_m_s2<S>(0);   ///< used by the entry test (and eq. (12) if kMeasured)
 };
 
 enum class Mode : std::uint8_t {
@@ -51,6 +52,7 @@ enum class Fault : std::uint8_t {
   kKinematicSingularity,
   kAlgebraicLoopSingular,
   kNonFiniteOutput,
+  kArithmeticOverflow,  ///< fixed point: a result saturated (fx::Status)
 };
 
 constexpr const char* fault_message(Fault f) {
@@ -63,6 +65,7 @@ constexpr const char* fault_message(Fault f) {
     case Fault::kKinematicSingularity: return "kinematic singularity (J_e J_e^T singular)";
     case Fault::kAlgebraicLoopSingular: return "base-acceleration loop singular";
     case Fault::kNonFiniteOutput: return "computed torque is not finite";
+    case Fault::kArithmeticOverflow: return "fixed-point overflow (a quantity saturated)";
   }
   return "unknown";
 }
@@ -83,92 +86,119 @@ struct ControllerState {
   ScenarioParams<S> scenario{};
   LinePath<S> path{};
   Quintic<S> plan{};        ///< active time scaling (original, then re-planned)
-  S plan_end_s = S(0);      ///< end time of the original plan
+  Time_s<S> plan_end_s = Time_s<S>(0);      ///< end time of the original plan
   Mode mode = Mode::kVibrationSuppression;
   Fault fault = Fault::kNone;
   std::uint32_t flags = 0;
-  S t_in_s = S(-1);
-  S t_out_s = S(-1);
-  S det_a_at_entry = S(0);
-  S vcx_in_m_s = S(0);      ///< v_cx(t_in)
-  S vcx_hold_m_s = S(0);    ///< v_cx_bar
+  Time_s<S> t_in_s = Time_s<S>(-1);
+  Time_s<S> t_out_s = Time_s<S>(-1);
+  DetA_kgm3<S> det_a_at_entry = DetA_kgm3<S>(0);
+  ComSpeed_m_s<S> vcx_in_m_s = ComSpeed_m_s<S>(0);      ///< v_cx(t_in)
+  ComSpeed_m_s<S> vcx_hold_m_s = ComSpeed_m_s<S>(0);    ///< v_cx_bar
   SpeedRamp<S> com_ref{};   ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
-  Vec2<S> last_tip_accel_m_s2 = Vec2<S>::Zero();
+  Vec2<TipAccel_m_s2<S>> last_tip_accel_m_s2 = Vec2<TipAccel_m_s2<S>>::Zero();
   std::uint32_t entries = 0;
 };
 
 /// Output of one step: torques and everything the paper's figures plot.
 template <class S>
 struct ControlOutput {
-  Vec3<S> tau_Nm = Vec3<S>::Zero();
+  Vec3<Torque_Nm<S>> tau_Nm = Vec3<Torque_Nm<S>>::Zero();
   Mode mode = Mode::kVibrationSuppression;
   Fault fault = Fault::kNone;
   std::uint32_t flags = 0;
-  S det_a = S(0);
-  S beta = S(0);
-  S com_speed_m_s = S(0);       ///< v_cx relative to the base (l_m / m_tot)
-  S base_accel_used_m_s2 = S(0);
-  Vec2<S> tip_m = Vec2<S>::Zero();       ///< absolute tip position
-  Vec2<S> tip_v_m_s = Vec2<S>::Zero();
-  Vec2<S> tip_desired_m = Vec2<S>::Zero();
-  S s = S(0);
-  Vec3<S> qdd_ref_rad_s2 = Vec3<S>::Zero();
+  DetA_kgm3<S> det_a = DetA_kgm3<S>(0);
+  Beta_inv_kgm3<S> beta = Beta_inv_kgm3<S>(0);
+  ComSpeed_m_s<S> com_speed_m_s = ComSpeed_m_s<S>(0);       ///< v_cx relative to the base (l_m / m_tot)
+  BaseAccel_m_s2<S> base_accel_used_m_s2 = BaseAccel_m_s2<S>(0);
+  Vec2<Position_m<S>> tip_m = Vec2<Position_m<S>>::Zero();       ///< absolute tip position
+  Vec2<TipVelocity_m_s<S>> tip_v_m_s = Vec2<TipVelocity_m_s<S>>::Zero();
+  Vec2<Position_m<S>> tip_desired_m = Vec2<Position_m<S>>::Zero();
+  PathParam_1<S> s = PathParam_1<S>(0);
+  Vec3<JointAccel_rad_s2<S>> qdd_ref_rad_s2 = Vec3<JointAccel_rad_s2<S>>::Zero();
 };
 
 /// Initialise at t = 0 from the first measurement: the path starts at the current tip.
 template <class S>
 ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc,
                                 const Measurement<S>& m0) {
+  using P = Position_m<S>;
   ControllerState<S> st{};
   st.scenario = sc;
-  st.path.start_m = tip_position(arm, m0.q_rad) + Vec2<S>(m0.base_deflection_m, S(0));
+  st.path.start_m = (tip_position(arm, m0.q_rad) + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
   st.path.length_m = sc.path_length_m;
-  st.plan = quintic_to_rest(S(0), sc.duration_s, S(0), S(0), S(0), S(1));
+  st.plan = quintic_to_rest<S>(Time_s<S>(0), sc.duration_s, PathParam_1<S>(0), PathRate_1_s<S>(0),
+                               PathAccel_1_s2<S>(0), PathParam_1<S>(1));
   st.plan_end_s = sc.duration_s;
   return st;
+}
+
+/// 1 / det A for the neighbourhood thresholds, 0 at det A = 0. Fixed point: clamped to
+/// the Beta format's range without flagging (every threshold lies well inside it, so the
+/// comparisons are exact); it never enters the torque.
+template <class S>
+constexpr Beta_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
+  using B = Beta_inv_kgm3<S>;
+  if (det_a == DetA_kgm3<S>(0)) return B(0);
+  if constexpr (kIsFixed<S>) {
+    const fx::Status saved = fx::status();
+    const B r = fx::quotient<B>(Unit_1<S>(1), det_a);
+    fx::detail::g_status = saved;
+    return r;
+  } else {
+    return B(S(1) / det_a);
+  }
 }
 
 /// beta outside the neighbourhood: 1/det A, regularised to |beta| <= beta_max as
 /// det A / (det A^2 + lambda^2), lambda = 1 / (2 beta_max), smooth through det A = 0.
 template <class S>
-constexpr S vibration_suppression_beta(S det_a, S beta_max) {
-  if (!(S(0) < beta_max)) return det_a == S(0) ? S(0) : S(1) / det_a;
-  const S lam = S(1) / (S(2) * beta_max);
-  return det_a / (det_a * det_a + lam * lam);
+constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max) {
+  using B = Beta_inv_kgm3<S>;
+  if (!(B(0) < beta_max)) return det_a == DetA_kgm3<S>(0) ? B(0) : quotient<B>(Unit_1<S>(1), det_a);
+  const DetA_kgm3<S> lam = quotient<DetA_kgm3<S>>(Unit_1<S>(1), B(B(2) * beta_max));
+  return quotient<B>(det_a, BetaDen<S>(det_a * det_a + lam * lam));
 }
 
 /// The joint reference acceleration, affine in the base acceleration:
 /// qdd_r = qdd0 + a_b * qdd1.
 template <class S>
 struct AffineAccel {
-  Vec3<S> qdd0;
-  Vec3<S> qdd1;
+  Vec3<JointAccel_rad_s2<S>> qdd0;
+  Vec3<Pinv_1_m<S>> qdd1;    ///< rad/s^2 per m/s^2 of base acceleration
 };
 
 /// Eq. (13) with the null vector n = k (w_m^r - hdot_bm qdot - h_bm J_e^+ u).
 template <class S>
-AffineAccel<S> eq13_reference(const ModelTerms<S>& m, const Mat32<S>& je_pinv,
-                              const Vec2<S>& vdot_e_ref, S beta, S wm_ref_N) {
-  const Vec2<S> u0 = vdot_e_ref - m.je_dot_qd;
-  const Vec2<S> ex(S(1), S(0));
-  const Vec3<S> p0 = je_pinv * u0;
-  const Vec3<S> p1 = -(je_pinv * ex);
+AffineAccel<S> eq13_reference(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv,
+                              const Vec2<TipAccel_m_s2<S>>& vdot_e_ref, Beta_inv_kgm3<S> beta, Force_N<S> wm_ref_N) {
+  using JA = JointAccel_rad_s2<S>;
+  using F = Force_N<S>;
+  const Vec2<TipAccel_m_s2<S>> u0 = (vdot_e_ref - m.je_dot_qd).template cast<TipAccel_m_s2<S>>();
+  const Vec2<Unit_1<S>> ex(Unit_1<S>(1), Unit_1<S>(0));
+  const Vec3<JA> p0 = (je_pinv * u0).template cast<JA>();
+  const Vec3<Pinv_1_m<S>> p1 = (-(je_pinv * ex)).template cast<Pinv_1_m<S>>();
   AffineAccel<S> r{};
-  r.qdd0 = p0 + (beta * (wm_ref_N - m.h_bm_dot_qd - m.h_bm.dot(p0.transpose()))) * m.kernel;
-  r.qdd1 = p1 - (beta * m.h_bm.dot(p1.transpose())) * m.kernel;
+  const NullCoef<S> n0 = NullCoef<S>(beta * F(F(wm_ref_N - m.h_bm_dot_qd) - F(m.h_bm.dot(p0.transpose()))));
+  r.qdd0 = (p0 + n0 * m.kernel).template cast<JA>();
+  const NullCoefPerAccel<S> n1 = NullCoefPerAccel<S>(beta * Mass_kg<S>(m.h_bm.dot(p1.transpose())));
+  r.qdd1 = (p1 - n1 * m.kernel).template cast<Pinv_1_m<S>>();
   return r;
 }
 
 /// Eq. (18): tip y and CoM x accelerations; independent of the base acceleration.
 template <class S>
-bool eq18_reference(const ModelTerms<S>& m, S vdot_ey_ref, S vdot_cx_ref, Vec3<S>& qdd) {
-  Mat23<S> j;
+bool eq18_reference(const ModelTerms<S>& m, TipAccel_m_s2<S> vdot_ey_ref, TipAccel_m_s2<S> vdot_cx_ref,
+                    Vec3<JointAccel_rad_s2<S>>& qdd) {
+  using P = Position_m<S>;
+  using TA = TipAccel_m_s2<S>;
+  Mat23<P> j;
   j.row(0) = m.je.row(1);
-  j.row(1) = m.h_bm / m.m_tot;
-  Mat32<S> jp;
-  if (!right_pinv(j, jp)) return false;
-  const Vec2<S> rhs(vdot_ey_ref - m.je_dot_qd.y(), vdot_cx_ref - m.h_bm_dot_qd / m.m_tot);
-  qdd = jp * rhs;
+  for (int i = 0; i < 3; ++i) j(1, i) = quotient<P>(m.h_bm[i], m.m_tot);
+  Mat32<Pinv_1_m<S>> jp;
+  if (!right_pinv<S>(j, jp)) return false;
+  const Vec2<TA> rhs(TA(vdot_ey_ref - m.je_dot_qd.y()), TA(vdot_cx_ref - quotient<TA>(m.h_bm_dot_qd, m.m_tot)));
+  qdd = (jp * rhs).template cast<JointAccel_rad_s2<S>>();
   return true;
 }
 
@@ -176,15 +206,16 @@ bool eq18_reference(const ModelTerms<S>& m, S vdot_ey_ref, S vdot_cx_ref, Vec3<S
 /// self-motion (qdot = J_e^+ v_e). At the fold h_bm = a J_ex + b J_ey exactly, so there
 /// gamma = a / m_tot is the only possible ratio (notes: tip speed ~ 8.7 x CoM speed).
 template <class S>
-S com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<S>& je_pinv) {
-  const Eigen::Matrix<S, 1, 2> ab = m.h_bm * je_pinv;
-  return ab(0, 0) / m.m_tot;
+Ratio_1<S> com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv) {
+  const Eigen::Matrix<Mass_kg<S>, 1, 2> ab = (m.h_bm * je_pinv).template cast<Mass_kg<S>>();
+  return quotient<Ratio_1<S>>(ab(0, 0), m.m_tot);
 }
 
 /// v_cx_bar sized for passage: the CoM speed that carries the planned tip speed.
 template <class S>
-S passage_com_speed(const ModelTerms<S>& m, const Mat32<S>& je_pinv, S planned_tip_vx_m_s) {
-  return com_tip_speed_ratio(m, je_pinv) * planned_tip_vx_m_s;
+ComSpeed_m_s<S> passage_com_speed(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv,
+                                  TipVelocity_m_s<S> planned_tip_vx_m_s) {
+  return ComSpeed_m_s<S>(com_tip_speed_ratio(m, je_pinv) * planned_tip_vx_m_s);
 }
 
 template <class S>
@@ -198,15 +229,34 @@ ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> 
   return out;
 }
 
+/// Tip feedback, eq. (14), one axis: a_d + K_d (v_d - v) + K_p (x_d - x).
+template <class S>
+TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_m_s<S> v_d, TipVelocity_m_s<S> v,
+                              Gain_1_s2<S> kp, Position_m<S> x_d, Position_m<S> x) {
+  using TA = TipAccel_m_s2<S>;
+  return TA(TA(a_d + TA(kd * TipVelocity_m_s<S>(v_d - v))) + TA(kp * Position_m<S>(x_d - x)));
+}
+
 /// One control cycle at time t_s, with the model terms m = compute_model(arm,
 /// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
 /// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
 ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                              ControllerState<S>& st, const Measurement<S>& meas, S t_s,
+                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
                               const ModelTerms<S>& m) {
+  using P = Position_m<S>;
+  using V = TipVelocity_m_s<S>;
+  using TA = TipAccel_m_s2<S>;
+  using CS = ComSpeed_m_s<S>;
+  using B = Beta_inv_kgm3<S>;
+  using F = Force_N<S>;
+  using T = Time_s<S>;
   ControlOutput<S> out{};
   if (st.mode == Mode::kFault) return fault_output(st, st.fault, out);
+  if constexpr (kIsFixed<S>) {
+    // The model terms were computed before this call: a saturation there is a fault too.
+    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, out);
+  }
 
   bool finite = math::isfinite(meas.base_deflection_m) && math::isfinite(meas.base_velocity_m_s) &&
                 math::isfinite(meas.base_accel_m_s2) && math::isfinite(t_s);
@@ -217,17 +267,17 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   }
   if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m)) return fault_output(st, Fault::kBaseDeflectionLimit, out);
 
-  Mat32<S> je_pinv;
-  if (!right_pinv(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
+  Mat32<Pinv_1_m<S>> je_pinv;
+  if (!right_pinv<S>(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
 
-  const S xb = meas.base_deflection_m;
-  const S vb = meas.base_velocity_m_s;
-  const Vec2<S> tip = m.tip_m + Vec2<S>(xb, S(0));
-  const Vec2<S> tip_v = m.je * meas.qd_rad_s + Vec2<S>(vb, S(0));
-  const S vcx = m.coupling_momentum_Ns / m.m_tot;
-  const S beta_vs = vibration_suppression_beta(m.det_a, cp.beta_max_inv_kgm3);
-  const S inv_det = m.det_a == S(0) ? S(0) : S(1) / m.det_a;
-  if (S(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;
+  const Deflection_m<S> xb = meas.base_deflection_m;
+  const BaseVelocity_m_s<S> vb = meas.base_velocity_m_s;
+  const Vec2<P> tip = (m.tip_m + Vec2<P>(P(xb), P(0))).template cast<P>();
+  const Vec2<V> tip_v = (m.je * meas.qd_rad_s + Vec2<V>(V(vb), V(0))).template cast<V>();
+  const CS vcx = quotient<CS>(m.coupling_momentum_Ns, m.m_tot);
+  const B beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3);
+  const B inv_det = inverse_det_a<S>(m.det_a);
+  if (B(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;
 
   const Strategy strategy = st.scenario.strategy;
 
@@ -236,13 +286,13 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   auto hold_speed = [&]() {
     if (cp.hold_speed == HoldSpeed::kSampled) return vcx;
     const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
-    return cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x());
+    return CS(cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x()));
   };
   const bool may_enter = st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s &&
-                         t_s < st.plan_end_s && S(st.entries) < cp.max_entries;
+                         t_s < st.plan_end_s && Count_1<S>(st.entries) < cp.max_entries;
   if (may_enter) {
     const bool on_accel = cp.entry_base_accel_m_s2 <= math::abs(meas.base_accel_m_s2);
-    const bool on_beta = S(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
+    const bool on_beta = B(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
     if (on_accel || on_beta) {
       st.mode = Mode::kNeighbourhood;
       st.flags |= on_accel ? flag::kEnteredOnAccel : flag::kEnteredOnBeta;
@@ -263,73 +313,80 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
       st.mode = Mode::kVibrationSuppression;
       st.t_out_s = t_s;
       // Return the coupling momentum to zero smoothly (robust) or by the bleed alone.
-      st.com_ref = {t_s, cp.release_ramp_s, S(0) < cp.release_ramp_s ? vcx : S(0), S(0)};
+      st.com_ref = {t_s, cp.release_ramp_s, T(0) < cp.release_ramp_s ? vcx : CS(0), CS(0)};
       if (momentum) {
         // Re-plan from the nonzero state at t_out to the stationary end (Sec. IV.C).
         const PathPoint<S> now = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
-        S dur = st.plan_end_s - t_s;
+        T dur = T(st.plan_end_s - t_s);
         if (dur < cp.replan_min_s) dur = cp.replan_min_s;
-        st.plan = quintic_to_rest(t_s, dur, now.s, now.sd_1_s, now.sdd_1_s2, S(1));
-        st.plan_end_s = t_s + dur;
+        st.plan = quintic_to_rest<S>(t_s, dur, now.s, now.sd_1_s, now.sdd_1_s2, PathParam_1<S>(1));
+        st.plan_end_s = T(t_s + dur);
         st.flags |= flag::kReplanned;
       }
     }
   }
-  if (st.plan.t0_s + st.plan.duration_s <= t_s) st.flags |= flag::kMotionDone;
+  if (T(st.plan.t0_s + st.plan.duration_s) <= t_s) st.flags |= flag::kMotionDone;
 
   // --- reference joint acceleration --------------------------------------------------
   const bool inside = st.mode == Mode::kNeighbourhood;
   AffineAccel<S> ref{};
-  S beta = beta_vs;
+  B beta = beta_vs;
   PathPoint<S> pp = evaluate(st.plan, t_s);
   TipTarget<S> des = tip_target(st.path, pp);
   if (inside && strategy == Strategy::kMomentumConservation) {
     // Reparameterisation s = s(x_ex): the tip's x is free, y tracks the line.
     pp = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
     des = tip_target(st.path, pp);
-    const S vdot_ey = des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) +
-                      cp.kp_y_1_s2 * (des.x_m.y() - tip.y());
-    S vref = S(0);
-    S vff = S(0);
+    const TA vdot_ey = tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2,
+                                       des.x_m.y(), tip.y());
+    CS vref = CS(0);
+    TA vff = TA(0);
     evaluate(st.com_ref, t_s, vref, vff);
-    const S vdot_cx = vff + cp.km_1_s * (vref - vcx);
+    const TA vdot_cx = TA(vff + TA(cp.km_1_s * CS(vref - vcx)));
     if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0)) return fault_output(st, Fault::kKinematicSingularity, out);
     ref.qdd1.setZero();
-    beta = S(0);
+    beta = B(0);
   } else {
-    if (inside && strategy == Strategy::kVibrationSuppressionOff) beta = S(0);
-    const Vec2<S> vdot_e(
-        des.a_m_s2.x() + cp.kd_x_1_s * (des.v_m_s.x() - tip_v.x()) + cp.kp_x_1_s2 * (des.x_m.x() - tip.x()),
-        des.a_m_s2.y() + cp.kd_y_1_s * (des.v_m_s.y() - tip_v.y()) + cp.kp_y_1_s2 * (des.x_m.y() - tip.y()));
-    S vref = S(0);
-    S vff = S(0);
-    if (momentum && S(0) < cp.com_anticipation_gain && !inside) {
-      const S gamma = cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv);
-      vref = gamma * des.v_m_s.x();
-      vff = gamma * des.a_m_s2.x();
+    if (inside && strategy == Strategy::kVibrationSuppressionOff) beta = B(0);
+    const Vec2<TA> vdot_e(
+        tip_feedback<S>(des.a_m_s2.x(), cp.kd_x_1_s, des.v_m_s.x(), tip_v.x(), cp.kp_x_1_s2, des.x_m.x(), tip.x()),
+        tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2, des.x_m.y(), tip.y()));
+    CS vref = CS(0);
+    TA vff = TA(0);
+    if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside) {
+      const Ratio_1<S> gamma = Ratio_1<S>(cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv));
+      vref = CS(gamma * des.v_m_s.x());
+      vff = TA(gamma * des.a_m_s2.x());
     } else {
       evaluate(st.com_ref, t_s, vref, vff);
     }
-    const S wm_ref = cp.gb_Ns_m * vb + m.m_tot * (vff + cp.momentum_bleed_1_s * (vref - vcx));
+    const F wm_ref = F(F(cp.gb_Ns_m * vb) + F(m.m_tot * TA(vff + TA(cp.momentum_bleed_1_s * CS(vref - vcx)))));
     ref = eq13_reference(m, je_pinv, vdot_e, beta, wm_ref);
   }
 
   // --- base acceleration for eq. (12) -------------------------------------------------
-  S ab = meas.base_accel_m_s2;
+  BaseAccel_m_s2<S> ab = meas.base_accel_m_s2;
   if (cp.base_accel_source == BaseAccelSource::kModel) {
-    const S den = m.hb + m.h_bm.dot(ref.qdd1.transpose());
-    if (!(math::abs(den) > S(1e-6) * m.hb)) return fault_output(st, Fault::kAlgebraicLoopSingular, out);
-    ab = -(arm.base_stiffness_N_m * xb + arm.base_damping_Ns_m * vb + m.h_bm.dot(ref.qdd0.transpose()) +
-           m.h_bm_dot_qd) / den;
+    const Mass_kg<S> den = Mass_kg<S>(m.hb + Mass_kg<S>(m.h_bm.dot(ref.qdd1.transpose())));
+    if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb))) return fault_output(st, Fault::kAlgebraicLoopSingular, out);
+    ab = quotient<BaseAccel_m_s2<S>>(
+        -F(F(F(F(arm.base_stiffness_N_m * xb) + F(arm.base_damping_Ns_m * vb)) + F(m.h_bm.dot(ref.qdd0.transpose()))) +
+           m.h_bm_dot_qd),
+        den);
   }
-  const Vec3<S> qdd = ref.qdd0 + ab * ref.qdd1;
+  const Vec3<JointAccel_rad_s2<S>> qdd = (ref.qdd0 + ab * ref.qdd1).template cast<JointAccel_rad_s2<S>>();
 
   // --- eq. (12) ----------------------------------------------------------------------
-  Vec3<S> dq;
-  for (int i = 0; i < 3; ++i) dq[i] = arm.joint_damping_Nms_rad[i] * meas.qd_rad_s[i];
-  out.tau_Nm = m.hm * qdd + ab * m.h_bm.transpose() + dq + m.cm;
+  Vec3<Torque_Nm<S>> dq;
+  for (int i = 0; i < 3; ++i) dq[i] = Torque_Nm<S>(arm.joint_damping_Nms_rad[i] * meas.qd_rad_s[i]);
+  out.tau_Nm = ((((m.hm * qdd).template cast<Torque_Nm<S>>() + (ab * m.h_bm.transpose()).template cast<Torque_Nm<S>>())
+                     .template cast<Torque_Nm<S>>() +
+                 dq) +
+                m.cm)
+                   .template cast<Torque_Nm<S>>();
 
-  st.last_tip_accel_m_s2 = m.je * qdd + m.je_dot_qd + Vec2<S>(ab, S(0));
+  st.last_tip_accel_m_s2 =
+      ((((m.je * qdd).template cast<TA>() + m.je_dot_qd).template cast<TA>() + Vec2<TA>(TA(ab), TA(0)))).template cast<TA>();
   out.mode = st.mode;
   out.flags = st.flags;
   out.det_a = m.det_a;
@@ -341,6 +398,9 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   out.tip_desired_m = des.x_m;
   out.s = pp.s;
   out.qdd_ref_rad_s2 = qdd;
+  if constexpr (kIsFixed<S>) {
+    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, out);
+  }
   for (int i = 0; i < 3; ++i) {
     if (!math::isfinite(out.tau_Nm[i])) return fault_output(st, Fault::kNonFiniteOutput, out);
     if (cp.torque_limit_Nm < math::abs(out.tau_Nm[i])) return fault_output(st, Fault::kTorqueLimit, out);
@@ -348,10 +408,12 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   return out;
 }
 
-/// One control cycle at time t_s (evaluates the model itself).
+/// One control cycle at time t_s (evaluates the model itself). Fixed point: clears the
+/// sticky status first, so a saturation anywhere in this cycle is this cycle's fault.
 template <class S>
 ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                              ControllerState<S>& st, const Measurement<S>& meas, S t_s) {
+                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s) {
+  if constexpr (kIsFixed<S>) fx::clear_status();
   return control_step(arm, cp, st, meas, t_s, compute_model(arm, meas.q_rad, meas.qd_rad_s));
 }
 

@@ -9,6 +9,7 @@
 #include <array>
 
 #include "flexarm/fw/params.hpp"
+#include "flexarm/fw/quantity.hpp"
 #include "flexarm/fw/types.hpp"
 
 namespace flexarm::fw {
@@ -16,119 +17,142 @@ namespace flexarm::fw {
 /// Rigid body of link j as derived from Table I (see ArmParams).
 template <class S>
 struct LinkBody {
-  S mass_kg;
-  S com_m;                 ///< CoM distance from joint j along the link
-  S inertia_com_kgm2;      ///< about the CoM (parallel-axis theorem from I_j)
+  Mass_kg<S> mass_kg;
+  Position_m<S> com_m;                 ///< CoM distance from joint j along the link
+  Inertia_kgm2<S> inertia_com_kgm2;    ///< about the CoM (parallel-axis theorem from I_j)
 };
 
 template <class S>
 constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
-  const S m = p.rod_mass_kg[j] + p.distal_mass_kg[j];
-  const S c = (p.rod_mass_kg[j] * p.rod_com_m[j] + p.distal_mass_kg[j] * p.length_m[j]) / m;
-  return {m, c, p.inertia_about_joint_kgm2[j] - m * c * c};
+  const Mass_kg<S> m = Mass_kg<S>(p.rod_mass_kg[j] + p.distal_mass_kg[j]);
+  const Position_m<S> c = quotient<Position_m<S>>(
+      Coupling_kgm<S>(p.rod_mass_kg[j] * p.rod_com_m[j] + p.distal_mass_kg[j] * p.length_m[j]), m);
+  return {m, c, Inertia_kgm2<S>(p.inertia_about_joint_kgm2[j] - Inertia_kgm2<S>(Coupling_kgm<S>(m * c) * c))};
 }
 
 template <class S>
-constexpr S arm_mass_kg(const ArmParams<S>& p) {
-  S m = S(0);
-  for (int j = 0; j < 3; ++j) m += p.rod_mass_kg[j] + p.distal_mass_kg[j];
+constexpr Mass_kg<S> arm_mass_kg(const ArmParams<S>& p) {
+  Mass_kg<S> m = Mass_kg<S>(0);
+  for (int j = 0; j < 3; ++j) m = Mass_kg<S>(m + Mass_kg<S>(p.rod_mass_kg[j] + p.distal_mass_kg[j]));
   return m;
 }
 
 /// H_b: base + arm mass seen by the base translation.
 template <class S>
-constexpr S base_inertia_kg(const ArmParams<S>& p) { return p.base_mass_kg + arm_mass_kg(p); }
+constexpr Mass_kg<S> base_inertia_kg(const ArmParams<S>& p) { return Mass_kg<S>(p.base_mass_kg + arm_mass_kg(p)); }
 
 /// Everything the control law needs at one state, computed once per cycle.
 template <class S>
 struct ModelTerms {
-  Vec2<S> tip_m;           ///< tip position relative to joint 1
-  Mat23<S> je;             ///< tip Jacobian J_e
-  Vec2<S> je_dot_qd;       ///< Jdot_e qdot
-  S com_x_m;               ///< arm CoM x relative to joint 1
-  Row3<S> h_bm;            ///< coupling row, m_tot J_cx
-  S h_bm_dot_qd;           ///< hdot_bm qdot
-  Mat3<S> hm;              ///< arm inertia matrix H_m
-  Vec3<S> cm;              ///< Coriolis/centrifugal c_m (independent of base motion)
-  S hb;                    ///< H_b
-  S m_tot;                 ///< arm mass
-  S det_a;                 ///< det [J_e; h_bm]
-  Vec3<S> kernel;          ///< k = J_e.row(0) x J_e.row(1)
-  S coupling_momentum_Ns;  ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
+  Vec2<Position_m<S>> tip_m;               ///< tip position relative to joint 1
+  Mat23<Position_m<S>> je;                 ///< tip Jacobian J_e
+  Vec2<PointAccel_m_s2<S>> je_dot_qd;      ///< Jdot_e qdot
+  Position_m<S> com_x_m;                   ///< arm CoM x relative to joint 1
+  Row3<Coupling_kgm<S>> h_bm;              ///< coupling row, m_tot J_cx
+  Force_N<S> h_bm_dot_qd;                  ///< hdot_bm qdot
+  Mat3<Inertia_kgm2<S>> hm;                ///< arm inertia matrix H_m
+  Vec3<Torque_Nm<S>> cm;                   ///< Coriolis/centrifugal c_m (independent of base motion)
+  Mass_kg<S> hb;                           ///< H_b
+  Mass_kg<S> m_tot;                        ///< arm mass
+  DetA_kgm3<S> det_a;                      ///< det [J_e; h_bm]
+  Vec3<Kernel_m2<S>> kernel;               ///< k = J_e.row(0) x J_e.row(1)
+  Momentum_Ns<S> coupling_momentum_Ns;     ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
 };
 
 namespace detail {
-template <class S> Vec2<S> dir(S th) { return {math::cos(th), math::sin(th)}; }
-template <class S> Vec2<S> perp(const Vec2<S>& v) { return {-v.y(), v.x()}; }
+template <class S>
+Vec2<Unit_1<S>> dir(Angle_rad<S> th) {
+  if constexpr (kIsFixed<S>) {
+    fx::Trig s;
+    fx::Trig c;
+    fx::sincos(th, s, c);
+    return {Unit_1<S>(c), Unit_1<S>(s)};
+  } else {
+    return {Unit_1<S>(math::cos(th)), Unit_1<S>(math::sin(th))};
+  }
+}
+template <class T> Vec2<T> perp(const Vec2<T>& v) { return {-v.y(), v.x()}; }
 }  // namespace detail
 
 /// Tip position relative to joint 1 (forward kinematics only).
 template <class S>
-Vec2<S> tip_position(const ArmParams<S>& p, const Vec3<S>& q) {
-  S th = S(0);
-  Vec2<S> x = Vec2<S>::Zero();
+Vec2<Position_m<S>> tip_position(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q) {
+  using P = Position_m<S>;
+  Angle_rad<S> th = Angle_rad<S>(0);
+  Vec2<P> x = Vec2<P>::Zero();
   for (int j = 0; j < 3; ++j) {
-    th += q[j];
-    x += p.length_m[j] * detail::dir(th);
+    th = Angle_rad<S>(th + q[j]);
+    x = (x + p.length_m[j] * detail::dir<S>(th)).template cast<P>();
   }
   return x;
 }
 
 template <class S>
-ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<S>& q, const Vec3<S>& qd) {
+ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
+                            const Vec3<Rate_rad_s<S>>& qd) {
+  using P = Position_m<S>;
+  using PA = PointAccel_m_s2<S>;
+  using U = Unit_1<S>;
+  using V = TipVelocity_m_s<S>;
+  using C = Coupling_kgm<S>;
   ModelTerms<S> m{};
-  std::array<S, 3> th{};   // absolute angles
-  std::array<S, 3> om{};   // absolute angular speeds
-  S a = S(0);
-  S w = S(0);
+  std::array<Angle_rad<S>, 3> th{};   // absolute angles
+  std::array<Rate_rad_s<S>, 3> om{};  // absolute angular speeds
+  std::array<Vec2<U>, 3> e{};         // link directions
+  Angle_rad<S> a = Angle_rad<S>(0);
+  Rate_rad_s<S> w = Rate_rad_s<S>(0);
   for (int j = 0; j < 3; ++j) {
-    a += q[j];
-    w += qd[j];
+    a = Angle_rad<S>(a + q[j]);
+    w = Rate_rad_s<S>(w + qd[j]);
     th[j] = a;
     om[j] = w;
+    e[j] = detail::dir<S>(a);
   }
-  std::array<Vec2<S>, 4> joint{};   // joint positions, joint[3] = tip
-  std::array<Vec2<S>, 4> jvp{};     // velocity-product accelerations of those points
-  joint[0] = Vec2<S>::Zero();
-  jvp[0] = Vec2<S>::Zero();
+  std::array<Vec2<P>, 4> joint{};   // joint positions, joint[3] = tip
+  std::array<Vec2<PA>, 4> jvp{};    // velocity-product accelerations of those points
+  joint[0] = Vec2<P>::Zero();
+  jvp[0] = Vec2<PA>::Zero();
   for (int j = 0; j < 3; ++j) {
-    const Vec2<S> e = detail::dir(th[j]);
-    joint[j + 1] = joint[j] + p.length_m[j] * e;
-    jvp[j + 1] = jvp[j] - p.length_m[j] * om[j] * om[j] * e;
+    joint[j + 1] = (joint[j] + p.length_m[j] * e[j]).template cast<P>();
+    const PA lw2 = PA(V(p.length_m[j] * om[j]) * om[j]);
+    jvp[j + 1] = (jvp[j] - lw2 * e[j]).template cast<PA>();
   }
   m.tip_m = joint[3];
   m.je_dot_qd = jvp[3];
-  for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<S>(joint[3] - joint[i]);
+  for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<P>(joint[3] - joint[i]);
 
   m.hm.setZero();
   m.cm.setZero();
   m.h_bm.setZero();
-  m.h_bm_dot_qd = S(0);
-  m.com_x_m = S(0);
-  m.m_tot = S(0);
+  m.h_bm_dot_qd = Force_N<S>(0);
+  C mass_moment_x = C(0);
+  m.m_tot = Mass_kg<S>(0);
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S> b = link_body(p, j);
-    const Vec2<S> e = detail::dir(th[j]);
-    const Vec2<S> com = joint[j] + b.com_m * e;
-    const Vec2<S> com_vp = jvp[j] - b.com_m * om[j] * om[j] * e;
-    Mat23<S> jc = Mat23<S>::Zero();
-    for (int i = 0; i <= j; ++i) jc.col(i) = detail::perp<S>(com - joint[i]);
-    Row3<S> jw = Row3<S>::Zero();
-    for (int i = 0; i <= j; ++i) jw[i] = S(1);
-    m.hm += b.mass_kg * jc.transpose() * jc + b.inertia_com_kgm2 * jw.transpose() * jw;
-    m.cm += b.mass_kg * jc.transpose() * com_vp;   // planar: no omega x I omega term
-    m.h_bm += b.mass_kg * jc.row(0);
-    m.h_bm_dot_qd += b.mass_kg * com_vp.x();
-    m.com_x_m += b.mass_kg * com.x();
-    m.m_tot += b.mass_kg;
+    const Vec2<P> com = (joint[j] + b.com_m * e[j]).template cast<P>();
+    const PA cw2 = PA(V(b.com_m * om[j]) * om[j]);
+    const Vec2<PA> com_vp = (jvp[j] - cw2 * e[j]).template cast<PA>();
+    Mat23<P> jc = Mat23<P>::Zero();
+    for (int i = 0; i <= j; ++i) jc.col(i) = detail::perp<P>(com - joint[i]);
+    Row3<U> jw = Row3<U>::Zero();
+    for (int i = 0; i <= j; ++i) jw[i] = U(1);
+    const Mat32<C> mjc_t = (b.mass_kg * jc.transpose()).template cast<C>();
+    const Mat3<Inertia_kgm2<S>> rot =
+        ((b.inertia_com_kgm2 * jw.transpose()).template cast<Inertia_kgm2<S>>() * jw).template cast<Inertia_kgm2<S>>();
+    m.hm = (m.hm + ((mjc_t * jc).template cast<Inertia_kgm2<S>>() + rot)).template cast<Inertia_kgm2<S>>();
+    m.cm = (m.cm + mjc_t * com_vp).template cast<Torque_Nm<S>>();   // planar: no omega x I omega term
+    m.h_bm = (m.h_bm + b.mass_kg * jc.row(0)).template cast<C>();
+    m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
+    mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
+    m.m_tot = Mass_kg<S>(m.m_tot + b.mass_kg);
   }
-  m.com_x_m /= m.m_tot;
-  m.hb = p.base_mass_kg + m.m_tot;
-  const Vec3<S> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
-  const Vec3<S> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
-  m.kernel = r0.cross(r1);
-  m.det_a = m.h_bm.dot(m.kernel.transpose());
-  m.coupling_momentum_Ns = m.h_bm.dot(qd.transpose());
+  m.com_x_m = quotient<P>(mass_moment_x, m.m_tot);
+  m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
+  const Vec3<P> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
+  const Vec3<P> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
+  m.kernel = r0.cross(r1).template cast<Kernel_m2<S>>();
+  m.det_a = DetA_kgm3<S>(m.h_bm.dot(m.kernel.transpose()));
+  m.coupling_momentum_Ns = Momentum_Ns<S>(m.h_bm.dot(qd.transpose()));
   return m;
 }
 
@@ -160,19 +184,23 @@ S kinetic_energy_J(const ModelTerms<S>& m, S vb_m_s, const Vec3<S>& qd) {
          S(0.5) * qd.dot(m.hm * qd);
 }
 
-/// Right pseudoinverse of the 2x3 Jacobian, J^T (J J^T)^-1, explicit 2x2 inverse.
-/// Returns false (and zero) when J J^T is singular (kinematic singularity).
+/// Right pseudoinverse of a 2x3 Jacobian (entries in m), J^T (J J^T)^-1, explicit 2x2
+/// inverse. Returns false (and zero) when J J^T is singular (kinematic singularity).
 template <class S>
-bool right_pinv(const Mat23<S>& j, Mat32<S>& out) {
-  const Mat2<S> g = j * j.transpose();
-  const S det = g(0, 0) * g(1, 1) - g(0, 1) * g(1, 0);
-  if (!(math::abs(det) > S(0))) {
+bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
+  using G = Gram_m2<S>;
+  using GD = GramDet_m4<S>;
+  using GI = GramInv_1_m2<S>;
+  const Mat2<G> g = (j * j.transpose()).template cast<G>();
+  const GD det = GD(g(0, 0) * g(1, 1) - g(0, 1) * g(1, 0));
+  if (!(math::abs(det) > GD(0))) {
     out.setZero();
     return false;
   }
-  Mat2<S> gi;
-  gi << g(1, 1) / det, -g(0, 1) / det, -g(1, 0) / det, g(0, 0) / det;
-  out = j.transpose() * gi;
+  Mat2<GI> gi;
+  gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
+      quotient<GI>(g(0, 0), det);
+  out = (j.transpose() * gi).template cast<Pinv_1_m<S>>();
   return true;
 }
 

@@ -4,6 +4,9 @@
 // nonzero state at exit to the stationary end.
 #pragma once
 
+#include <array>
+
+#include "flexarm/fw/quantity.hpp"
 #include "flexarm/fw/types.hpp"
 
 namespace flexarm::fw {
@@ -11,52 +14,90 @@ namespace flexarm::fw {
 /// Path parameter and its first two time derivatives.
 template <class S>
 struct PathPoint {
-  S s = S(0);
-  S sd_1_s = S(0);
-  S sdd_1_s2 = S(0);
+  PathParam_1<S> s = PathParam_1<S>(0);
+  PathRate_1_s<S> sd_1_s = PathRate_1_s<S>(0);
+  PathAccel_1_s2<S> sdd_1_s2 = PathAccel_1_s2<S>(0);
 };
 
-/// s(t) = sum c_i tau^i, tau = t - t0, valid on [t0, t0 + duration]; held outside.
+/// s(t) on [t0, t0 + duration]; held outside.
+///  - double, float: s = sum c_i tau^i, tau = t - t0 (c_i in 1/s^i).
+///  - fixed point: s = sum c_i r^i, r = tau / duration in [0, 1] (c_i dimensionless):
+///    tau^5 reaches 9^5 on a 9 s plan, and no single 32-bit format resolves both c_5
+///    (~1e-4 1/s^5) and tau^5; the normalised form keeps every term O(10)
+///    (docs/fixed-point.md, "Where precision is lost").
 template <class S>
 struct Quintic {
-  S t0_s = S(0);
-  S duration_s = S(1);
-  S c[6] = {S(0), S(0), S(0), S(0), S(0), S(0)};
+  Time_s<S> t0_s = Time_s<S>(0);
+  Time_s<S> duration_s = Time_s<S>(1);
+  std::array<QuinticCoef_1<S>, 6> c{QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0),
+                                    QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0)};
+  InvTime_1_s<S> inv_duration_1_s = InvTime_1_s<S>(1);  ///< 1 / duration (fixed point)
 };
 
 /// Quintic from (s0, v0, a0) at t0 to (s1, 0, 0) at t0 + duration.
 template <class S>
-constexpr Quintic<S> quintic_to_rest(S t0_s, S duration_s, S s0, S v0, S a0, S s1) {
+constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathParam_1<S> s0,
+                                     PathRate_1_s<S> v0, PathAccel_1_s2<S> a0, PathParam_1<S> s1) {
+  using QC = QuinticCoef_1<S>;
   Quintic<S> q{};
   q.t0_s = t0_s;
   q.duration_s = duration_s;
-  const S d = duration_s;
-  const S d2 = d * d;
-  const S d3 = d2 * d;
-  const S d4 = d3 * d;
-  const S d5 = d4 * d;
-  const S h = s1 - s0;
-  q.c[0] = s0;
-  q.c[1] = v0;
-  q.c[2] = a0 / S(2);
-  q.c[3] = (S(20) * h - (S(12) * v0) * d - (S(3) * a0) * d2) / (S(2) * d3);
-  q.c[4] = (S(-30) * h + (S(16) * v0) * d + (S(3) * a0) * d2) / (S(2) * d4);
-  q.c[5] = (S(12) * h - (S(6) * v0) * d - a0 * d2) / (S(2) * d5);
+  if constexpr (kIsFixed<S>) {
+    const Time_s<S> d = duration_s;
+    q.inv_duration_1_s = quotient<InvTime_1_s<S>>(Time_s<S>(1), d);
+    const QC h = QC(s1 - s0);
+    const QC vd = QC(v0 * d);                        // v0 d
+    const QC ad2 = QC(PathRate_1_s<S>(a0 * d) * d);  // a0 d^2
+    q.c[0] = QC(s0);
+    q.c[1] = vd;
+    q.c[2] = QC(QC(0.5) * ad2);
+    q.c[3] = QC(QC(QC(10) * h - QC(6) * vd) - QC(1.5) * ad2);
+    q.c[4] = QC(QC(QC(-15) * h + QC(8) * vd) + QC(1.5) * ad2);
+    q.c[5] = QC(QC(QC(6) * h - QC(3) * vd) - QC(0.5) * ad2);
+  } else {
+    const S d = duration_s;
+    const S d2 = d * d;
+    const S d3 = d2 * d;
+    const S d4 = d3 * d;
+    const S d5 = d4 * d;
+    const S h = s1 - s0;
+    q.c[0] = s0;
+    q.c[1] = v0;
+    q.c[2] = a0 / S(2);
+    q.c[3] = (S(20) * h - (S(12) * v0) * d - (S(3) * a0) * d2) / (S(2) * d3);
+    q.c[4] = (S(-30) * h + (S(16) * v0) * d + (S(3) * a0) * d2) / (S(2) * d4);
+    q.c[5] = (S(12) * h - (S(6) * v0) * d - a0 * d2) / (S(2) * d5);
+  }
   return q;
 }
 
 template <class S>
-constexpr PathPoint<S> evaluate(const Quintic<S>& q, S t_s) {
-  S tau = t_s - q.t0_s;
-  if (tau < S(0)) tau = S(0);
-  const bool after = q.duration_s < tau;
-  if (after) tau = q.duration_s;
-  const S* c = q.c;
+constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
   PathPoint<S> p{};
-  p.s = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
-  if (!after) {
-    p.sd_1_s = c[1] + tau * (S(2) * c[2] + tau * (S(3) * c[3] + tau * (S(4) * c[4] + tau * S(5) * c[5])));
-    p.sdd_1_s2 = S(2) * c[2] + tau * (S(6) * c[3] + tau * (S(12) * c[4] + tau * S(20) * c[5]));
+  const auto& c = q.c;
+  if constexpr (kIsFixed<S>) {
+    using QC = QuinticCoef_1<S>;
+    QC r = QC(Time_s<S>(t_s - q.t0_s) * q.inv_duration_1_s);
+    if (r < QC(0)) r = QC(0);
+    const bool after = QC(1) < r;
+    if (after) r = QC(1);
+    p.s = PathParam_1<S>(c[0] + r * QC(c[1] + r * QC(c[2] + r * QC(c[3] + r * QC(c[4] + r * c[5])))));
+    if (!after) {
+      const QC ds = QC(c[1] + r * QC(QC(2) * c[2] + r * QC(QC(3) * c[3] + r * QC(QC(4) * c[4] + r * QC(QC(5) * c[5])))));
+      const QC dds = QC(QC(2) * c[2] + r * QC(QC(6) * c[3] + r * QC(QC(12) * c[4] + r * QC(QC(20) * c[5]))));
+      p.sd_1_s = PathRate_1_s<S>(q.inv_duration_1_s * ds);
+      p.sdd_1_s2 = PathAccel_1_s2<S>(q.inv_duration_1_s * PathAccel_1_s2<S>(q.inv_duration_1_s * dds));
+    }
+  } else {
+    S tau = t_s - q.t0_s;
+    if (tau < S(0)) tau = S(0);
+    const bool after = q.duration_s < tau;
+    if (after) tau = q.duration_s;
+    p.s = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
+    if (!after) {
+      p.sd_1_s = c[1] + tau * (S(2) * c[2] + tau * (S(3) * c[3] + tau * (S(4) * c[4] + tau * S(5) * c[5])));
+      p.sdd_1_s2 = S(2) * c[2] + tau * (S(6) * c[3] + tau * (S(12) * c[4] + tau * S(20) * c[5]));
+    }
   }
   return p;
 }
@@ -64,66 +105,73 @@ constexpr PathPoint<S> evaluate(const Quintic<S>& q, S t_s) {
 /// The desired path: x_e^d(s) = start + s * length * direction (direction = -x).
 template <class S>
 struct LinePath {
-  Vec2<S> start_m = Vec2<S>::Zero();
-  S length_m = S(0.028);
-  Vec2<S> direction = Vec2<S>(S(-1), S(0));
+  Vec2<Position_m<S>> start_m = Vec2<Position_m<S>>::Zero();
+  Position_m<S> length_m = Position_m<S>(0.028);
+  Vec2<Unit_1<S>> direction = Vec2<Unit_1<S>>(Unit_1<S>(-1), Unit_1<S>(0));
 };
 
 /// Tip position, speed and acceleration on the path for a given path point.
 template <class S>
 struct TipTarget {
-  Vec2<S> x_m;
-  Vec2<S> v_m_s;
-  Vec2<S> a_m_s2;
+  Vec2<Position_m<S>> x_m;
+  Vec2<TipVelocity_m_s<S>> v_m_s;
+  Vec2<TipAccel_m_s2<S>> a_m_s2;
 };
 
 template <class S>
 TipTarget<S> tip_target(const LinePath<S>& path, const PathPoint<S>& p) {
-  const Vec2<S> u = path.length_m * path.direction;
-  return {path.start_m + p.s * u, p.sd_1_s * u, p.sdd_1_s2 * u};
+  const Vec2<Position_m<S>> u = (path.length_m * path.direction).template cast<Position_m<S>>();
+  return {(path.start_m + p.s * u).template cast<Position_m<S>>(),
+          (p.sd_1_s * u).template cast<TipVelocity_m_s<S>>(), (p.sdd_1_s2 * u).template cast<TipAccel_m_s2<S>>()};
 }
 
 /// Reparameterisation s = s(x_ex): project a tip state onto the path.
 template <class S>
-PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<S>& x_m, const Vec2<S>& v_m_s,
-                               const Vec2<S>& a_m_s2) {
-  const S inv_l = S(1) / path.length_m;
-  return {path.direction.dot(x_m - path.start_m) * inv_l, path.direction.dot(v_m_s) * inv_l,
-          path.direction.dot(a_m_s2) * inv_l};
+PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<Position_m<S>>& x_m,
+                               const Vec2<TipVelocity_m_s<S>>& v_m_s, const Vec2<TipAccel_m_s2<S>>& a_m_s2) {
+  const InvLength_1_m<S> inv_l = quotient<InvLength_1_m<S>>(Position_m<S>(1), path.length_m);
+  const Vec2<Position_m<S>> dx = x_m - path.start_m;
+  return {PathParam_1<S>(Position_m<S>(path.direction.dot(dx)) * inv_l),
+          PathRate_1_s<S>(TipVelocity_m_s<S>(path.direction.dot(v_m_s)) * inv_l),
+          PathAccel_1_s2<S>(TipAccel_m_s2<S>(path.direction.dot(a_m_s2)) * inv_l)};
 }
 
 /// Quintic smoothstep sigma(r) = 10 r^3 - 15 r^4 + 6 r^5 on [0, 1] and its derivative.
 template <class S>
-constexpr void smoothstep5(S r, S& sigma, S& dsigma) {
-  if (r <= S(0)) { sigma = S(0); dsigma = S(0); return; }
-  if (S(1) <= r) { sigma = S(1); dsigma = S(0); return; }
-  const S r2 = r * r;
-  sigma = r2 * r * (S(10) + r * (S(-15) + r * S(6)));
-  dsigma = r2 * (S(30) + r * (S(-60) + r * S(30)));
+constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) {
+  using R = Ratio_1<S>;
+  using QC = QuinticCoef_1<S>;
+  if (r <= R(0)) { sigma = R(0); dsigma = R(0); return; }
+  if (R(1) <= r) { sigma = R(1); dsigma = R(0); return; }
+  const R r2 = R(r * r);
+  sigma = R(R(r2 * r) * QC(QC(10) + r * QC(QC(-15) + r * QC(6))));
+  dsigma = R(r2 * QC(QC(30) + r * QC(QC(-60) + r * QC(30))));
 }
 
 /// A smooth speed ramp from `from` at t0 to `to` at t0 + duration (held after).
 template <class S>
 struct SpeedRamp {
-  S t0_s = S(0);
-  S duration_s = S(0);
-  S from_m_s = S(0);
-  S to_m_s = S(0);
+  Time_s<S> t0_s = Time_s<S>(0);
+  Time_s<S> duration_s = Time_s<S>(0);
+  ComSpeed_m_s<S> from_m_s = ComSpeed_m_s<S>(0);
+  ComSpeed_m_s<S> to_m_s = ComSpeed_m_s<S>(0);
 };
 
 /// Speed and its rate on the ramp; a zero duration is a step at t0.
 template <class S>
-constexpr void evaluate(const SpeedRamp<S>& r, S t_s, S& v_m_s, S& a_m_s2) {
-  if (!(S(0) < r.duration_s)) {
+constexpr void evaluate(const SpeedRamp<S>& r, Time_s<S> t_s, ComSpeed_m_s<S>& v_m_s, TipAccel_m_s2<S>& a_m_s2) {
+  using V = ComSpeed_m_s<S>;
+  if (!(Time_s<S>(0) < r.duration_s)) {
     v_m_s = t_s < r.t0_s ? r.from_m_s : r.to_m_s;
-    a_m_s2 = S(0);
+    a_m_s2 = TipAccel_m_s2<S>(0);
     return;
   }
-  S sig = S(0);
-  S dsig = S(0);
-  smoothstep5((t_s - r.t0_s) / r.duration_s, sig, dsig);
-  v_m_s = r.from_m_s + (r.to_m_s - r.from_m_s) * sig;
-  a_m_s2 = (r.to_m_s - r.from_m_s) * dsig / r.duration_s;
+  Ratio_1<S> sig = Ratio_1<S>(0);
+  Ratio_1<S> dsig = Ratio_1<S>(0);
+  smoothstep5<S>(quotient<Ratio_1<S>>(Time_s<S>(t_s - r.t0_s), r.duration_s), sig, dsig);
+  const V dv = V(r.to_m_s - r.from_m_s);
+  v_m_s = V(r.from_m_s + dv * sig);
+  a_m_s2 = quotient<TipAccel_m_s2<S>>(TipAccel_m_s2<S>(dv * dsig), r.duration_s);
 }
 
 }  // namespace flexarm::fw
