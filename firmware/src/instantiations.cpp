@@ -1,4 +1,5 @@
-// Explicit instantiations for the scalar types the firmware ships with: compiling them
+// Explicit instantiations for the scalar families the firmware ships with (double, float,
+// FixedPoint): compiling them
 // here, with -fno-exceptions -fno-rtti and EIGEN_NO_MALLOC, checks the embedded rules
 // on every build (host and Cortex-M4F).
 #include "flexarm/fw/control_law.hpp"
@@ -16,6 +17,11 @@ template ControlOutput<double> control_step(const ArmParams<double>&, const Cont
                                             double);
 template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                            ControllerState<float>&, const Measurement<float>&, float);
+using Fx = FixedPoint;
+template ModelTerms<Fx> compute_model(const ArmParams<Fx>&, const Vec3<Angle_rad<Fx>>&, const Vec3<Rate_rad_s<Fx>>&);
+template ControlOutput<Fx> control_step(const ArmParams<Fx>&, const ControlParams<Fx>&, ControllerState<Fx>&,
+                                        const Measurement<Fx>&, Time_s<Fx>);
+template ControllerState<Fx> control_init(const ArmParams<Fx>&, const ScenarioParams<Fx>&, const Measurement<Fx>&);
 template class BaseEstimator<double>;
 template class Cycle<double>;
 }  // namespace flexarm::fw

@@ -137,8 +137,8 @@ ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>
 /// the Beta format's range without flagging (every threshold lies well inside it, so the
 /// comparisons are exact); it never enters the torque.
 template <class S>
-constexpr Beta_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
-  using B = Beta_inv_kgm3<S>;
+constexpr InvDetA_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
+  using B = InvDetA_inv_kgm3<S>;
   if (det_a == DetA_kgm3<S>(0)) return B(0);
   if constexpr (kIsFixed<S>) {
     const fx::Status saved = fx::status();
@@ -146,7 +146,7 @@ constexpr Beta_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
     fx::detail::g_status = saved;
     return r;
   } else {
-    return B(S(1) / det_a);
+    return quotient<B>(Unit_1<S>(1), det_a);
   }
 }
 
@@ -276,7 +276,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   const Vec2<V> tip_v = (m.je * meas.qd_rad_s + Vec2<V>(V(vb), V(0))).template cast<V>();
   const CS vcx = quotient<CS>(m.coupling_momentum_Ns, m.m_tot);
   const B beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3);
-  const B inv_det = inverse_det_a<S>(m.det_a);
+  const InvDetA_inv_kgm3<S> inv_det = inverse_det_a<S>(m.det_a);
   if (B(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;
 
   const Strategy strategy = st.scenario.strategy;

@@ -60,4 +60,16 @@ FLEXARM_FX_BINARY_TRAITS(scalar_sum_op, fx_sum_t)
 FLEXARM_FX_BINARY_TRAITS(scalar_difference_op, fx_sum_t)
 #undef FLEXARM_FX_BINARY_TRAITS
 
+namespace internal {
+// Eigen treats a same-type conj_helper as a packet helper returning that type; a product
+// of two equal formats is a 64-bit intermediate instead.
+template <class R, int E, bool ConjLhs, bool ConjRhs>
+struct conj_helper<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>, ConjLhs, ConjRhs> {
+  using F = flexarm::fx::Fixed<R, E>;
+  using ResultType = fx_product_t<F, F>;
+  ResultType pmadd(const F& x, const F& y, const ResultType& c) const { return ResultType(x * y + c); }
+  ResultType pmul(const F& x, const F& y) const { return x * y; }
+};
+}  // namespace internal
+
 }  // namespace Eigen

@@ -17,6 +17,7 @@
 #include <type_traits>
 
 #include "flexarm/fw/fixed.hpp"
+#include "flexarm/fw/fixed_eigen.hpp"
 
 namespace flexarm::fw {
 
@@ -33,27 +34,27 @@ namespace tag {
     static constexpr int kFixedExp = EXP;            \
   };
 // --- model ---------------------------------------------------------------------------
-FLEXARM_QUANTITY(Angle, "rad", -28)              // joint and absolute link angles
-FLEXARM_QUANTITY(Rate, "rad/s", -28)             // joint and absolute link speeds
+FLEXARM_QUANTITY(Angle, "rad", -29)              // joint and absolute link angles
+FLEXARM_QUANTITY(Rate, "rad/s", -27)             // joint and absolute link speeds
 FLEXARM_QUANTITY(Unit, "1", -30)                 // sin, cos, unit vectors, 0/1 selectors
-FLEXARM_QUANTITY(Position, "m", -30)             // arm geometry, joint/CoM/tip positions, J_e
+FLEXARM_QUANTITY(Position, "m", -31)             // arm geometry, joint/CoM/tip positions, J_e
 FLEXARM_QUANTITY(PointAccel, "m/s^2", -27)       // velocity-product accelerations, Jdot_e qdot
 FLEXARM_QUANTITY(Mass, "kg", -28)
 FLEXARM_QUANTITY(Area, "m^2", -30)               // J_c^T J_c entries
-FLEXARM_QUANTITY(Inertia, "kg m^2", -34)         // H_m, link inertias
-FLEXARM_QUANTITY(Coupling, "kg m", -33)          // h_bm, mass moments
+FLEXARM_QUANTITY(Inertia, "kg m^2", -33)         // H_m, link inertias
+FLEXARM_QUANTITY(Coupling, "kg m", -32)          // h_bm, mass moments
 FLEXARM_QUANTITY(Force, "N", -26)                // hdot_bm qdot, w_m, base forces
 FLEXARM_QUANTITY(Torque, "Nm", -30)              // c_m, tau
 FLEXARM_QUANTITY(Kernel, "m^2", -34)             // k = J_e row 0 x row 1
 FLEXARM_QUANTITY(DetA, "kg m^3", -37)            // det A, lambda
 FLEXARM_QUANTITY(Momentum, "Ns", -30)            // l_m = h_bm qdot
 // --- pseudo-inverses -----------------------------------------------------------------
-FLEXARM_QUANTITY(Gram, "m^2", -30)               // J J^T
+FLEXARM_QUANTITY(Gram, "m^2", -32)               // J J^T
 FLEXARM_QUANTITY(GramDet, "m^4", -40)            // det(J J^T)
-FLEXARM_QUANTITY(GramInv, "1/m^2", -22)          // (J J^T)^-1
-FLEXARM_QUANTITY(Pinv, "1/m", -24)               // J^+ entries, dqdd/d(a_b)
+FLEXARM_QUANTITY(GramInv, "1/m^2", -15)          // (J J^T)^-1
+FLEXARM_QUANTITY(Pinv, "1/m", -22)               // J^+ entries, dqdd/d(a_b)
 // --- law -----------------------------------------------------------------------------
-FLEXARM_QUANTITY(Deflection, "m", -35)           // base deflection x_b
+FLEXARM_QUANTITY(Deflection, "m", -33)           // base deflection x_b
 FLEXARM_QUANTITY(BaseVelocity, "m/s", -32)       // base speed v_b
 FLEXARM_QUANTITY(BaseAccel, "m/s^2", -27)        // base acceleration a_b
 FLEXARM_QUANTITY(TipVelocity, "m/s", -30)        // tip speed (absolute), path speeds
@@ -61,22 +62,24 @@ FLEXARM_QUANTITY(TipAccel, "m/s^2", -27)         // vdot_e^r, tip and CoM accele
 FLEXARM_QUANTITY(ComSpeed, "m/s", -30)           // v_cx, its references
 FLEXARM_QUANTITY(JointAccel, "rad/s^2", -24)     // qdd
 FLEXARM_QUANTITY(NullCoef, "1/(m^2 s^2)", -19)   // beta (w_m^r - hdot qdot - h_bm J^+ u)
-FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -19) // beta h_bm dqdd/d(a_b)
-FLEXARM_QUANTITY(Beta, "1/(kg m^3)", -14)        // beta, 1/det A (clamped), thresholds
+FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -17) // beta h_bm dqdd/d(a_b)
+FLEXARM_QUANTITY(Beta, "1/(kg m^3)", -14)        // beta and its thresholds
+FLEXARM_QUANTITY(InvDetA, "1/(kg m^3)", -14)     // 1/det A for the threshold tests: clamped, never saturates (exempt)
 FLEXARM_QUANTITY(BetaDen, "kg^2 m^6", -50)       // det A^2 + lambda^2
 FLEXARM_QUANTITY(Ratio, "1", -28)                // gamma, gains without unit
-FLEXARM_QUANTITY(Time, "s", -20)                 // t, durations
+FLEXARM_QUANTITY(Time, "s", -25)                 // t, durations (range 64 s: see docs/fixed-point.md)
 FLEXARM_QUANTITY(PathParam, "1", -29)            // s
 FLEXARM_QUANTITY(PathRate, "1/s", -29)           // ds/dt
 FLEXARM_QUANTITY(PathAccel, "1/s^2", -27)        // d2s/dt2
 FLEXARM_QUANTITY(InvTime, "1/s", -24)            // 1/duration
-FLEXARM_QUANTITY(QuinticCoef, "1", -25)          // normalised quintic coefficients
-FLEXARM_QUANTITY(InvLength, "1/m", -24)          // 1 / path length
+FLEXARM_QUANTITY(QuinticCoef, "1", -26)          // normalised quintic coefficients, s Horner sums
+FLEXARM_QUANTITY(QuinticDeriv, "1", -22)         // derivative Horner sums (12 c_4, 20 c_5), smoothstep
+FLEXARM_QUANTITY(InvLength, "1/m", -23)          // 1 / path length
 // --- parameters ------------------------------------------------------------------------
 FLEXARM_QUANTITY(Gain_1_s, "1/s", -20)           // K_d, k_m, k_l
 FLEXARM_QUANTITY(Gain_1_s2, "1/s^2", -12)        // K_p
 FLEXARM_QUANTITY(Damping, "Ns/m", -24)           // g_b, d_b
-FLEXARM_QUANTITY(Stiffness, "N/m", -22)          // k_b
+FLEXARM_QUANTITY(Stiffness, "N/m", -21)          // k_b
 FLEXARM_QUANTITY(JointDamping, "Nms/rad", -30)   // D_m
 FLEXARM_QUANTITY(Count, "1", -16)                // max_entries
 #undef FLEXARM_QUANTITY
@@ -84,7 +87,7 @@ FLEXARM_QUANTITY(Count, "1", -16)                // max_entries
 
 template <class S, class Tag>
 struct QuantityType {
-  static_assert(std::is_arithmetic_v<S>, "unknown scalar family");
+  static_assert(std::is_arithmetic_v<S>, "unknown scalar family (specialise QuantityType)");
   using type = S;
 };
 template <class Tag>
@@ -96,8 +99,25 @@ struct QuantityType<FixedPoint, Tag> {
 template <class S, class Tag>
 using Q = typename QuantityType<S, Tag>::type;
 
+/// What a scalar family changes besides the types.
+///  - kFixedArithmetic: fx::Fixed arithmetic (sticky status -> fault, fx::sincos);
+///  - kFixedFormulas: the formulas written for fixed point where the double ones lose
+///    range or precision there (the normalised quintic). The instrumented host family
+///    takes them too, so that it measures the quantities the fixed-point code computes.
 template <class S>
-inline constexpr bool kIsFixed = std::is_same_v<S, FixedPoint>;
+struct FamilyTraits {
+  static constexpr bool kFixedArithmetic = false;
+  static constexpr bool kFixedFormulas = false;
+};
+template <>
+struct FamilyTraits<FixedPoint> {
+  static constexpr bool kFixedArithmetic = true;
+  static constexpr bool kFixedFormulas = true;
+};
+template <class S>
+inline constexpr bool kIsFixed = FamilyTraits<S>::kFixedArithmetic;
+template <class S>
+inline constexpr bool kFixedFormulas = FamilyTraits<S>::kFixedFormulas;
 
 // Unit-named aliases.
 template <class S> using Angle_rad = Q<S, tag::Angle>;
@@ -128,6 +148,7 @@ template <class S> using JointAccel_rad_s2 = Q<S, tag::JointAccel>;
 template <class S> using NullCoef = Q<S, tag::NullCoef>;
 template <class S> using NullCoefPerAccel = Q<S, tag::NullCoefPerAccel>;
 template <class S> using Beta_inv_kgm3 = Q<S, tag::Beta>;
+template <class S> using InvDetA_inv_kgm3 = Q<S, tag::InvDetA>;
 template <class S> using BetaDen = Q<S, tag::BetaDen>;
 template <class S> using Ratio_1 = Q<S, tag::Ratio>;
 template <class S> using Time_s = Q<S, tag::Time>;
@@ -136,6 +157,7 @@ template <class S> using PathRate_1_s = Q<S, tag::PathRate>;
 template <class S> using PathAccel_1_s2 = Q<S, tag::PathAccel>;
 template <class S> using InvTime_1_s = Q<S, tag::InvTime>;
 template <class S> using QuinticCoef_1 = Q<S, tag::QuinticCoef>;
+template <class S> using QuinticDeriv_1 = Q<S, tag::QuinticDeriv>;
 template <class S> using InvLength_1_m = Q<S, tag::InvLength>;
 template <class S> using Gain_1_s = Q<S, tag::Gain_1_s>;
 template <class S> using Gain_1_s2 = Q<S, tag::Gain_1_s2>;

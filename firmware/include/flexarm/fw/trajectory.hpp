@@ -42,7 +42,7 @@ constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathP
   Quintic<S> q{};
   q.t0_s = t0_s;
   q.duration_s = duration_s;
-  if constexpr (kIsFixed<S>) {
+  if constexpr (kFixedFormulas<S>) {
     const Time_s<S> d = duration_s;
     q.inv_duration_1_s = quotient<InvTime_1_s<S>>(Time_s<S>(1), d);
     const QC h = QC(s1 - s0);
@@ -75,16 +75,19 @@ template <class S>
 constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
   PathPoint<S> p{};
   const auto& c = q.c;
-  if constexpr (kIsFixed<S>) {
+  if constexpr (kFixedFormulas<S>) {
     using QC = QuinticCoef_1<S>;
-    QC r = QC(Time_s<S>(t_s - q.t0_s) * q.inv_duration_1_s);
-    if (r < QC(0)) r = QC(0);
-    const bool after = QC(1) < r;
-    if (after) r = QC(1);
+    using U = Unit_1<S>;
+    const Time_s<S> tau = Time_s<S>(t_s - q.t0_s);
+    const bool after = q.duration_s < tau;
+    U r = after ? U(1) : U(tau * q.inv_duration_1_s);   // r in [0, 1]: Q1.30
+    if (r < U(0)) r = U(0);
+    if (U(1) < r) r = U(1);
     p.s = PathParam_1<S>(c[0] + r * QC(c[1] + r * QC(c[2] + r * QC(c[3] + r * QC(c[4] + r * c[5])))));
     if (!after) {
-      const QC ds = QC(c[1] + r * QC(QC(2) * c[2] + r * QC(QC(3) * c[3] + r * QC(QC(4) * c[4] + r * QC(QC(5) * c[5])))));
-      const QC dds = QC(QC(2) * c[2] + r * QC(QC(6) * c[3] + r * QC(QC(12) * c[4] + r * QC(QC(20) * c[5]))));
+      using QD = QuinticDeriv_1<S>;
+      const QD ds = QD(c[1] + r * QD(QD(QD(2) * c[2]) + r * QD(QD(QD(3) * c[3]) + r * QD(QD(QD(4) * c[4]) + r * QD(QD(5) * c[5])))));
+      const QD dds = QD(QD(QD(2) * c[2]) + r * QD(QD(QD(6) * c[3]) + r * QD(QD(QD(12) * c[4]) + r * QD(QD(20) * c[5]))));
       p.sd_1_s = PathRate_1_s<S>(q.inv_duration_1_s * ds);
       p.sdd_1_s2 = PathAccel_1_s2<S>(q.inv_duration_1_s * PathAccel_1_s2<S>(q.inv_duration_1_s * dds));
     }
@@ -129,7 +132,7 @@ TipTarget<S> tip_target(const LinePath<S>& path, const PathPoint<S>& p) {
 template <class S>
 PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<Position_m<S>>& x_m,
                                const Vec2<TipVelocity_m_s<S>>& v_m_s, const Vec2<TipAccel_m_s2<S>>& a_m_s2) {
-  const InvLength_1_m<S> inv_l = quotient<InvLength_1_m<S>>(Position_m<S>(1), path.length_m);
+  const InvLength_1_m<S> inv_l = quotient<InvLength_1_m<S>>(Unit_1<S>(1), path.length_m);
   const Vec2<Position_m<S>> dx = x_m - path.start_m;
   return {PathParam_1<S>(Position_m<S>(path.direction.dot(dx)) * inv_l),
           PathRate_1_s<S>(TipVelocity_m_s<S>(path.direction.dot(v_m_s)) * inv_l),
@@ -140,7 +143,7 @@ PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<Position_m<S>
 template <class S>
 constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) {
   using R = Ratio_1<S>;
-  using QC = QuinticCoef_1<S>;
+  using QC = QuinticDeriv_1<S>;
   if (r <= R(0)) { sigma = R(0); dsigma = R(0); return; }
   if (R(1) <= r) { sigma = R(1); dsigma = R(0); return; }
   const R r2 = R(r * r);
@@ -168,6 +171,14 @@ constexpr void evaluate(const SpeedRamp<S>& r, Time_s<S> t_s, ComSpeed_m_s<S>& v
   }
   Ratio_1<S> sig = Ratio_1<S>(0);
   Ratio_1<S> dsig = Ratio_1<S>(0);
+  if constexpr (kFixedFormulas<S>) {
+    // Past the end the ratio (t - t0) / duration grows without bound: held, not divided.
+    if (r.duration_s <= Time_s<S>(t_s - r.t0_s)) {
+      v_m_s = r.to_m_s;
+      a_m_s2 = TipAccel_m_s2<S>(0);
+      return;
+    }
+  }
   smoothstep5<S>(quotient<Ratio_1<S>>(Time_s<S>(t_s - r.t0_s), r.duration_s), sig, dsig);
   const V dv = V(r.to_m_s - r.from_m_s);
   v_m_s = V(r.from_m_s + dv * sig);

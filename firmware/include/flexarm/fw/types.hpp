@@ -19,8 +19,8 @@ template <class S> using Mat23 = Eigen::Matrix<S, 2, 3>;
 template <class S> using Mat32 = Eigen::Matrix<S, 3, 2>;
 
 namespace math {
-template <class S> S sin(S x) { using std::sin; return sin(x); }
-template <class S> S cos(S x) { using std::cos; return cos(x); }
+template <class S> auto sin(S x) { using std::sin; return sin(x); }
+template <class S> auto cos(S x) { using std::cos; return cos(x); }
 template <class S> S sqrt(S x) { using std::sqrt; return sqrt(x); }
 template <class S> S abs(S x) { return x < S(0) ? -x : x; }
 template <class S> bool isfinite(S x) { using std::isfinite; return isfinite(x); }
