@@ -31,10 +31,10 @@ JointDriveState CanopenJointDrive::evaluate(std::uint64_t now_ns) const {
   return s;
 }
 
-bool CanopenJointDrive::set_torque(double torque_Nm) {
-  const auto q = units::torque_to_permille(torque_Nm);
-  target_.target_torque_permille = q.raw;
-  return !q.saturated;
+bool CanopenJointDrive::set_torque(std::int16_t torque_permille) {
+  const bool valid = torque_permille != units::kInt16Invalid;
+  target_.target_torque_permille = valid ? torque_permille : static_cast<std::int16_t>(-units::kInt16Max);
+  return valid;
 }
 
 bool CanopenJointDrive::on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
@@ -51,9 +51,9 @@ bool CanopenJointDrive::on_frame(const RxFrame& rx, const monitor::SyncWindow& w
         return true;
       }
       if (st == DecodeStatus::kOk) {
-        st_.position_rad = units::counts_to_rad(fb.position_counts);
-        st_.velocity_rad_s = units::velocity_lsb_to_rad_s(fb.velocity_lsb);
-        st_.torque_Nm = units::permille_to_torque_Nm(fb.torque_permille);
+        st_.position_counts = fb.position_counts;
+        st_.velocity_lsb = fb.velocity_lsb;
+        st_.torque_permille = fb.torque_permille;
         st_.feedback_t_ns = rx.t_ns;
         st_.has_feedback = true;
         feedback_deadline_.feed(rx.t_ns);
@@ -136,7 +136,7 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& 
       return true;
     }
     if (st == DecodeStatus::kOk) {
-      st_.deflection_m = units::deflection_lsb_to_m(d.deflection_lsb);
+      st_.deflection_lsb = d.deflection_lsb;
       st_.t_ns = rx.t_ns;
       st_.has_sample = true;
       deadline_.feed(rx.t_ns);

@@ -1,4 +1,4 @@
-#include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 
 namespace flexarm::hal::units {
 

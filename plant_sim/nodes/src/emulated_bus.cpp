@@ -3,6 +3,8 @@
 #include <cinttypes>
 #include <cmath>
 
+#include "flexarm/hal/units_si.hpp"
+
 namespace flexarm::plant::nodes {
 
 namespace co = hal::canopen;

@@ -2,6 +2,8 @@
 
 #include <span>
 
+#include "flexarm/hal/units_si.hpp"
+
 namespace flexarm::plant::nodes {
 
 namespace co = hal::canopen;

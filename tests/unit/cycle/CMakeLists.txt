@@ -5,7 +5,8 @@ add_executable(flexarm_cycle_tests
   startup_test.cpp
   fault_test.cpp
   lockstep_test.cpp
-  estimator_test.cpp)
+  estimator_test.cpp
+  raw_units_test.cpp)
 target_link_libraries(flexarm_cycle_tests PRIVATE flexarm_firmware flexarm_simlib
   GTest::gtest_main flexarm_warnings)
 gtest_discover_tests(flexarm_cycle_tests TEST_PREFIX "cycle." DISCOVERY_TIMEOUT 60)

@@ -14,7 +14,7 @@
 #include "flexarm/hal/memory_can_port.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
-#include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 
 namespace flexarm::test {
 

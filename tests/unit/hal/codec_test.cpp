@@ -8,7 +8,7 @@
 #include "golden_frame.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/pdo.hpp"
-#include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 
 namespace co = flexarm::hal::canopen;
 namespace pdo = flexarm::hal::pdo;

@@ -37,7 +37,7 @@ struct Bus : ::testing::Test {
 
 TEST_F(Bus, CycleFramesAndOrder) {
   clock.set_ns(1 * kMs);
-  master.drive(0).set_target_torque(0.025);
+  master.drive(0).set_target_torque(2500);  // 0.025 Nm
   master.send_cycle();
   const auto f = drain();
   // SYNC, master boot-up, then per drive RPDO1 + first RPDO2.
@@ -69,17 +69,18 @@ TEST_F(Bus, FeedbackFreshnessAndLatePdo) {
   master.receive();
   auto s = master.drive(0).state(clock.now_ns());
   EXPECT_TRUE(s.usable);
-  EXPECT_NEAR(s.position_rad, 1.5707963267948966, 1e-12);
-  EXPECT_NEAR(s.torque_Nm, 0.001, 1e-15);  // 100 per mille of 10 mNm
+  // The raw bus integers, unconverted (the firmware converts them: fw/raw_units.hpp).
+  EXPECT_EQ(s.position_counts, 262144);
+  EXPECT_EQ(s.torque_permille, 100);  // 100 per mille of 10 mNm
   EXPECT_EQ(s.state, cia402::State::kOperationEnabled);
   EXPECT_EQ(s.feedback_t_ns, 10 * kMs + 200 * kUs);
-  EXPECT_NEAR(master.gauge().state(clock.now_ns()).deflection_m, 2e-6, 1e-18);
+  EXPECT_EQ(master.gauge().state(clock.now_ns()).deflection_lsb, 2000);  // 2 um
   EXPECT_TRUE(master.gauge().state(clock.now_ns()).usable);
   // Late: arrives 950 us after the SYNC -> discarded and counted.
   port.inject_at(pdo::encode(1, pdo::Feedback{0, 0, 0}), 10 * kMs + 950 * kUs);
   master.receive();
   EXPECT_EQ(master.drive(0).stats().late, 1u);
-  EXPECT_NEAR(master.drive(0).state(clock.now_ns()).position_rad, 1.5707963267948966, 1e-12);
+  EXPECT_EQ(master.drive(0).state(clock.now_ns()).position_counts, 262144);
   // No feedback for 3 ms + 1 ns: not usable any more.
   EXPECT_TRUE(master.drive(0).state(10 * kMs + 3200 * kUs).usable);
   EXPECT_FALSE(master.drive(0).state(10 * kMs + 3200 * kUs + 1).usable);
@@ -192,9 +193,19 @@ TEST(MemoryCanPort, RingCapacityAndCounters) {
   EXPECT_EQ(out[0].t_ns, 42u);
 }
 
+TEST_F(Bus, ReservedTorqueValueIsRefusedAndSentAsTheRangeEnd) {
+  clock.set_ns(1 * kMs);
+  EXPECT_TRUE(master.drive(0).set_target_torque(-32767));
+  EXPECT_EQ(master.drive(0).target_torque_permille(), -32767);
+  EXPECT_FALSE(master.drive(0).set_target_torque(-32768));  // units::kInt16Invalid
+  EXPECT_EQ(master.drive(0).target_torque_permille(), -32767);
+  EXPECT_TRUE(master.drive(0).set_target_torque(32767));
+  EXPECT_EQ(master.drive(0).target_torque_permille(), 32767);
+}
+
 TEST_F(Bus, SyncAndCommandsAreSeparateBatches) {
   clock.set_ns(5 * kMs);
-  master.drive(1).set_target_torque(-0.001);
+  master.drive(1).set_target_torque(-100);  // -0.001 Nm
   EXPECT_EQ(master.send_sync(5 * kMs), 2u);  // SYNC + master boot-up
   EXPECT_TRUE(master.sync_sent());
   auto a = drain();

@@ -4,6 +4,9 @@
 #include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/model.hpp"
 #include "flexarm/fw/params.hpp"
+#include "flexarm/fw/params_convert.hpp"
+#include "flexarm/fw/raw_units.hpp"
+#include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/trajectory.hpp"
 #include "flexarm/fw/types.hpp"
 #include "flexarm/hal/bus_budget.hpp"
@@ -21,6 +24,7 @@
 #include "flexarm/hal/sdo.hpp"
 #include "flexarm/hal/strain_gauge.hpp"
 #include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 
 // Instantiate the class templates of the headers so their member functions are analysed.
 template class flexarm::hal::Ring<flexarm::hal::CanFrame, 8>;

@@ -17,7 +17,7 @@
 #include "flexarm/hal/memory_can_port.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
-#include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 #include "flexarm/plant/nodes/emulated_bus.hpp"
 
 namespace {
@@ -659,7 +659,7 @@ TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
   for (int k = 1; k <= 300; ++k) {
     clock.set_ns(static_cast<std::uint64_t>(k) * kMs);
     master.receive();
-    for (std::size_t i = 0; i < 3; ++i) master.drive(i).set_target_torque(i == 0 ? 0.02 : 0.0);
+    for (std::size_t i = 0; i < 3; ++i) master.drive(i).set_target_torque(i == 0 ? 2000 : 0);  // 0.02 Nm
     master.send_cycle();
     shuttle();
     bus.service(clock.now_ns());
@@ -670,7 +670,7 @@ TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
     EXPECT_EQ(bus.drive(i).cia402_state(), c4::State::kOperationEnabled) << i;
     const auto st = master.drive(i).state(clock.now_ns());
     EXPECT_TRUE(st.usable) << i;
-    EXPECT_NEAR(st.position_rad, bus.last_sample().state.q_rad[i], units::kRadPerCount) << i;
+    EXPECT_NEAR(units::counts_to_rad(st.position_counts), bus.last_sample().state.q_rad[i], units::kRadPerCount) << i;
   }
   EXPECT_EQ(bus.drive(0).applied_torque_permille(), 2000);
   EXPECT_GT(bus.plant().q_rad()[0], 1e-3);  // joint 1 turned under 20 mNm

@@ -27,6 +27,7 @@
 #include "flexarm/fw/estimator.hpp"
 #include "flexarm/fw/model.hpp"
 #include "flexarm/fw/params.hpp"
+#include "flexarm/fw/raw_units.hpp"
 #include "flexarm/fw/startup.hpp"
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen_master.hpp"
@@ -182,7 +183,7 @@ class Cycle {
     phase_ = CyclePhase::kStopping;
     phase_t0_set_ = false;
     for (std::size_t i = 0; i < 3; ++i) {
-      master_.drive(i).set_target_torque(0.0);
+      master_.drive(i).set_target_torque(0);
       master_.drive(i).disable();
     }
   }
@@ -227,7 +228,7 @@ class Cycle {
       default: break;
     }
     if (phase_ != CyclePhase::kRunning) {
-      for (std::size_t i = 0; i < 3; ++i) master_.drive(i).set_target_torque(0.0);
+      for (std::size_t i = 0; i < 3; ++i) master_.drive(i).set_target_torque(0);
     }
     if (phase_ != CyclePhase::kIdle && phase_ != CyclePhase::kStopped) {
       rep_.commands_sent = master_.send_commands(now);
@@ -369,7 +370,7 @@ class Cycle {
     if (fault_.cause == FaultCause::kNone) fault_ = {c, node, law, code, now, cycles_};
     phase_ = CyclePhase::kSafe;
     for (std::size_t i = 0; i < 3; ++i) {
-      master_.drive(i).set_target_torque(0.0);
+      master_.drive(i).set_target_torque(0);
       master_.drive(i).quick_stop();
     }
   }
@@ -483,12 +484,12 @@ class Cycle {
     Measurement<S> m{};
     for (std::size_t i = 0; i < 3; ++i) {
       const auto s = master_.drive(i).evaluate(now);
-      m.q_rad[static_cast<int>(i)] = static_cast<S>(s.position_rad);
-      m.qd_rad_s[static_cast<int>(i)] = static_cast<S>(s.velocity_rad_s);
+      m.q_rad[static_cast<int>(i)] = position_rad<S>(s.position_counts);
+      m.qd_rad_s[static_cast<int>(i)] = velocity_rad_s<S>(s.velocity_lsb);
     }
     const auto g = master_.gauge().evaluate(now);
     const bool have_gauge = (rep_.arrived_mask & 0x08u) != 0;
-    const S y = static_cast<S>(g.deflection_m);
+    const S y = deflection_m<S>(g.deflection_lsb);
     rep_.gauge_m = y;
     const ModelTerms<S> mt = compute_model(cfg_.arm, m.q_rad, m.qd_rad_s);
     // Imposed force: over the interval that just ended, the drives applied the torque of
@@ -502,7 +503,7 @@ class Cycle {
     m.base_velocity_m_s = est_.velocity_m_s;
     m.base_accel_m_s2 = est_.accel_m_s2;
 
-    const S t_s = static_cast<S>(static_cast<double>(t_start_ns_ - run_t0_ns_) * 1e-9);
+    const S t_s = time_s<S>(t_start_ns_ - run_t0_ns_);
     if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
     ++run_cycles_;
@@ -517,7 +518,7 @@ class Cycle {
       return enter_safe(FaultCause::kControlLaw, 0, now, out.fault);
     }
     for (std::size_t i = 0; i < 3; ++i) {
-      master_.drive(i).set_target_torque(static_cast<double>(out.tau_Nm[static_cast<int>(i)]));
+      master_.drive(i).set_target_torque(torque_permille<S>(out.tau_Nm[static_cast<int>(i)]));
     }
   }
 

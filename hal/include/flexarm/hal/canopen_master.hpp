@@ -41,7 +41,7 @@ class CanopenJointDrive final : public JointDrive {
   [[nodiscard]] JointDriveState state(std::uint64_t now_ns) const override {
     return evaluate(now_ns);
   }
-  bool set_target_torque(double torque_Nm) override { return set_torque(torque_Nm); }
+  bool set_target_torque(std::int16_t torque_permille) override { return set_torque(torque_permille); }
   void enable() override { sm_.goal = cia402::Goal::kEnabled; }
   void disable() override { sm_.goal = cia402::Goal::kDisabled; }
   void quick_stop() override { sm_.goal = cia402::Goal::kQuickStop; }
@@ -64,7 +64,7 @@ class CanopenJointDrive final : public JointDrive {
   [[nodiscard]] std::uint64_t feedback_count() const { return feedback_count_; }
   [[nodiscard]] std::int16_t target_torque_permille() const { return target_.target_torque_permille; }
   [[nodiscard]] JointDriveState evaluate(std::uint64_t now_ns) const;
-  bool set_torque(double torque_Nm);
+  bool set_torque(std::int16_t torque_permille);
 
  private:
   NodeId node_;

@@ -1,5 +1,8 @@
 // What the firmware sees of a joint drive and of the base strain gauge. Implementations:
 // canopen_master.hpp (over a CanPort), simulator doubles (plant_sim), test fakes.
+// Quantities are the raw bus integers (scales: units.hpp); the firmware converts them to
+// its scalar type in firmware/include/flexarm/fw/raw_units.hpp, so nothing here needs a
+// floating-point unit.
 #pragma once
 
 #include <cstdint>
@@ -9,9 +12,9 @@
 namespace flexarm::hal {
 
 struct JointDriveState {
-  double position_rad = 0.0;    ///< joint output angle (0x6064)
-  double velocity_rad_s = 0.0;  ///< (0x2010)
-  double torque_Nm = 0.0;       ///< measured torque (0x6077)
+  std::int32_t position_counts = 0;  ///< joint output angle, encoder increments (0x6064)
+  std::int16_t velocity_lsb = 0;     ///< joint speed, units::kVelocityCountsPerSecPerLsb counts/s (0x2010)
+  std::int16_t torque_permille = 0;  ///< measured torque, per mille of 0x6076 rated torque (0x6077)
   std::uint16_t statusword = 0; ///< last 0x6041
   cia402::State state = cia402::State::kUnknown;
   std::uint64_t feedback_t_ns = 0;  ///< reception time of the last accepted feedback PDO
@@ -38,9 +41,10 @@ class JointDrive {
 
   /// The latest state with the reception times; `usable` evaluated at now_ns.
   [[nodiscard]] virtual JointDriveState state(std::uint64_t now_ns) const = 0;
-  /// Target torque for the next SYNC. Returns false if it was clamped to the encodable
-  /// range (+-0.32767 Nm, units::kRatedTorque_mNm) or not finite (then 0 is sent).
-  virtual bool set_target_torque(double torque_Nm) = 0;
+  /// Target torque for the next SYNC (0x6071), per mille of 0x6076 rated torque
+  /// (units::kRatedTorque_mNm). Returns false if it was not encodable: -32768 is
+  /// reserved as invalid (units::kInt16Invalid) and is sent as -32767.
+  virtual bool set_target_torque(std::int16_t torque_permille) = 0;
   virtual void enable() = 0;      ///< towards operation enabled (2, 3, 4)
   virtual void disable() = 0;     ///< disable voltage: switch on disabled (7, 9, 10, 12)
   virtual void quick_stop() = 0;  ///< quick stop (11): the drive ramps down per 0x605A
@@ -49,7 +53,7 @@ class JointDrive {
 };
 
 struct StrainGaugeState {
-  double deflection_m = 0.0;  ///< base deflection (gauge 0x2100)
+  std::int32_t deflection_lsb = 0;  ///< base deflection, units::kDeflectionNmPerLsb nm (gauge 0x2100)
   std::uint64_t t_ns = 0;     ///< reception time of the last accepted sample
   bool has_sample = false;
   bool usable = false;        ///< fresh, heartbeat alive, node operational

@@ -1,5 +1,10 @@
 // Scaling between SI units and the integers carried on the bus. Every constant is the
 // single source for the EDS default of the object named next to it (tests check that).
+// The HAL hands the firmware the raw integers (joint_drive.hpp); the firmware converts
+// them to its scalar in firmware/include/flexarm/fw/raw_units.hpp with these scales. The
+// double scales below are compile-time constants (also the DBC factors, pdo.hpp); the
+// run-time double conversions used by the host side (emulated drives, test fakes) are in
+// units_si.hpp.
 #pragma once
 
 #include <cstdint>
@@ -43,28 +48,5 @@ inline constexpr double kRadPerSecPerLsb =
 /// Range +-2.147 m (base deflection limit 0.05 m), resolution far below the sensor noise.
 inline constexpr std::uint32_t kDeflectionNmPerLsb = 1;
 inline constexpr double kDeflectionMPerLsb = static_cast<double>(kDeflectionNmPerLsb) * 1e-9;
-
-/// Result of an SI -> integer conversion: saturated is set if the value was clamped (or
-/// was not finite, in which case raw is 0).
-template <class T>
-struct Quantized {
-  T raw = 0;
-  bool saturated = false;
-};
-
-Quantized<std::int16_t> torque_to_permille(double torque_Nm);
-constexpr double permille_to_torque_Nm(std::int16_t p) {
-  return static_cast<double>(p) * kTorqueNmPerLsb;
-}
-Quantized<std::int32_t> rad_to_counts(double position_rad);
-constexpr double counts_to_rad(std::int32_t c) { return static_cast<double>(c) * kRadPerCount; }
-Quantized<std::int16_t> rad_s_to_velocity_lsb(double velocity_rad_s);
-constexpr double velocity_lsb_to_rad_s(std::int16_t v) {
-  return static_cast<double>(v) * kRadPerSecPerLsb;
-}
-Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m);
-constexpr double deflection_lsb_to_m(std::int32_t d) {
-  return static_cast<double>(d) * kDeflectionMPerLsb;
-}
 
 }  // namespace flexarm::hal::units

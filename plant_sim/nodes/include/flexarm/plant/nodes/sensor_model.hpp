@@ -9,7 +9,7 @@
 #include <random>
 
 #include "flexarm/hal/pdo.hpp"
-#include "flexarm/hal/units.hpp"
+#include "flexarm/hal/units_si.hpp"
 
 namespace flexarm::plant::nodes {
 

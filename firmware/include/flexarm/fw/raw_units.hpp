@@ -1,0 +1,89 @@
+// The firmware's conversion between the raw bus integers the HAL hands over
+// (hal::JointDriveState, hal::StrainGaugeState, hal::JointDrive::set_target_torque) and
+// the controller scalar T. The scales are hal/units.hpp's (the single source of every
+// unit constant, next to the EDS defaults): encoder counts (0x6064), velocity LSB
+// (0x2010), torque per mille of the rated torque (0x6071 / 0x6077), gauge nm LSB (0x2100);
+// and the clock's nanoseconds (hal::Clock) as the control law's time.
+//
+// For arithmetic T each conversion is one multiplication (one division for the torque
+// command) in T by the scale converted to T at compile time, so a float controller does
+// no double arithmetic at run time. For T = double the results are bit-identical to the
+// HAL's former double conversion (static_cast<double>(raw) * scale). A fixed-point scalar
+// adds its specialisations here, and only here.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+
+#include "flexarm/hal/units.hpp"
+
+namespace flexarm::fw {
+
+namespace raw_detail {
+template <class T>
+constexpr void require_arithmetic() {
+  static_assert(std::is_arithmetic_v<T>, "fw raw_units: add a specialisation for this scalar type");
+}
+}  // namespace raw_detail
+
+/// Joint position (0x6064 encoder increments at the joint output) -> rad.
+template <class T>
+constexpr T position_rad(std::int32_t counts) {
+  raw_detail::require_arithmetic<T>();
+  constexpr T kScale = static_cast<T>(hal::units::kRadPerCount);
+  return static_cast<T>(counts) * kScale;
+}
+
+/// Joint speed (0x2010, kVelocityCountsPerSecPerLsb counts/s per LSB) -> rad/s.
+template <class T>
+constexpr T velocity_rad_s(std::int16_t lsb) {
+  raw_detail::require_arithmetic<T>();
+  constexpr T kScale = static_cast<T>(hal::units::kRadPerSecPerLsb);
+  return static_cast<T>(lsb) * kScale;
+}
+
+/// Base deflection (gauge 0x2100, kDeflectionNmPerLsb nm per LSB) -> m.
+template <class T>
+constexpr T deflection_m(std::int32_t lsb) {
+  raw_detail::require_arithmetic<T>();
+  constexpr T kScale = static_cast<T>(hal::units::kDeflectionMPerLsb);
+  return static_cast<T>(lsb) * kScale;
+}
+
+/// Torque (0x6077 actual / 0x6071 target, per mille of 0x6076 rated torque) -> Nm.
+template <class T>
+constexpr T torque_Nm(std::int16_t permille) {
+  raw_detail::require_arithmetic<T>();
+  constexpr T kScale = static_cast<T>(hal::units::kTorqueNmPerLsb);
+  return static_cast<T>(permille) * kScale;
+}
+
+/// Nm -> 0x6071 target torque, per mille of the rated torque: rounded to nearest, ties
+/// away from zero, saturated to the PDO's symmetric range [-32767, 32767]
+/// (hal::units::kInt16Max; -32768 is reserved as invalid); not finite (NaN) -> 0.
+/// Same arithmetic as the HAL's former torque_to_permille (and hal::units::
+/// torque_to_permille, which the emulated drives use): division by the LSB, then the
+/// +-0.5 offset and truncation.
+template <class T>
+constexpr std::int16_t torque_permille(T tau_Nm) {
+  raw_detail::require_arithmetic<T>();
+  constexpr T kLsb = static_cast<T>(hal::units::kTorqueNmPerLsb);
+  constexpr T kMax = static_cast<T>(hal::units::kInt16Max);
+  const T x = tau_Nm / kLsb;
+  using std::isnan;
+  if (isnan(x)) return 0;
+  if (x >= kMax) return hal::units::kInt16Max;
+  if (x <= -kMax) return static_cast<std::int16_t>(-hal::units::kInt16Max);
+  const T r = x < T(0) ? x - T(0.5) : x + T(0.5);
+  return static_cast<std::int16_t>(r);
+}
+
+/// Time since an instant of the HAL clock (hal::Clock::now_ns, the 1 ms SYNC grid) -> s.
+template <class T>
+constexpr T time_s(std::uint64_t ns) {
+  raw_detail::require_arithmetic<T>();
+  return static_cast<T>(ns) * static_cast<T>(1e-9);
+}
+
+}  // namespace flexarm::fw
