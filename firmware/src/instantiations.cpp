@@ -17,5 +17,7 @@ template ControlOutput<double> control_step(const ArmParams<double>&, const Cont
 template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                            ControllerState<float>&, const Measurement<float>&, float);
 template class BaseEstimator<double>;
+template class BaseEstimator<float>;
 template class Cycle<double>;
+template class Cycle<float>;
 }  // namespace flexarm::fw

@@ -1,13 +1,19 @@
 // Base-state observer accuracy against truth: (1) the base ODE driven by a known force,
 // integrated finely, gauge quantised to 1 nm; (2) closed loop through the cycle on the
 // fake bus with the MuJoCo (or model) plant: the neighbourhood entry fires at the time
-// of the true-state run (flexarm-sim, --transport can).
+// of the true-state run (flexarm-sim, --transport can); (3) the float controller: its
+// estimator designed in double and converted, and fig7 through fw::Cycle<float> within a
+// few per cent of fw::Cycle<double>.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
+#include <string>
 
 #include "flexarm/fw/estimator.hpp"
+#include "flexarm/fw/params_convert.hpp"
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/plant.hpp"
 #include "flexarm/sim/run.hpp"
@@ -134,4 +140,108 @@ TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
               t_in, t_in_ref, max_ev, max_ea, peak_a);
   ASSERT_GT(t_in, 0.0);
   EXPECT_NEAR(t_in, t_in_ref, 0.010);
+}
+
+TEST(Estimator, FloatIsDesignedInDoubleAndConverted) {
+  // The Riccati iteration's convergence test (1e-13) is below float's resolution: the
+  // design runs in double for every scalar and is converted (design_estimator).
+  fw::BaseEstimator<double> d;
+  fw::BaseEstimator<float> f;
+  ASSERT_TRUE(d.init(fw::ArmParams<double>{}, fw::EstimatorParams<double>{}));
+  ASSERT_TRUE(f.init(fw::ArmParams<float>{}, fw::EstimatorParams<float>{}));
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_NEAR(static_cast<double>(f.gain()(i)), d.gain()(i), 1e-5 * std::abs(d.gain()(i))) << i;
+    EXPECT_NEAR(static_cast<double>(f.gamma()(i)), d.gamma()(i), 1e-5 * std::abs(d.gamma()(i)) + 1e-12) << i;
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(static_cast<double>(f.phi()(i, j)), d.phi()(i, j), 1e-5 * std::abs(d.phi()(i, j)) + 1e-9);
+    }
+  }
+  // Double: the design's values unchanged (init from the design = init from the params).
+  const fw::EstimatorDesign des = fw::design_estimator(fw::ArmParams<double>{}, fw::EstimatorParams<double>{});
+  ASSERT_TRUE(des.ok);
+  EXPECT_EQ(des.gain, d.gain());
+  EXPECT_EQ(des.phi, d.phi());
+  // Unusable parameters are still refused.
+  fw::EstimatorParams<float> bad{};
+  bad.period_s = 0.0F;
+  EXPECT_FALSE(fw::BaseEstimator<float>{}.init(fw::ArmParams<float>{}, bad));
+}
+
+namespace {
+struct ClosedLoop {
+  bool faulted = false;
+  std::string fault;
+  double t_in_s = -1.0;
+  double peak_base_x_m = 0.0;  ///< plant truth
+  int run_cycles = 0;
+};
+
+/// fig7 through fw::Cycle<S> on the fake bus against the plant, motion + hold_s.
+template <class S>
+ClosedLoop closed_loop_fig7(double hold_s) {
+  ClosedLoop res;
+  sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
+  std::string err;
+  std::unique_ptr<sim::Plant> plant = sim::make_plant(cfg, err);
+  if (!plant) {
+    res.faulted = true;
+    res.fault = err;
+    return res;
+  }
+  sim::Joint3 q0{};
+  for (std::size_t i = 0; i < 3; ++i) q0[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
+  plant->reset(q0, 0.0, 0.0);
+  fw::CycleConfig<S> c{};
+  c.arm = fw::convert_params<S>(cfg.arm);
+  c.control = fw::convert_params<S>(cfg.control);
+  c.scenario = fw::convert_params<S>(cfg.scenario);
+  RigT<S> r(c);
+  auto sync_plant = [&]() {
+    const sim::PlantState ps = plant->state();
+    r.bus.q = ps.q_rad;
+    r.bus.qd = ps.qd_rad_s;
+    r.bus.deflection_m = ps.base_x_m;
+  };
+  sync_plant();
+  if (!r.bring_up()) {
+    res.faulted = true;
+    res.fault = "bring-up failed";
+    return res;
+  }
+  const int n = static_cast<int>((cfg.scenario.duration_s + hold_s) * 1000.0);
+  for (int k = 0; k < n; ++k) {
+    const std::string perr = plant->step(r.bus.applied_torque_Nm(), 1e-3);
+    if (!perr.empty()) {
+      res.faulted = true;
+      res.fault = perr;
+      return res;
+    }
+    sync_plant();
+    const auto& rep = r.step();
+    if (r.cycle.faulted()) {
+      res.faulted = true;
+      res.fault = fw::fault_cause_message(r.cycle.fault().cause);
+      return res;
+    }
+    res.peak_base_x_m = std::max(res.peak_base_x_m, std::abs(plant->state().base_x_m));
+    if (rep.out.mode == fw::Mode::kNeighbourhood && res.t_in_s < 0.0) res.t_in_s = static_cast<double>(rep.t_s);
+  }
+  res.run_cycles = static_cast<int>(r.cycle.run_cycles());
+  return res;
+}
+}  // namespace
+
+TEST(Estimator, FloatCycleRunsFig7LikeDouble) {
+  const ClosedLoop d = closed_loop_fig7<double>(0.5);
+  const ClosedLoop f = closed_loop_fig7<float>(0.5);
+  ASSERT_FALSE(d.faulted) << d.fault;
+  ASSERT_FALSE(f.faulted) << f.fault;
+  std::printf("fig7 through the cycle: peak base deflection double %.4e m, float %.4e m; t_in %.3f / %.3f s\n",
+              d.peak_base_x_m, f.peak_base_x_m, d.t_in_s, f.t_in_s);
+  EXPECT_EQ(f.run_cycles, d.run_cycles);
+  ASSERT_GT(d.peak_base_x_m, 1e-6);
+  EXPECT_NEAR(f.peak_base_x_m, d.peak_base_x_m, 0.05 * d.peak_base_x_m);
+  ASSERT_GT(f.t_in_s, 0.0);
+  EXPECT_NEAR(f.t_in_s, d.t_in_s, 0.010);
 }

@@ -1,4 +1,4 @@
-// A controller (fw::Cycle<double> + fw::Startup) against the fake devices on one
+// A controller (fw::Cycle<S> + fw::Startup; Rig = double) against the fake devices on one
 // MemoryCanPort and one ManualClock. Heartbeats every 100 ms of the injected time.
 #pragma once
 
@@ -32,20 +32,21 @@ class RecordingPort final : public hal::CanPort {
   hal::MemoryCanPort<1024>& p_;
 };
 
-struct Rig {
+template <class S>
+struct RigT {
   hal::ManualClock clock;
   hal::MemoryCanPort<1024> port{clock};
   RecordingPort rec{port};
   FakeBus bus{port, clock};
-  fw::CycleConfig<double> cfg{};
-  fw::Cycle<double> cycle;
+  fw::CycleConfig<S> cfg{};
+  fw::Cycle<S> cycle;
   fw::StartupParams sp{};
   std::uint64_t t = 0;           ///< next slot
   std::uint64_t hb_next = 0;
   std::uint64_t compute_ns = 200 * kUs;  ///< simulated computing time inside a cycle
 
-  explicit Rig(const fw::CycleConfig<double>& c = {}) : cfg(c), cycle(rec, clock, cfg) {
-    for (std::size_t i = 0; i < 3; ++i) bus.q[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
+  explicit RigT(const fw::CycleConfig<S>& c = {}) : cfg(c), cycle(rec, clock, cfg) {
+    for (std::size_t i = 0; i < 3; ++i) bus.q[i] = static_cast<double>(cfg.scenario.q0_rad[static_cast<int>(i)]);
   }
 
   void heartbeats() {
@@ -68,7 +69,7 @@ struct Rig {
     return s.status();
   }
   /// One cycle at slot t: SYNC, fake devices answer, collect, finish after compute_ns.
-  const fw::CycleReport<double>& step() {
+  const fw::CycleReport<S>& step() {
     clock.set_ns(t);
     heartbeats();
     cycle.begin(t);
@@ -94,5 +95,7 @@ struct Rig {
     return false;
   }
 };
+
+using Rig = RigT<double>;
 
 }  // namespace flexarm::test
