@@ -6,6 +6,9 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/fw/params_convert.hpp"
+#include "flexarm/fw/raw_units.hpp"
+#include "flexarm/fw/scalar.hpp"
 #include "flexarm/hal/clock.hpp"
 #include "flexarm/sim/metrics.hpp"
 
@@ -45,6 +48,10 @@ class RestampPort final : public hal::CanPort {
   const hal::Clock& clock_;
 };
 
+template <class S>
+LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg,
+                             const LoopConfig& lc, const SampleHook& hook);
+
 }  // namespace
 
 fw::StartupParams startup_params() {
@@ -56,17 +63,32 @@ fw::StartupParams startup_params() {
   return sp;
 }
 
-fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
-  fw::CycleConfig<double> cc{};
-  cc.arm = cfg.arm;
-  cc.control = cfg.control;
-  cc.scenario = cfg.scenario;
+template <class S>
+fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
+  fw::CycleConfig<S> cc{};
+  cc.arm = fw::convert_params<S>(cfg.arm);
+  cc.control = fw::convert_params<S>(cfg.control);
+  cc.scenario = fw::convert_params<S>(cfg.scenario);
   cc.lockstep = lockstep;
   return cc;
 }
+template fw::CycleConfig<double> cycle_config<double>(const sim::SimConfig&, bool);
+template fw::CycleConfig<float> cycle_config<float>(const sim::SimConfig&, bool);
 
 LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
                           const SampleHook& hook) {
+  switch (cfg.scalar) {
+    case sim::ScalarKind::kFloat: return run_controller_as<float>(port_in, platform, cfg, lc, hook);
+    case sim::ScalarKind::kDouble: break;
+  }
+  return run_controller_as<double>(port_in, platform, cfg, lc, hook);
+}
+
+namespace {
+
+template <class S>
+LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg,
+                             const LoopConfig& lc, const SampleHook& hook) {
   LoopResult res;
   const bool lockstep = lc.lockstep;
   WallClock wall(platform);
@@ -75,9 +97,9 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   RestampPort restamp(port_in, simclock);
   hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : port_in;
 
-  const fw::CycleConfig<double> cc = cycle_config(cfg, lockstep);
+  const fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
   const fw::StartupParams sp = startup_params();
-  auto cycle = std::make_unique<fw::Cycle<double>>(port, clock, cc);
+  auto cycle = std::make_unique<fw::Cycle<S>>(port, clock, cc);
   auto& master = cycle->master();
   const std::uint64_t wall0 = platform.wall_ns();
 
@@ -145,9 +167,13 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
       if (cycle->run_cycles() == 1) rec.begin(st);
       // The drives apply the previous cycle's command during this period.
       const sim::Joint3 applied = rec.last_commanded();
-      const sim::Sample& x = rec.record(rep.t_s, rep.meas, rep.out, st, applied);
-      if (hook) hook(rep, x);
-      const double motion_end = std::max(cfg.scenario.duration_s, st.plan.t0_s + st.plan.duration_s);
+      // The recorded time in double from the cycle's clock (= rep.t_s for S = double; a
+      // float run's samples keep exact millisecond times).
+      const double t_s = fw::time_s<double>(rep.t_start_ns - cycle->run_t0_ns());
+      const sim::Sample& x = rec.record(t_s, rep.meas, rep.out, st, applied);
+      if (hook) hook(x);
+      const double motion_end =
+          std::max(cfg.scenario.duration_s, fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s));
       if (x.t_s > motion_end + cfg.hold_s + 0.5e-3) cycle->request_stop();
     }
     if (cycle->phase() == fw::CyclePhase::kStopped || cycle->safe_complete()) break;
@@ -174,6 +200,8 @@ LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::
   res.plant_timeout = res.fault.cause == fw::FaultCause::kPlantNotAnswering;
   return res;
 }
+
+}  // namespace
 
 std::string fault_text(const fw::CycleFault& f, const std::string& ifname) {
   std::string s = fw::fault_cause_message(f.cause);

@@ -1,9 +1,9 @@
-// flexarm-ctl: the firmware's 1 kHz cycle (fw::Cycle<double>, fw::Startup) on a SocketCAN
+// flexarm-ctl: the firmware's 1 kHz cycle (fw::Cycle<double|float>, fw::Startup) on a SocketCAN
 // interface, against real drives or flexarm-plant. docs/hil.md "Controller side". The loop
 // itself is flexarm_ctl_loop (ctl_loop.hpp); this file is the SocketCAN platform, the
 // candump log, real-time set-up, signals and the output files.
 //   flexarm-ctl [SCENARIO] [--if vcan0] [--mode lockstep|realtime] [--profile robust|paper]
-//               [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
+//               [--scalar double|float] [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
 // Exit status: 0 run completed and drives disabled; 1 run-time error (interface, start-up,
 // output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
 // kept); 128+N after signal N (safe state first).
@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   std::string scenario_arg;
   std::vector<std::string> sets;
   std::string out_dir;
+  std::string scalar;
   int timeout_ms = 5000;
   bool quiet = false;
   app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
@@ -163,6 +164,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"robust", "paper"}))
       ->capture_default_str();
   app.add_option("--set", sets, "Override NAME=VALUE (repeatable), as flexarm-sim --set");
+  app.add_option("--scalar", scalar, "Controller scalar type: double (default) or float, as flexarm-sim --scalar");
   app.add_option("--out", out_dir, "Output directory (default out/ctl-<scenario>-<profile>)");
   app.add_option("--timeout-ms", timeout_ms, "Lock-step: wall-clock bound of one cycle's wait for the plant's "
                                              "feedback (nothing at all: 'plant not answering', some: the silent "
@@ -182,6 +184,7 @@ int main(int argc, char** argv) {
   try {
     cfg = sim::make_config(sim::parse_profile(profile));
     if (!scenario_arg.empty()) sim::apply_toml_file(cfg, sim::resolve_scenario_path(scenario_arg));
+    if (!scalar.empty()) cfg.scalar = sim::parse_scalar(scalar);
     for (const std::string& s : sets) sim::apply_set(cfg, s);
   } catch (const sim::ConfigError& e) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());

@@ -72,6 +72,28 @@ TEST_F(SimCli, ShortRunWritesOutputs) {
   EXPECT_TRUE(std::filesystem::exists(out() + "/summary.json"));
 }
 
+TEST_F(SimCli, ScalarFloatRunsFig7AndSaysSoInTheSummary) {
+  const Outcome o = run_cli("fig7 --scalar float --transport ideal --set scenario.hold_s=1 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 0) << o.err;  // 0: no fault
+  std::ifstream f(out() + "/summary.json");
+  ASSERT_TRUE(f.good());
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  const std::string js = ss.str();
+  EXPECT_NE(js.find("\"scalar\": \"float\""), std::string::npos) << js;
+  EXPECT_NE(js.find("\"fault\": null"), std::string::npos) << js;
+  EXPECT_NE(js.find("\"crossed_cleanly\": true"), std::string::npos) << js;
+}
+
+TEST_F(SimCli, UnknownScalarExits2AndRunsNothing) {
+  const Outcome o = run_cli("fig7 --scalar quad --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("unknown scalar 'quad' (double or float)"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+  EXPECT_EQ(run_cli("fig7 --set sim.scalar=half --out " + out(), dir_.string()).status, 2);
+  EXPECT_FALSE(std::filesystem::exists(out()));
+}
+
 TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
   const Outcome o = run_cli("fig7 --transport canopen --plant model --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);

@@ -89,7 +89,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
   lc.transport_name = std::string(transport_name(TransportKind::kCanopen));
   bool first = true;
   ctl::LoopResult loop = ctl::run_controller(*ctl_port, platform, cfg, lc,
-                                             [&](const fw::CycleReport<double>&, const Sample& x) {
+                                             [&](const Sample& x) {
                                                const pn::TruthSample& ts = bus.last_sample();
                                                if (first) {
                                                  res.run_start_sync = ts.index;

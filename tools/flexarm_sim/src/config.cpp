@@ -164,7 +164,7 @@ std::vector<std::string> all_names() {
   for (const char* n : {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg"}) {
     names.push_back(std::string("scenario.") + n);
   }
-  for (const char* n : {"transport", "torque_step_Nm", "plant"}) names.push_back(std::string("sim.") + n);
+  for (const char* n : {"transport", "torque_step_Nm", "plant", "scalar"}) names.push_back(std::string("sim.") + n);
   return names;
 }
 
@@ -260,6 +260,8 @@ void set_sim(SimConfig& cfg, std::string_view key, const toml::node& n, const st
       cfg.transport.torque_step_Nm = number_in_range(n, full, kTorqueStep.lo, kTorqueStep.hi, kTorqueStep.unit, origin);
     } else if (key == "plant") {
       cfg.plant = parse_plant(string_value(n, full, "mujoco or model", origin));
+    } else if (key == "scalar") {
+      cfg.scalar = parse_scalar(string_value(n, full, "double or float", origin));
     } else {
       unknown(full, origin);
     }
@@ -352,6 +354,13 @@ PlantKind parse_plant(std::string_view name) {
   throw ConfigError("unknown plant '" + std::string(name) + "' (mujoco or model)");
 }
 std::string_view plant_name(PlantKind p) { return p == PlantKind::kMujoco ? "mujoco" : "model"; }
+
+ScalarKind parse_scalar(std::string_view name) {
+  if (name == "double") return ScalarKind::kDouble;
+  if (name == "float") return ScalarKind::kFloat;
+  throw ConfigError("unknown scalar '" + std::string(name) + "' (double or float)");
+}
+std::string_view scalar_name(ScalarKind s) { return s == ScalarKind::kFloat ? "float" : "double"; }
 
 bool mujoco_available() {
 #ifdef FLEXARM_SIM_HAVE_MUJOCO
@@ -475,6 +484,9 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
   num(kTorqueStep, c.transport.torque_step_Nm, "sim.");
   std::snprintf(buf, sizeof buf, "%-28s %-12s mujoco | model%s", "sim.plant", std::string(plant_name(c.plant)).c_str(),
                 mujoco_available() ? "" : " (mujoco not built in)");
+  out.emplace_back(buf);
+  std::snprintf(buf, sizeof buf, "%-28s %-12s double | float (controller scalar)", "sim.scalar",
+                std::string(scalar_name(c.scalar)).c_str());
   out.emplace_back(buf);
   return out;
 }

@@ -1,5 +1,6 @@
 // flexarm-sim: command-line front end of flexarm_simlib. See docs/simulator.md.
-//   flexarm-sim [SCENARIO] [--profile robust|paper] [--set name=value]... [--out DIR] [--plot]
+//   flexarm-sim [SCENARIO] [--profile robust|paper] [--scalar double|float] [--set name=value]...
+//               [--out DIR] [--plot]
 //   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario FILE]
 // Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration
 // (nothing runs), 3 the run ended on a controller fault (outputs are still written).
@@ -29,6 +30,7 @@ struct CommonOptions {
   std::string transport;
   double torque_step = -1.0;
   std::string plant;
+  std::string scalar;
 };
 
 SimConfig build_config(const CommonOptions& o, const std::string& scenario_arg) {
@@ -37,6 +39,7 @@ SimConfig build_config(const CommonOptions& o, const std::string& scenario_arg) 
   if (!o.transport.empty()) cfg.transport.kind = parse_transport(o.transport);
   if (o.torque_step >= 0.0) apply_set(cfg, "sim.torque_step_Nm=" + std::to_string(o.torque_step));
   if (!o.plant.empty()) cfg.plant = parse_plant(o.plant);
+  if (!o.scalar.empty()) cfg.scalar = parse_scalar(o.scalar);
   for (const std::string& s : o.sets) apply_set(cfg, s);
   return cfg;
 }
@@ -80,6 +83,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
       ->check(CLI::IsMember({"mujoco", "model"}));
+  app.add_option("--scalar", common.scalar,
+                 "Controller scalar type: double (default) or float (control law, estimator, cycle; the plant stays double)");
   app.add_option("--out", out_dir, "Output directory (default out/<scenario>-<profile>)");
   app.add_flag("--plot", plot, "Write figure PNGs with tools/plot_run.py (/usr/bin/python3 + matplotlib)");
   app.add_flag("--list", list, "List every settable parameter with its value and range, then exit");

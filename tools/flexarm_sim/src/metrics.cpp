@@ -21,6 +21,7 @@ RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string tr
   s.strategy = std::string(strategy_name(cfg.scenario.strategy));
   s.plant = std::move(plant);
   s.transport = std::move(transport);
+  s.scalar = std::string(scalar_name(cfg.scalar));
   s.duration_s = cfg.scenario.duration_s;
   s.path_length_m = cfg.scenario.path_length_m;
   s.hold_s = cfg.hold_s;
@@ -34,13 +35,14 @@ RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string tr
   }
 }
 
-void RunRecorder::begin(const fw::ControllerState<double>& st) {
-  path_end_ = st.path.start_m + st.path.length_m * st.path.direction;
-  path_y_ = st.path.start_m.y();
+void RunRecorder::begin_path(const fw::Vec2<double>& start_m, double length_m, const fw::Vec2<double>& direction) {
+  path_end_ = start_m + length_m * direction;
+  path_y_ = start_m.y();
 }
 
-const Sample& RunRecorder::record(double t_s, const fw::Measurement<double>& meas, const fw::ControlOutput<double>& out,
-                                  const fw::ControllerState<double>& st, const Joint3& tau_applied_Nm) {
+const Sample& RunRecorder::record_double(double t_s, const fw::Measurement<double>& meas,
+                                         const fw::ControlOutput<double>& out, std::uint32_t flags,
+                                         const Joint3& tau_applied_Nm) {
   Summary& s = r_.summary;
   const fw::ModelTerms<double> m = fw::compute_model(cfg_.arm, meas.q_rad, meas.qd_rad_s);
   const bool faulted = out.mode == fw::Mode::kFault;
@@ -68,7 +70,7 @@ const Sample& RunRecorder::record(double t_s, const fw::Measurement<double>& mea
   x.tip_vx_m_s = tip_v.x();
   x.s = faulted ? last_.s : out.s;
   x.mode = static_cast<int>(out.mode);
-  x.flags = st.flags;
+  x.flags = flags;
 
   s.peak_base_deflection_m = std::max(s.peak_base_deflection_m, std::abs(x.base_x_m));
   s.peak_base_accel_m_s2 = std::max(s.peak_base_accel_m_s2, std::abs(x.base_a_m_s2));
@@ -108,7 +110,7 @@ void RunRecorder::set_fault(std::string message, double t_s) {
   r_.summary.fault_time_s = t_s;
 }
 
-RunResult RunRecorder::finish(const fw::ControllerState<double>& st, double wall_s) {
+RunResult RunRecorder::finish_double(double motion_end_s, double wall_s) {
   Summary& s = r_.summary;
   const double n = static_cast<double>(std::max<std::int64_t>(s.cycles, 1));
   s.rms_base_deflection_m = std::sqrt(sum_sq_ / n);
@@ -119,7 +121,7 @@ RunResult RunRecorder::finish(const fw::ControllerState<double>& st, double wall
   }
   s.final_tip_error_m = std::hypot(last_.tip_x_m - path_end_.x(), last_.tip_y_m - path_end_.y());
   s.final_com_speed_m_s = last_.com_vx_m_s;
-  s.motion_time_s = st.plan.t0_s + st.plan.duration_s;
+  s.motion_time_s = motion_end_s;
   s.wall_s = wall_s;
   return std::move(r_);
 }

@@ -83,6 +83,7 @@ nlohmann::json summary_json(const Summary& s) {
   j["strategy"] = s.strategy;
   j["plant"] = s.plant;
   j["transport"] = s.transport;
+  j["scalar"] = s.scalar;
   j["duration_s"] = s.duration_s;
   j["path_length_m"] = s.path_length_m;
   j["hold_s"] = s.hold_s;
@@ -121,8 +122,8 @@ void print_summary(std::ostream& os, const Summary& s) {
     std::snprintf(buf, sizeof buf, fmt, args...);
     os << buf << '\n';
   };
-  line("flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s", s.scenario.c_str(),
-       s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str());
+  line("flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s  scalar %s", s.scenario.c_str(),
+       s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str(), s.scalar.c_str());
   line("  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
        s.path_length_m, s.duration_s, s.hold_s, s.simulated_s, static_cast<long long>(s.cycles), s.wall_s,
        s.wall_s > 0.0 ? s.simulated_s / s.wall_s : 0.0);

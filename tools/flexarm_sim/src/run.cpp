@@ -6,12 +6,17 @@
 #include <cmath>
 
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/params_convert.hpp"
+#include "flexarm/fw/scalar.hpp"
 #include "flexarm/sim/metrics.hpp"
+#include "flexarm/sim/scalar_convert.hpp"
 
 namespace flexarm::sim {
 namespace {
 
-fw::Measurement<double> measure(const PlantState& ps) {
+/// The plant's (double) state as the controller's measurement in its scalar S.
+template <class S>
+fw::Measurement<S> measure(const PlantState& ps) {
   fw::Measurement<double> m{};
   for (int i = 0; i < 3; ++i) {
     m.q_rad[i] = ps.q_rad[static_cast<std::size_t>(i)];
@@ -20,7 +25,7 @@ fw::Measurement<double> measure(const PlantState& ps) {
   m.base_deflection_m = ps.base_x_m;
   m.base_velocity_m_s = ps.base_v_m_s;
   m.base_accel_m_s2 = ps.base_a_m_s2;  // the plant's true value (no estimator yet)
-  return m;
+  return measurement_from_double<S>(m);
 }
 
 RunResult canopen_not_here() {
@@ -29,23 +34,12 @@ RunResult canopen_not_here() {
   return r;
 }
 
-}  // namespace
-
-RunResult run_scenario(const SimConfig& cfg) {
-  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
-  std::string err;
-  std::unique_ptr<Plant> plant = make_plant(cfg, err);
-  if (!plant) {
-    RunResult r;
-    r.error = err.empty() ? "plant could not be created" : err;
-    return r;
-  }
-  return run_scenario(cfg, *plant);
-}
-
-RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
+/// The loop with the controller in scalar S: parameters converted member-wise
+/// (fw::convert_params), the plant state in and the torques out through fw::from_double /
+/// fw::to_double; plant, transport and recorder in double.
+template <class S>
+RunResult run_loop(const SimConfig& cfg, Plant& plant) {
   const auto wall0 = std::chrono::steady_clock::now();
-  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
   RunRecorder rec(cfg, plant.name(), std::string(transport_name(cfg.transport.kind)));
 
   const double dt = cfg.control_period_s;
@@ -53,7 +47,10 @@ RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
   for (std::size_t i = 0; i < 3; ++i) q0[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
   plant.reset(q0, 0.0, 0.0);
   PlantState ps = plant.state();
-  fw::ControllerState<double> st = fw::control_init(cfg.arm, cfg.scenario, measure(ps));
+  const fw::ArmParams<S> arm = fw::convert_params<S>(cfg.arm);
+  const fw::ControlParams<S> cp = fw::convert_params<S>(cfg.control);
+  const fw::ScenarioParams<S> sc = fw::convert_params<S>(cfg.scenario);
+  fw::ControllerState<S> st = fw::control_init(arm, sc, measure<S>(ps));
   rec.begin(st);
   Transport transport(cfg.transport);
 
@@ -63,14 +60,15 @@ RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
 
   for (std::int64_t k = 0;; ++k) {
     const double t = static_cast<double>(k) * dt;
-    const double motion_end = std::max(cfg.scenario.duration_s, st.plan.t0_s + st.plan.duration_s);
+    const double motion_end =
+        std::max(cfg.scenario.duration_s, fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s));
     if (t > motion_end + cfg.hold_s + 0.5 * dt || t > t_cap) break;
 
-    const fw::Measurement<double> meas = measure(ps);
-    const fw::ControlOutput<double> out = fw::control_step(cfg.arm, cfg.control, st, meas, t);
+    const fw::Measurement<S> meas = measure<S>(ps);
+    const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, meas, fw::from_double<S>(t));
     const bool faulted = out.mode == fw::Mode::kFault;
     Joint3 tau{};
-    for (std::size_t i = 0; i < 3; ++i) tau[i] = out.tau_Nm[static_cast<int>(i)];
+    for (std::size_t i = 0; i < 3; ++i) tau[i] = fw::to_double(out.tau_Nm[static_cast<int>(i)]);
     // The fault cycle's torque never reaches the plant (nothing applied, recorded as 0).
     const Joint3 applied = faulted ? Joint3{} : transport.apply(tau);
     rec.record(t, meas, out, st, applied);
@@ -86,6 +84,29 @@ RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
     ps = plant.state();
   }
   return rec.finish(st, std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+}
+
+}  // namespace
+
+RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
+  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+  switch (cfg.scalar) {
+    case ScalarKind::kFloat: return run_loop<float>(cfg, plant);
+    case ScalarKind::kDouble: break;
+  }
+  return run_loop<double>(cfg, plant);
+}
+
+RunResult run_scenario(const SimConfig& cfg) {
+  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+  std::string err;
+  std::unique_ptr<Plant> plant = make_plant(cfg, err);
+  if (!plant) {
+    RunResult r;
+    r.error = err.empty() ? "plant could not be created" : err;
+    return r;
+  }
+  return run_scenario(cfg, *plant);
 }
 
 }  // namespace flexarm::sim

@@ -148,7 +148,10 @@ void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, c
                           const SweepOptions& opt) {
   os << "# flexarm-sim sweep: strategy " << strategy_name(opt.strategy) << " vs vs_off\n\n";
   os << "Profile " << profile_name(base.profile) << ", plant " << plant_name(base.plant) << ", transport "
-     << transport_name(base.transport.kind) << ", hold " << base.hold_s << " s. "
+     << transport_name(base.transport.kind);
+  // The default scalar (double) is not named, so a double sweep's table is unchanged.
+  if (base.scalar != ScalarKind::kDouble) os << ", controller scalar " << scalar_name(base.scalar);
+  os << ", hold " << base.hold_s << " s. "
      << "Crossed cleanly: det A changed sign exactly once and no fault.\n\n";
   os << "| length [m] | duration [s] | crossed cleanly | det A sign changes | fault | peak deflection "
      << strategy_name(opt.strategy) << " [m] | peak deflection vs_off [m] | ratio | vs_off fault |\n";

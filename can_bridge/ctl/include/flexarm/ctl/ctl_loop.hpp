@@ -1,5 +1,6 @@
 // The controller loop of flexarm-ctl as a library: start-up (fw::Startup), the 1 kHz cycle
-// (fw::Cycle<double>, estimator, control law), stop / safe state and the flexarm-sim
+// (fw::Cycle<S>, S = double or float by SimConfig::scalar; estimator, control law), stop /
+// safe state and the flexarm-sim
 // recorder (sim::RunRecorder), against any hal::CanPort. What the loop needs from the
 // platform is the small Platform interface: how to wait for frames, the wall clock,
 // sleeping until a wall time, whether a stop was requested. Implementations:
@@ -59,7 +60,10 @@ struct LoopConfig {
 /// (the CiA deadlines of docs/can-protocol.md in both modes; lock-step: every SYNC must
 /// be answered in its cycle).
 fw::StartupParams startup_params();
-fw::CycleConfig<double> cycle_config(const sim::SimConfig& cfg, bool lockstep);
+/// cfg's double parameters converted to the controller scalar S (fw::convert_params);
+/// instantiated for double and float.
+template <class S>
+fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep);
 
 struct LoopResult {
   bool started = false;       ///< start-up completed (otherwise nothing ran)
@@ -78,13 +82,14 @@ struct LoopResult {
   std::uint64_t rx_unknown = 0;
 };
 
-/// Called after every cycle whose control law ran, with the cycle's report and the
-/// recorded sample (in-process runs use it to pair the plant's truth with the sample).
-using SampleHook = std::function<void(const fw::CycleReport<double>&, const sim::Sample&)>;
+/// Called after every cycle whose control law ran, with the recorded sample (in-process
+/// runs use it to pair the plant's truth with the sample).
+using SampleHook = std::function<void(const sim::Sample&)>;
 
 /// Start-up, cycles until the motion + hold is over (then stop and disable) or a fault
 /// (then the safe state until the drives confirm), NMT enter pre-operational. The port
 /// is used as given (in lock-step, received frames are restamped with the simulated time).
+/// The controller runs in cfg.scalar (fw::Cycle<double> or fw::Cycle<float>).
 LoopResult run_controller(hal::CanPort& port, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
                           const SampleHook& hook = {});
 

@@ -1,5 +1,5 @@
 // flexarm-sim --transport canopen: the firmware's CANopen controller loop (flexarm_ctl_loop:
-// fw::Startup, fw::Cycle<double>, the base-state estimator, the control law, the recorder),
+// fw::Startup, fw::Cycle<S> in cfg.scalar, the base-state estimator, the control law, the recorder),
 // i.e. exactly what flexarm-ctl runs, against plant_sim's emulated drives and strain gauge
 // (plant::nodes::EmulatedBus, lock-step, noise-free sensors at the protocol's resolution)
 // over two in-memory CAN ports, in one process. Library flexarm_sim_canopen.

@@ -21,6 +21,9 @@ class ConfigError : public std::runtime_error {
 };
 
 enum class Profile { kRobust, kPaper };
+/// The controller's scalar type (fw::control_step<S>, fw::Cycle<S>); the plant and the
+/// recorder stay double, the values cross through fw::from_double / fw::to_double.
+enum class ScalarKind { kDouble, kFloat };
 enum class PlantKind {
   kMujoco,  ///< plant_sim's MuJoCo plant (independent physics); default when built in
   kModel,   ///< the controller's own rigid-body model integrated with RK4 (tests, fallback)
@@ -38,6 +41,8 @@ struct SimConfig {
   double control_period_s = 1e-3;
   TransportConfig transport{};
   PlantKind plant = default_plant();
+  /// The controller's scalar (--scalar, sim.scalar).
+  ScalarKind scalar = ScalarKind::kDouble;
   /// Keep the per-cycle time series in RunResult::samples (always needed for the CSV).
   bool record_timeseries = true;
 
@@ -53,6 +58,8 @@ fw::Strategy parse_strategy(std::string_view name);    // "vs_on" | "vs_off" | "
 std::string_view strategy_name(fw::Strategy s);
 PlantKind parse_plant(std::string_view name);          // "mujoco" | "model"
 std::string_view plant_name(PlantKind p);
+ScalarKind parse_scalar(std::string_view name);        // "double" | "float"
+std::string_view scalar_name(ScalarKind s);
 /// Whether the MuJoCo plant was compiled in.
 bool mujoco_available();
 

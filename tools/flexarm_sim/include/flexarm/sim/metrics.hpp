@@ -5,11 +5,14 @@
 // torque rate, tip errors, ...). Deterministic: the same inputs give bit-identical output.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/scalar.hpp"
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/run.hpp"
+#include "flexarm/sim/scalar_convert.hpp"
 
 namespace flexarm::sim {
 
@@ -20,18 +23,29 @@ class RunRecorder {
   /// cfg.record_timeseries.
   RunRecorder(const SimConfig& cfg, std::string plant, std::string transport);
 
+  // The controller's values arrive in its scalar S and are recorded as double
+  // (fw::to_double; S = double: unchanged).
   /// The controller state right after fw::control_init (path start and end).
-  void begin(const fw::ControllerState<double>& st);
+  template <class S>
+  void begin(const fw::ControllerState<S>& st) {
+    begin_path(vec_to_double(st.path.start_m), fw::to_double(st.path.length_m), vec_to_double(st.path.direction));
+  }
   /// One control cycle at control-law time t_s: measurement given to the law, its output,
   /// the controller state after the step, and the torque the plant receives this period.
   /// Returns the sample (also kept when recording the time series).
-  const Sample& record(double t_s, const fw::Measurement<double>& meas, const fw::ControlOutput<double>& out,
-                       const fw::ControllerState<double>& st, const Joint3& tau_applied_Nm);
+  template <class S>
+  const Sample& record(double t_s, const fw::Measurement<S>& meas, const fw::ControlOutput<S>& out,
+                       const fw::ControllerState<S>& st, const Joint3& tau_applied_Nm) {
+    return record_double(t_s, measurement_to_double(meas), output_to_double(out), st.flags, tau_applied_Nm);
+  }
   /// The run ended on a fault (controller or plant) at time t_s.
   void set_fault(std::string message, double t_s);
   /// Final metrics; st is the controller state at the end (re-planned motion end).
   /// Moves the result out: call once.
-  RunResult finish(const fw::ControllerState<double>& st, double wall_s);
+  template <class S>
+  RunResult finish(const fw::ControllerState<S>& st, double wall_s) {
+    return finish_double(fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s), wall_s);
+  }
 
   [[nodiscard]] const Summary& summary() const { return r_.summary; }
   [[nodiscard]] const Sample& last() const { return last_; }
@@ -41,6 +55,11 @@ class RunRecorder {
   [[nodiscard]] const Joint3& last_commanded() const { return prev_tau_; }
 
  private:
+  void begin_path(const fw::Vec2<double>& start_m, double length_m, const fw::Vec2<double>& direction);
+  const Sample& record_double(double t_s, const fw::Measurement<double>& meas, const fw::ControlOutput<double>& out,
+                              std::uint32_t flags, const Joint3& tau_applied_Nm);
+  RunResult finish_double(double motion_end_s, double wall_s);
+
   const SimConfig& cfg_;
   RunResult r_;
   fw::Vec2<double> path_end_ = fw::Vec2<double>::Zero();

@@ -1,4 +1,5 @@
-// The closed-loop run: plant measurement -> fw::control_step<double> at 1 kHz ->
+// The closed-loop run: plant measurement -> fw::control_step<S> at 1 kHz (S: the
+// controller scalar, SimConfig::scalar; the plant stays double) ->
 // transport -> plant.step(tau, 1e-3), for the motion plus hold_s after its (possibly
 // re-planned) end. Stops cleanly on a controller fault or a plant failure.
 // Deterministic: the same SimConfig gives bit-identical results.
@@ -52,6 +53,7 @@ struct Summary {
   std::string strategy;
   std::string plant;
   std::string transport;
+  std::string scalar = "double";  ///< the controller's scalar (SimConfig::scalar)
   double duration_s = 0.0;
   double path_length_m = 0.0;
   double hold_s = 0.0;
