@@ -28,12 +28,19 @@ if ! command -v valgrind >/dev/null; then
   echo "valgrind not installed (apt-get install valgrind): instruction counts skipped"
   exit 0
 fi
-# Ir of N steps, collected only inside control_step (set-up steps included, the same in
+# Ir of N steps, collected only inside the outer fw::control_step overload (the one that
+# evaluates the model and calls the inner overload; set-up steps included, the same in
 # both runs): the difference between N = 2000 and N = 1000 is exactly 1000 steps.
+# --toggle-collect toggles collection at every entry and exit of a matching function, so
+# the pattern must match the outer overload alone: its demangled name ends in
+# "..., double)" (the time argument), while the inner overload's ends in
+# "ModelTerms<double> const&)" and its lambda's in "() const". The former pattern
+# '*control_step<double>*' matched all three, so collection was off inside the inner
+# overload and only the model evaluation was counted (1450 / 1125 instead of 2176 / 1905).
 ir() {  # ir <scalar> <region> <N>
   local out
   out=$(mktemp)
-  valgrind --tool=callgrind --toggle-collect="*control_step<$1>*" --callgrind-out-file="$out" \
+  valgrind --tool=callgrind --toggle-collect="*control_step<$1>(*, $1)" --callgrind-out-file="$out" \
     "$bin/flexarm-step-count" "$1" "$2" "$3" >/dev/null 2>&1
   awk '/^totals:/ {print $2}' "$out"
   rm -f "$out"
@@ -43,6 +50,10 @@ for s in double float; do
   for r in outside inside; do
     a=$(ir "$s" "$r" 1000)
     b=$(ir "$s" "$r" 2000)
+    if [[ -z "$a" || -z "$b" || "$a" -eq 0 ]]; then
+      echo "callgrind collected nothing for control_step<$s>: the --toggle-collect pattern matched no function" >&2
+      exit 1
+    fi
     printf '%-32s %12d\n' "control_step<$s>/$r" $(( (b - a) / 1000 ))
   done
 done

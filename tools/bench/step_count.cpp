@@ -1,9 +1,10 @@
 // flexarm-step-count: runs N control steps in one region, for instruction counting under
-//   valgrind --tool=callgrind --toggle-collect='*control_step<double>*'
+//   valgrind --tool=callgrind --toggle-collect='*control_step<double>(*, double)'
 //            flexarm-step-count double inside 1000
 // (tools/bench.sh). control_step is called through the explicit instantiations compiled
 // into flexarm_firmware (extern template below), so callgrind sees it as one function
 // and counts exactly the instructions of the steps: Ir / N is a repeatable per-step figure.
+// The pattern matches the outer overload (time last) alone; see tools/bench.sh.
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
