@@ -23,5 +23,7 @@ template ControlOutput<Fx> control_step(const ArmParams<Fx>&, const ControlParam
                                         const Measurement<Fx>&, Time_s<Fx>);
 template ControllerState<Fx> control_init(const ArmParams<Fx>&, const ScenarioParams<Fx>&, const Measurement<Fx>&);
 template class BaseEstimator<double>;
+template class BaseEstimator<float>;
 template class Cycle<double>;
+template class Cycle<float>;
 }  // namespace flexarm::fw
