@@ -74,11 +74,13 @@ fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
 }
 template fw::CycleConfig<double> cycle_config<double>(const sim::SimConfig&, bool);
 template fw::CycleConfig<float> cycle_config<float>(const sim::SimConfig&, bool);
+template fw::CycleConfig<fw::FixedPoint> cycle_config<fw::FixedPoint>(const sim::SimConfig&, bool);
 
 LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
                           const SampleHook& hook) {
   switch (cfg.scalar) {
     case sim::ScalarKind::kFloat: return run_controller_as<float>(port_in, platform, cfg, lc, hook);
+    case sim::ScalarKind::kFixed: return run_controller_as<fw::FixedPoint>(port_in, platform, cfg, lc, hook);
     case sim::ScalarKind::kDouble: break;
   }
   return run_controller_as<double>(port_in, platform, cfg, lc, hook);

@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"robust", "paper"}))
       ->capture_default_str();
   app.add_option("--set", sets, "Override NAME=VALUE (repeatable), as flexarm-sim --set");
-  app.add_option("--scalar", scalar, "Controller scalar type: double (default) or float, as flexarm-sim --scalar");
+  app.add_option("--scalar", scalar, "Controller scalar type: double (default), float or fixed, as flexarm-sim --scalar");
   app.add_option("--out", out_dir, "Output directory (default out/ctl-<scenario>-<profile>)");
   app.add_option("--timeout-ms", timeout_ms, "Lock-step: wall-clock bound of one cycle's wait for the plant's "
                                              "feedback (nothing at all: 'plant not answering', some: the silent "

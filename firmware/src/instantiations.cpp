@@ -25,5 +25,7 @@ template ControllerState<Fx> control_init(const ArmParams<Fx>&, const ScenarioPa
 template class BaseEstimator<double>;
 template class BaseEstimator<float>;
 template class Cycle<double>;
+template class BaseEstimator<FixedPoint>;
+template class Cycle<FixedPoint>;
 template class Cycle<float>;
 }  // namespace flexarm::fw

@@ -261,7 +261,7 @@ void set_sim(SimConfig& cfg, std::string_view key, const toml::node& n, const st
     } else if (key == "plant") {
       cfg.plant = parse_plant(string_value(n, full, "mujoco or model", origin));
     } else if (key == "scalar") {
-      cfg.scalar = parse_scalar(string_value(n, full, "double or float", origin));
+      cfg.scalar = parse_scalar(string_value(n, full, "double, float or fixed", origin));
     } else {
       unknown(full, origin);
     }
@@ -358,9 +358,17 @@ std::string_view plant_name(PlantKind p) { return p == PlantKind::kMujoco ? "muj
 ScalarKind parse_scalar(std::string_view name) {
   if (name == "double") return ScalarKind::kDouble;
   if (name == "float") return ScalarKind::kFloat;
-  throw ConfigError("unknown scalar '" + std::string(name) + "' (double or float)");
+  if (name == "fixed") return ScalarKind::kFixed;
+  throw ConfigError("unknown scalar '" + std::string(name) + "' (double, float or fixed)");
 }
-std::string_view scalar_name(ScalarKind s) { return s == ScalarKind::kFloat ? "float" : "double"; }
+std::string_view scalar_name(ScalarKind s) {
+  switch (s) {
+    case ScalarKind::kFloat: return "float";
+    case ScalarKind::kFixed: return "fixed";
+    case ScalarKind::kDouble: break;
+  }
+  return "double";
+}
 
 bool mujoco_available() {
 #ifdef FLEXARM_SIM_HAVE_MUJOCO
@@ -485,7 +493,7 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
   std::snprintf(buf, sizeof buf, "%-28s %-12s mujoco | model%s", "sim.plant", std::string(plant_name(c.plant)).c_str(),
                 mujoco_available() ? "" : " (mujoco not built in)");
   out.emplace_back(buf);
-  std::snprintf(buf, sizeof buf, "%-28s %-12s double | float (controller scalar)", "sim.scalar",
+  std::snprintf(buf, sizeof buf, "%-28s %-12s double | float | fixed (controller scalar)", "sim.scalar",
                 std::string(scalar_name(c.scalar)).c_str());
   out.emplace_back(buf);
   return out;

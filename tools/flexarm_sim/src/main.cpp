@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
       ->check(CLI::IsMember({"mujoco", "model"}));
   app.add_option("--scalar", common.scalar,
-                 "Controller scalar type: double (default) or float (control law, estimator, cycle; the plant stays double)");
+                 "Controller scalar type: double (default), float or fixed (control law, estimator, cycle; the plant stays double)");
   app.add_option("--out", out_dir, "Output directory (default out/<scenario>-<profile>)");
   app.add_flag("--plot", plot, "Write figure PNGs with tools/plot_run.py (/usr/bin/python3 + matplotlib)");
   app.add_flag("--list", list, "List every settable parameter with its value and range, then exit");

@@ -65,7 +65,7 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
     if (t > motion_end + cfg.hold_s + 0.5 * dt || t > t_cap) break;
 
     const fw::Measurement<S> meas = measure<S>(ps);
-    const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, meas, fw::from_double<S>(t));
+    const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, meas, fw::from_double<fw::Time_s<S>>(t));
     const bool faulted = out.mode == fw::Mode::kFault;
     Joint3 tau{};
     for (std::size_t i = 0; i < 3; ++i) tau[i] = fw::to_double(out.tau_Nm[static_cast<int>(i)]);
@@ -92,6 +92,7 @@ RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
   if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
   switch (cfg.scalar) {
     case ScalarKind::kFloat: return run_loop<float>(cfg, plant);
+    case ScalarKind::kFixed: return run_loop<fw::FixedPoint>(cfg, plant);
     case ScalarKind::kDouble: break;
   }
   return run_loop<double>(cfg, plant);

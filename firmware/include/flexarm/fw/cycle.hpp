@@ -149,9 +149,9 @@ struct CycleReport {
   std::uint64_t node_frames = 0;    ///< frames from the nodes received in this cycle
   bool overrun = false;
   std::size_t commands_sent = 0;    ///< frames the port accepted in the command batch
-  S t_s = S(0);                     ///< control-law time
+  Time_s<S> t_s = Time_s<S>(0);     ///< control-law time
   Measurement<S> meas{};            ///< what the law got (base state from the estimator)
-  S gauge_m = S(0);                 ///< raw gauge deflection
+  Deflection_m<S> gauge_m = Deflection_m<S>(0);  ///< raw gauge deflection
   ControlOutput<S> out{};
 };
 
@@ -481,29 +481,31 @@ class Cycle {
   }
 
   void running(std::uint64_t now) {
+    if constexpr (kIsFixed<S>) fx::clear_status();  // a saturation from here on faults this cycle
     Measurement<S> m{};
     for (std::size_t i = 0; i < 3; ++i) {
       const auto s = master_.drive(i).evaluate(now);
-      m.q_rad[static_cast<int>(i)] = position_rad<S>(s.position_counts);
-      m.qd_rad_s[static_cast<int>(i)] = velocity_rad_s<S>(s.velocity_lsb);
+      m.q_rad[static_cast<int>(i)] = position_rad<Angle_rad<S>>(s.position_counts);
+      m.qd_rad_s[static_cast<int>(i)] = velocity_rad_s<Rate_rad_s<S>>(s.velocity_lsb);
     }
     const auto g = master_.gauge().evaluate(now);
     const bool have_gauge = (rep_.arrived_mask & 0x08u) != 0;
-    const S y = deflection_m<S>(g.deflection_lsb);
+    const Deflection_m<S> y = deflection_m<Deflection_m<S>>(g.deflection_lsb);
     rep_.gauge_m = y;
     const ModelTerms<S> mt = compute_model(cfg_.arm, m.q_rad, m.qd_rad_s);
     // Imposed force: over the interval that just ended, the drives applied the torque of
     // cycle k-2 (reference qdd_prev_); from now on they apply cycle k-1's (qdd_next_).
-    const S w_end = imposed_force_N(mt, qdd_prev_);
-    const S w_last = estimator_.started() ? S(0.5) * (w_start_ + w_end) : w_end;
-    const S w_now = imposed_force_N(mt, qdd_next_);
+    const Force_N<S> w_end = imposed_force_N(mt, qdd_prev_);
+    const Force_N<S> w_last =
+        estimator_.started() ? Force_N<S>(Ratio_1<S>(0.5) * Force_N<S>(w_start_ + w_end)) : w_end;
+    const Force_N<S> w_now = imposed_force_N(mt, qdd_next_);
     est_ = estimator_.update(have_gauge, y, w_last, w_now);
     w_start_ = w_now;
     m.base_deflection_m = est_.deflection_m;
     m.base_velocity_m_s = est_.velocity_m_s;
     m.base_accel_m_s2 = est_.accel_m_s2;
 
-    const S t_s = time_s<S>(t_start_ns_ - run_t0_ns_);
+    const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
     if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
     ++run_cycles_;
@@ -518,7 +520,7 @@ class Cycle {
       return enter_safe(FaultCause::kControlLaw, 0, now, out.fault);
     }
     for (std::size_t i = 0; i < 3; ++i) {
-      master_.drive(i).set_target_torque(torque_permille<S>(out.tau_Nm[static_cast<int>(i)]));
+      master_.drive(i).set_target_torque(torque_permille(out.tau_Nm[static_cast<int>(i)]));
     }
   }
 
@@ -530,9 +532,9 @@ class Cycle {
   bool estimator_ok_ = false;
   BaseEstimate<S> est_{};
   ControllerState<S> st_{};
-  Vec3<S> qdd_prev_ = Vec3<S>::Zero();
-  Vec3<S> qdd_next_ = Vec3<S>::Zero();
-  S w_start_ = S(0);
+  Vec3<JointAccel_rad_s2<S>> qdd_prev_ = Vec3<JointAccel_rad_s2<S>>::Zero();
+  Vec3<JointAccel_rad_s2<S>> qdd_next_ = Vec3<JointAccel_rad_s2<S>>::Zero();
+  Force_N<S> w_start_ = Force_N<S>(0);
   CyclePhase phase_ = CyclePhase::kIdle;
   CycleFault fault_{};
   CycleReport<S> rep_{};

@@ -24,23 +24,31 @@
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/types.hpp"
 
+#include <type_traits>
+
 namespace flexarm::fw {
+
+/// Design-time parameters (design_estimator runs in double): S for double and float,
+/// double for the fixed-point family, whose formats would round sigma_y = 2.9e-10 m.
+template <class S>
+using EstimatorReal = std::conditional_t<std::is_arithmetic_v<S>, S, double>;
 
 template <class S>
 struct EstimatorParams {
-  S period_s = S(1e-3);           ///< sample period (one control cycle)
-  S force_noise_N = S(1e-3);      ///< sigma_w: unmodelled base force per sample
-  S meas_noise_m = S(2.8867513459481287e-10);  ///< sigma_y: 1 nm / sqrt(12)
+  using R = EstimatorReal<S>;
+  R period_s = R(1e-3);           ///< sample period (one control cycle)
+  R force_noise_N = R(1e-3);      ///< sigma_w: unmodelled base force per sample
+  R meas_noise_m = R(2.8867513459481287e-10);  ///< sigma_y: 1 nm / sqrt(12)
   /// Explicit gains [l_x, l_v] (l_v in 1/s); used instead of the Kalman gain if l_x > 0.
-  S gain_x = S(0);
-  S gain_v_1_s = S(0);
+  R gain_x = R(0);
+  R gain_v_1_s = R(0);
 };
 
 template <class S>
 struct BaseEstimate {
-  S deflection_m = S(0);
-  S velocity_m_s = S(0);
-  S accel_m_s2 = S(0);
+  Deflection_m<S> deflection_m = Deflection_m<S>(0);
+  BaseVelocity_m_s<S> velocity_m_s = BaseVelocity_m_s<S>(0);
+  BaseAccel_m_s2<S> accel_m_s2 = BaseAccel_m_s2<S>(0);
 };
 
 /// The estimator's constants: discrete model (Phi, Gamma), gain L and the base
@@ -130,22 +138,26 @@ class BaseEstimator {
   /// false if the Riccati iteration did not converge or the parameters are not usable
   /// (non-positive period / mass).
   bool init(const ArmParams<S>& arm, const EstimatorParams<S>& p) { return init(design_estimator(arm, p)); }
-  /// Takes a design's constants, converted to S (from_double). Returns d.ok.
+  /// Takes a design's constants, each converted to its quantity (from_double). Returns d.ok.
   bool init(const EstimatorDesign& d) {
-    for (int i = 0; i < 2; ++i) {
-      for (int j = 0; j < 2; ++j) phi_(i, j) = from_double<S>(d.phi(i, j));
-      gamma_(i) = from_double<S>(d.gamma(i));
-      gain_(i) = from_double<S>(d.gain(i));
-    }
-    hb_ = from_double<S>(d.base_inertia_kg);
-    kb_ = from_double<S>(d.base_stiffness_N_m);
-    db_ = from_double<S>(d.base_damping_Ns_m);
+    phi00_ = from_double<Unit_1<S>>(d.phi(0, 0));
+    phi01_ = from_double<EstPhi01_s<S>>(d.phi(0, 1));
+    phi10_ = from_double<EstPhi10_1_s<S>>(d.phi(1, 0));
+    phi11_ = from_double<Unit_1<S>>(d.phi(1, 1));
+    gamma0_ = from_double<EstGamma0_s2<S>>(d.gamma(0));
+    gamma1_ = from_double<EstGamma1_s<S>>(d.gamma(1));
+    gain_x_ = from_double<Unit_1<S>>(d.gain(0));
+    gain_v_ = from_double<EstGainV_1_s<S>>(d.gain(1));
+    hb_ = from_double<Mass_kg<S>>(d.base_inertia_kg);
+    kb_ = from_double<Stiffness_N_m<S>>(d.base_stiffness_N_m);
+    db_ = from_double<Damping_Ns_m<S>>(d.base_damping_Ns_m);
     return d.ok;
   }
 
   /// Starts at a measured deflection, at rest.
-  void reset(S deflection_m) {
-    z_ = Vec2<S>(deflection_m, S(0));
+  void reset(Deflection_m<S> deflection_m) {
+    x_ = deflection_m;
+    v_ = BaseVelocity_m_s<S>(0);
     started_ = true;
   }
   [[nodiscard]] bool started() const { return started_; }
@@ -153,38 +165,70 @@ class BaseEstimator {
   /// One sample. force_last_N: mean imposed force w_m over the interval that just ended;
   /// force_now_N: w_m acting from this sample on. have_meas false (gauge frame missing):
   /// prediction only.
-  BaseEstimate<S> update(bool have_meas, S deflection_m, S force_last_N, S force_now_N) {
-    if (!started_) reset(have_meas ? deflection_m : S(0));
-    else {
-      z_ = phi_ * z_ + gamma_ * (-force_last_N / hb_);
-      if (have_meas) z_ += gain_ * (deflection_m - z_(0));
+  BaseEstimate<S> update(bool have_meas, Deflection_m<S> deflection_m, Force_N<S> force_last_N,
+                         Force_N<S> force_now_N) {
+    using D = Deflection_m<S>;
+    using V = BaseVelocity_m_s<S>;
+    using F = Force_N<S>;
+    if (!started_) {
+      reset(have_meas ? deflection_m : D(0));
+    } else if constexpr (kFixedFormulas<S>) {
+      // Element by element, each product rounded to the state's format (the rows of Phi
+      // and Gamma have different units, so no single matrix format holds them).
+      const BaseAccel_m_s2<S> u = quotient<BaseAccel_m_s2<S>>(-force_last_N, hb_);
+      const D x = D(D(D(x_ * phi00_) + D(v_ * phi01_)) + D(gamma0_ * u));
+      const V v = V(V(V(x_ * phi10_) + V(v_ * phi11_)) + V(gamma1_ * u));
+      x_ = x;
+      v_ = v;
+      if (have_meas) {
+        const D innovation = D(deflection_m - x_);
+        x_ = D(x_ + D(gain_x_ * innovation));
+        v_ = V(v_ + V(gain_v_ * innovation));
+      }
+    } else {
+      Vec2<S> z(x_, v_);
+      z = phi() * z + gamma() * (-force_last_N / hb_);
+      if (have_meas) z += gain() * (deflection_m - z(0));
+      x_ = z(0);
+      v_ = z(1);
     }
     BaseEstimate<S> e{};
-    e.deflection_m = z_(0);
-    e.velocity_m_s = z_(1);
-    e.accel_m_s2 = (-kb_ * z_(0) - db_ * z_(1) - force_now_N) / hb_;
+    e.deflection_m = x_;
+    e.velocity_m_s = v_;
+    e.accel_m_s2 = quotient<BaseAccel_m_s2<S>>(F(F(F(-F(kb_ * x_)) - F(db_ * v_)) - force_now_N), hb_);
     return e;
   }
 
-  [[nodiscard]] const Vec2<S>& gain() const { return gain_; }
-  [[nodiscard]] const Mat2<S>& phi() const { return phi_; }
-  [[nodiscard]] const Vec2<S>& gamma() const { return gamma_; }
+  // The design's constants (double and float: the matrices the update multiplies).
+  [[nodiscard]] Vec2<S> gain() const requires std::is_arithmetic_v<S> { return Vec2<S>(gain_x_, gain_v_); }
+  [[nodiscard]] Mat2<S> phi() const requires std::is_arithmetic_v<S> {
+    Mat2<S> m;
+    m << phi00_, phi01_, phi10_, phi11_;
+    return m;
+  }
+  [[nodiscard]] Vec2<S> gamma() const requires std::is_arithmetic_v<S> { return Vec2<S>(gamma0_, gamma1_); }
 
  private:
-  Mat2<S> phi_ = Mat2<S>::Identity();
-  Vec2<S> gamma_ = Vec2<S>::Zero();
-  Vec2<S> gain_ = Vec2<S>::Zero();
-  Vec2<S> z_ = Vec2<S>::Zero();
-  S hb_ = S(1);
-  S kb_ = S(0);
-  S db_ = S(0);
+  Unit_1<S> phi00_ = Unit_1<S>(1);
+  EstPhi01_s<S> phi01_ = EstPhi01_s<S>(0);
+  EstPhi10_1_s<S> phi10_ = EstPhi10_1_s<S>(0);
+  Unit_1<S> phi11_ = Unit_1<S>(1);
+  EstGamma0_s2<S> gamma0_ = EstGamma0_s2<S>(0);
+  EstGamma1_s<S> gamma1_ = EstGamma1_s<S>(0);
+  Unit_1<S> gain_x_ = Unit_1<S>(0);
+  EstGainV_1_s<S> gain_v_ = EstGainV_1_s<S>(0);
+  Deflection_m<S> x_ = Deflection_m<S>(0);
+  BaseVelocity_m_s<S> v_ = BaseVelocity_m_s<S>(0);
+  Mass_kg<S> hb_ = Mass_kg<S>(1);
+  Stiffness_N_m<S> kb_ = Stiffness_N_m<S>(0);
+  Damping_Ns_m<S> db_ = Damping_Ns_m<S>(0);
   bool started_ = false;
 };
 
 /// Imposed force w_m = h_bm qdd + hdot_bm qdot at a model state.
 template <class S>
-S imposed_force_N(const ModelTerms<S>& m, const Vec3<S>& qdd) {
-  return m.h_bm.dot(qdd.transpose()) + m.h_bm_dot_qd;
+Force_N<S> imposed_force_N(const ModelTerms<S>& m, const Vec3<JointAccel_rad_s2<S>>& qdd) {
+  return Force_N<S>(Force_N<S>(m.h_bm.dot(qdd.transpose())) + m.h_bm_dot_qd);
 }
 
 }  // namespace flexarm::fw

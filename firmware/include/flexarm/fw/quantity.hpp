@@ -75,6 +75,12 @@ FLEXARM_QUANTITY(InvTime, "1/s", -24)            // 1/duration
 FLEXARM_QUANTITY(QuinticCoef, "1", -26)          // normalised quintic coefficients, s Horner sums
 FLEXARM_QUANTITY(QuinticDeriv, "1", -22)         // derivative Horner sums (12 c_4, 20 c_5), smoothstep
 FLEXARM_QUANTITY(InvLength, "1/m", -23)          // 1 / path length
+// --- base estimator (Phi, Gamma, L element by element) ------------------------------
+FLEXARM_QUANTITY(EstPhi01, "s", -40)             // Phi(0,1) ~ 1e-3
+FLEXARM_QUANTITY(EstPhi10, "1/s", -31)           // Phi(1,0) ~ -k_b / H_b dt
+FLEXARM_QUANTITY(EstGamma0, "s^2", -50)          // Gamma(0) ~ dt^2 / 2
+FLEXARM_QUANTITY(EstGamma1, "s", -40)            // Gamma(1) ~ dt
+FLEXARM_QUANTITY(EstGainV, "1/s", -20)           // L(1)
 // --- parameters ------------------------------------------------------------------------
 FLEXARM_QUANTITY(Gain_1_s, "1/s", -20)           // K_d, k_m, k_l
 FLEXARM_QUANTITY(Gain_1_s2, "1/s^2", -12)        // K_p
@@ -165,6 +171,11 @@ template <class S> using Damping_Ns_m = Q<S, tag::Damping>;
 template <class S> using Stiffness_N_m = Q<S, tag::Stiffness>;
 template <class S> using JointDamping_Nms_rad = Q<S, tag::JointDamping>;
 template <class S> using Count_1 = Q<S, tag::Count>;
+template <class S> using EstPhi01_s = Q<S, tag::EstPhi01>;
+template <class S> using EstPhi10_1_s = Q<S, tag::EstPhi10>;
+template <class S> using EstGamma0_s2 = Q<S, tag::EstGamma0>;
+template <class S> using EstGamma1_s = Q<S, tag::EstGamma1>;
+template <class S> using EstGainV_1_s = Q<S, tag::EstGainV>;
 
 /// a / b as quantity T: plain division for double/float, fx::quotient for fixed point.
 template <class T, class A, class B>

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "flexarm/fw/fixed.hpp"
 #include "flexarm/hal/units.hpp"
 
 namespace flexarm::fw {
@@ -25,38 +26,87 @@ template <class T>
 constexpr void require_arithmetic() {
   static_assert(std::is_arithmetic_v<T>, "fw raw_units: add a specialisation for this scalar type");
 }
+
+/// Fixed point: raw * K in T's format, rounded to nearest (ties away), saturating with
+/// the status flag. K (a compile-time constant) is held as a 31-bit integer K * 2^e, so
+/// the product with a 31-bit raw value is an exact int64 (relative error of K < 2^-31).
+template <double K>
+consteval int scale_exponent() {
+  double k = K < 0.0 ? -K : K;
+  int e = 0;
+  while (k >= 2147483648.0) { k /= 2.0; --e; }
+  while (k < 1073741824.0) { k *= 2.0; ++e; }
+  return e;
+}
+template <double K>
+consteval std::int64_t scale_raw() {
+  double k = K;
+  constexpr int kE = scale_exponent<K>();
+  for (int i = 0; i < kE; ++i) k *= 2.0;
+  for (int i = 0; i < -kE; ++i) k /= 2.0;
+  return static_cast<std::int64_t>(k < 0.0 ? k - 0.5 : k + 0.5);
+}
+consteval double pow2(int e) {
+  double r = 1.0;
+  for (int i = 0; i < e; ++i) r *= 2.0;
+  for (int i = 0; i < -e; ++i) r /= 2.0;
+  return r;
+}
+template <class T, double K>
+constexpr T scaled_fixed(std::int64_t raw) {
+  constexpr int kE = scale_exponent<K>();
+  constexpr std::int64_t kRaw = scale_raw<K>();
+  // value = raw * kRaw * 2^-kE; T's raw = value * 2^-T::kExponent
+  return T::from_raw(fx::detail::rescale(raw * kRaw, -kE - T::kExponent));
+}
 }  // namespace raw_detail
 
 /// Joint position (0x6064 encoder increments at the joint output) -> rad.
 template <class T>
 constexpr T position_rad(std::int32_t counts) {
-  raw_detail::require_arithmetic<T>();
-  constexpr T kScale = static_cast<T>(hal::units::kRadPerCount);
-  return static_cast<T>(counts) * kScale;
+  if constexpr (fx::is_fixed_v<T>) {
+    return raw_detail::scaled_fixed<T, hal::units::kRadPerCount>(counts);
+  } else {
+    raw_detail::require_arithmetic<T>();
+    constexpr T kScale = static_cast<T>(hal::units::kRadPerCount);
+    return static_cast<T>(counts) * kScale;
+  }
 }
 
 /// Joint speed (0x2010, kVelocityCountsPerSecPerLsb counts/s per LSB) -> rad/s.
 template <class T>
 constexpr T velocity_rad_s(std::int16_t lsb) {
-  raw_detail::require_arithmetic<T>();
-  constexpr T kScale = static_cast<T>(hal::units::kRadPerSecPerLsb);
-  return static_cast<T>(lsb) * kScale;
+  if constexpr (fx::is_fixed_v<T>) {
+    return raw_detail::scaled_fixed<T, hal::units::kRadPerSecPerLsb>(lsb);
+  } else {
+    raw_detail::require_arithmetic<T>();
+    constexpr T kScale = static_cast<T>(hal::units::kRadPerSecPerLsb);
+    return static_cast<T>(lsb) * kScale;
+  }
 }
 
 /// Base deflection (gauge 0x2100, kDeflectionNmPerLsb nm per LSB) -> m.
 template <class T>
 constexpr T deflection_m(std::int32_t lsb) {
-  raw_detail::require_arithmetic<T>();
-  constexpr T kScale = static_cast<T>(hal::units::kDeflectionMPerLsb);
-  return static_cast<T>(lsb) * kScale;
+  if constexpr (fx::is_fixed_v<T>) {
+    return raw_detail::scaled_fixed<T, hal::units::kDeflectionMPerLsb>(lsb);
+  } else {
+    raw_detail::require_arithmetic<T>();
+    constexpr T kScale = static_cast<T>(hal::units::kDeflectionMPerLsb);
+    return static_cast<T>(lsb) * kScale;
+  }
 }
 
 /// Torque (0x6077 actual / 0x6071 target, per mille of 0x6076 rated torque) -> Nm.
 template <class T>
 constexpr T torque_Nm(std::int16_t permille) {
-  raw_detail::require_arithmetic<T>();
-  constexpr T kScale = static_cast<T>(hal::units::kTorqueNmPerLsb);
-  return static_cast<T>(permille) * kScale;
+  if constexpr (fx::is_fixed_v<T>) {
+    return raw_detail::scaled_fixed<T, hal::units::kTorqueNmPerLsb>(permille);
+  } else {
+    raw_detail::require_arithmetic<T>();
+    constexpr T kScale = static_cast<T>(hal::units::kTorqueNmPerLsb);
+    return static_cast<T>(permille) * kScale;
+  }
 }
 
 /// Nm -> 0x6071 target torque, per mille of the rated torque: rounded to nearest, ties
@@ -67,23 +117,42 @@ constexpr T torque_Nm(std::int16_t permille) {
 /// +-0.5 offset and truncation.
 template <class T>
 constexpr std::int16_t torque_permille(T tau_Nm) {
-  raw_detail::require_arithmetic<T>();
-  constexpr T kLsb = static_cast<T>(hal::units::kTorqueNmPerLsb);
-  constexpr T kMax = static_cast<T>(hal::units::kInt16Max);
-  const T x = tau_Nm / kLsb;
-  using std::isnan;
-  if (isnan(x)) return 0;
-  if (x >= kMax) return hal::units::kInt16Max;
-  if (x <= -kMax) return static_cast<std::int16_t>(-hal::units::kInt16Max);
-  const T r = x < T(0) ? x - T(0.5) : x + T(0.5);
-  return static_cast<std::int16_t>(r);
+  if constexpr (fx::is_fixed_v<T>) {
+    // tau / LSB in integer arithmetic (ties away), then the PDO's symmetric range.
+    constexpr double kPerRawLsb = raw_detail::pow2(T::kExponent) / hal::units::kTorqueNmPerLsb;
+    const auto p = raw_detail::scaled_fixed<fx::Fixed<std::int64_t, 0>, kPerRawLsb>(tau_Nm.raw()).raw();
+    if (p >= hal::units::kInt16Max) return hal::units::kInt16Max;
+    if (p <= -hal::units::kInt16Max) return static_cast<std::int16_t>(-hal::units::kInt16Max);
+    return static_cast<std::int16_t>(p);
+  } else {
+    raw_detail::require_arithmetic<T>();
+    constexpr T kLsb = static_cast<T>(hal::units::kTorqueNmPerLsb);
+    constexpr T kMax = static_cast<T>(hal::units::kInt16Max);
+    const T x = tau_Nm / kLsb;
+    using std::isnan;
+    if (isnan(x)) return 0;
+    if (x >= kMax) return hal::units::kInt16Max;
+    if (x <= -kMax) return static_cast<std::int16_t>(-hal::units::kInt16Max);
+    const T r = x < T(0) ? x - T(0.5) : x + T(0.5);
+    return static_cast<std::int16_t>(r);
+  }
 }
 
 /// Time since an instant of the HAL clock (hal::Clock::now_ns, the 1 ms SYNC grid) -> s.
 template <class T>
 constexpr T time_s(std::uint64_t ns) {
-  raw_detail::require_arithmetic<T>();
-  return static_cast<T>(ns) * static_cast<T>(1e-9);
+  if constexpr (fx::is_fixed_v<T>) {
+    // ns * 2^-E / 10^9 = (ns * 2^(-E - 9)) / 5^9, exact integer arithmetic, rounded.
+    static_assert(T::kExponent <= -9, "time_s: a format finer than 2^-9 s");
+    constexpr int kShift = -T::kExponent - 9;
+    constexpr std::uint64_t kFive9 = 1953125;
+    if (ns > (std::uint64_t{1} << (62 - kShift))) return T::from_raw(T::kRawMax + 1);  // saturates, flags
+    const std::uint64_t n = ns << kShift;
+    return T::from_raw(static_cast<std::int64_t>((n + kFive9 / 2) / kFive9));
+  } else {
+    raw_detail::require_arithmetic<T>();
+    return static_cast<T>(ns) * static_cast<T>(1e-9);
+  }
 }
 
 }  // namespace flexarm::fw

@@ -23,7 +23,7 @@ class ConfigError : public std::runtime_error {
 enum class Profile { kRobust, kPaper };
 /// The controller's scalar type (fw::control_step<S>, fw::Cycle<S>); the plant and the
 /// recorder stay double, the values cross through fw::from_double / fw::to_double.
-enum class ScalarKind { kDouble, kFloat };
+enum class ScalarKind { kDouble, kFloat, kFixed };
 enum class PlantKind {
   kMujoco,  ///< plant_sim's MuJoCo plant (independent physics); default when built in
   kModel,   ///< the controller's own rigid-body model integrated with RK4 (tests, fallback)
@@ -58,7 +58,7 @@ fw::Strategy parse_strategy(std::string_view name);    // "vs_on" | "vs_off" | "
 std::string_view strategy_name(fw::Strategy s);
 PlantKind parse_plant(std::string_view name);          // "mujoco" | "model"
 std::string_view plant_name(PlantKind p);
-ScalarKind parse_scalar(std::string_view name);        // "double" | "float"
+ScalarKind parse_scalar(std::string_view name);        // "double" | "float" | "fixed"
 std::string_view scalar_name(ScalarKind s);
 /// Whether the MuJoCo plant was compiled in.
 bool mujoco_available();

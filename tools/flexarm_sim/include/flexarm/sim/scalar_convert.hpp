@@ -25,11 +25,11 @@ fw::Vec2<double> vec_to_double(const fw::Vec2<S>& v) {
 template <class S>
 fw::Measurement<S> measurement_from_double(const fw::Measurement<double>& m) {
   fw::Measurement<S> r{};
-  r.q_rad = vec_from_double<S>(m.q_rad);
-  r.qd_rad_s = vec_from_double<S>(m.qd_rad_s);
-  r.base_deflection_m = fw::from_double<S>(m.base_deflection_m);
-  r.base_velocity_m_s = fw::from_double<S>(m.base_velocity_m_s);
-  r.base_accel_m_s2 = fw::from_double<S>(m.base_accel_m_s2);
+  r.q_rad = vec_from_double<typename decltype(r.q_rad)::Scalar>(m.q_rad);
+  r.qd_rad_s = vec_from_double<typename decltype(r.qd_rad_s)::Scalar>(m.qd_rad_s);
+  r.base_deflection_m = fw::from_double<decltype(r.base_deflection_m)>(m.base_deflection_m);
+  r.base_velocity_m_s = fw::from_double<decltype(r.base_velocity_m_s)>(m.base_velocity_m_s);
+  r.base_accel_m_s2 = fw::from_double<decltype(r.base_accel_m_s2)>(m.base_accel_m_s2);
   return r;
 }
 
