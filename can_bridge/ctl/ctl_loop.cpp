@@ -167,8 +167,8 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       if (cycle->run_cycles() == 1) rec.begin(st);
       // The drives apply the previous cycle's command during this period.
       const sim::Joint3 applied = rec.last_commanded();
-      // The recorded time in double from the cycle's clock (= rep.t_s for S = double; a
-      // float run's samples keep exact millisecond times).
+      // The recorded time, in double from the cycle's clock: rep.t_s for S = double; a
+      // float run records the same times as a double run, not its float t_s.
       const double t_s = fw::time_s<double>(rep.t_start_ns - cycle->run_t0_ns());
       const sim::Sample& x = rec.record(t_s, rep.meas, rep.out, st, applied);
       if (hook) hook(x);
