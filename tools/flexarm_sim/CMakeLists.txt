@@ -14,6 +14,7 @@ add_library(flexarm_simlib STATIC
   src/run.cpp
   src/metrics.cpp
   src/recorder.cpp
+  src/replay.cpp
   src/sweep.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_simlib
@@ -32,6 +33,10 @@ if(TARGET flexarm_plant)
 else()
   message(STATUS "flexarm-sim: target flexarm_plant not found; only --plant model is available")
 endif()
+
+# flexarm-fixed: the fixed-point range table and open-loop accuracy (docs/fixed-point.md).
+add_executable(flexarm-fixed src/fixed_main.cpp)
+target_link_libraries(flexarm-fixed PRIVATE flexarm_simlib flexarm_warnings)
 
 add_executable(flexarm-sim src/main.cpp)
 target_link_libraries(flexarm-sim PRIVATE flexarm_simlib CLI11::CLI11 flexarm_warnings)

@@ -61,19 +61,20 @@ FLEXARM_QUANTITY(TipVelocity, "m/s", -30)        // tip speed (absolute), path s
 FLEXARM_QUANTITY(TipAccel, "m/s^2", -27)         // vdot_e^r, tip and CoM accelerations
 FLEXARM_QUANTITY(ComSpeed, "m/s", -30)           // v_cx, its references
 FLEXARM_QUANTITY(JointAccel, "rad/s^2", -24)     // qdd
-FLEXARM_QUANTITY(NullCoef, "1/(m^2 s^2)", -19)   // beta (w_m^r - hdot qdot - h_bm J^+ u)
-FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -17) // beta h_bm dqdd/d(a_b)
+FLEXARM_QUANTITY(NullCoef, "1/(m^2 s^2)", -15)   // beta (w_m^r - hdot qdot - h_bm J^+ u)
+FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -14) // beta h_bm dqdd/d(a_b)
 FLEXARM_QUANTITY(Beta, "1/(kg m^3)", -14)        // beta and its thresholds
 FLEXARM_QUANTITY(InvDetA, "1/(kg m^3)", -14)     // 1/det A for the threshold tests: clamped, never saturates (exempt)
 FLEXARM_QUANTITY(BetaDen, "kg^2 m^6", -50)       // det A^2 + lambda^2
 FLEXARM_QUANTITY(Ratio, "1", -28)                // gamma, gains without unit
 FLEXARM_QUANTITY(Time, "s", -25)                 // t, durations (range 64 s: see docs/fixed-point.md)
 FLEXARM_QUANTITY(PathParam, "1", -29)            // s
-FLEXARM_QUANTITY(PathRate, "1/s", -29)           // ds/dt
-FLEXARM_QUANTITY(PathAccel, "1/s^2", -27)        // d2s/dt2
+FLEXARM_QUANTITY(PathRate, "1/s", -25)           // ds/dt
+FLEXARM_QUANTITY(PathAccel, "1/s^2", -25)        // d2s/dt2
 FLEXARM_QUANTITY(InvTime, "1/s", -24)            // 1/duration
-FLEXARM_QUANTITY(QuinticCoef, "1", -26)          // normalised quintic coefficients, s Horner sums
-FLEXARM_QUANTITY(QuinticDeriv, "1", -22)         // derivative Horner sums (12 c_4, 20 c_5), smoothstep
+FLEXARM_QUANTITY(QuinticCoef, "1", -23)          // quintic boundary terms v0 d, a0 d^2 and ds/dr
+FLEXARM_QUANTITY(QuinticDeriv, "1", -26)         // quintic basis derivatives, smoothstep Horner sums
+FLEXARM_QUANTITY(Integer, "1", 0)                // small integer coefficients
 FLEXARM_QUANTITY(InvLength, "1/m", -23)          // 1 / path length
 // --- base estimator (Phi, Gamma, L element by element) ------------------------------
 FLEXARM_QUANTITY(EstPhi01, "s", -40)             // Phi(0,1) ~ 1e-3

@@ -21,39 +21,45 @@ struct PathPoint {
 
 /// s(t) on [t0, t0 + duration]; held outside.
 ///  - double, float: s = sum c_i tau^i, tau = t - t0 (c_i in 1/s^i).
-///  - fixed point: s = sum c_i r^i, r = tau / duration in [0, 1] (c_i dimensionless):
-///    tau^5 reaches 9^5 on a 9 s plan, and no single 32-bit format resolves both c_5
-///    (~1e-4 1/s^5) and tau^5; the normalised form keeps every term O(10)
-///    (docs/fixed-point.md, "Where precision is lost").
+///  - fixed point: with r = tau / duration in [0, 1] and the plan's boundary values,
+///      s = s0 + h sigma(r) + V phi1(r) + A phi2(r),  h = s1 - s0, V = v0 d, A = a0 d^2,
+///    sigma = 10r^3 - 15r^4 + 6r^5, phi1 = r - 6r^3 + 8r^4 - 3r^5,
+///    phi2 = (r^2 - 3r^3 + 3r^4 - r^5) / 2 (the same quintic). The basis polynomials
+///    have integer (or half-integer) coefficients and are evaluated exactly from the
+///    powers of r in Q1.30; the boundary values, which need range (V, A reach ~80 on the
+///    sweep), only scale bounded basis functions. The monomial form would need c_5
+///    (~1e-4 1/s^5) and tau^5 (9^5) in one 32-bit format, and even normalised its
+///    coefficients need range 160 and resolution 3e-8 at once (docs/fixed-point.md,
+///    "Where precision is lost").
 template <class S>
 struct Quintic {
   Time_s<S> t0_s = Time_s<S>(0);
   Time_s<S> duration_s = Time_s<S>(1);
   std::array<QuinticCoef_1<S>, 6> c{QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0),
-                                    QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0)};
-  InvTime_1_s<S> inv_duration_1_s = InvTime_1_s<S>(1);  ///< 1 / duration (fixed point)
+                                    QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0)};  ///< double, float
+  // Fixed point (kFixedFormulas):
+  PathParam_1<S> s0 = PathParam_1<S>(0);
+  PathParam_1<S> h = PathParam_1<S>(0);             ///< s1 - s0
+  QuinticCoef_1<S> v0_d = QuinticCoef_1<S>(0);      ///< v0 duration
+  QuinticCoef_1<S> a0_d2 = QuinticCoef_1<S>(0);     ///< a0 duration^2
+  InvTime_1_s<S> inv_duration_1_s = InvTime_1_s<S>(1);
 };
 
 /// Quintic from (s0, v0, a0) at t0 to (s1, 0, 0) at t0 + duration.
 template <class S>
 constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathParam_1<S> s0,
                                      PathRate_1_s<S> v0, PathAccel_1_s2<S> a0, PathParam_1<S> s1) {
-  using QC = QuinticCoef_1<S>;
   Quintic<S> q{};
   q.t0_s = t0_s;
   q.duration_s = duration_s;
   if constexpr (kFixedFormulas<S>) {
+    using QC = QuinticCoef_1<S>;
     const Time_s<S> d = duration_s;
     q.inv_duration_1_s = quotient<InvTime_1_s<S>>(Time_s<S>(1), d);
-    const QC h = QC(s1 - s0);
-    const QC vd = QC(v0 * d);                        // v0 d
-    const QC ad2 = QC(PathRate_1_s<S>(a0 * d) * d);  // a0 d^2
-    q.c[0] = QC(s0);
-    q.c[1] = vd;
-    q.c[2] = QC(QC(0.5) * ad2);
-    q.c[3] = QC(QC(QC(10) * h - QC(6) * vd) - QC(1.5) * ad2);
-    q.c[4] = QC(QC(QC(-15) * h + QC(8) * vd) + QC(1.5) * ad2);
-    q.c[5] = QC(QC(QC(6) * h - QC(3) * vd) - QC(0.5) * ad2);
+    q.s0 = s0;
+    q.h = PathParam_1<S>(s1 - s0);
+    q.v0_d = QC(v0 * d);
+    q.a0_d2 = QC(PathRate_1_s<S>(a0 * d) * d);
   } else {
     const S d = duration_s;
     const S d2 = d * d;
@@ -71,27 +77,54 @@ constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathP
   return q;
 }
 
+namespace detail {
+/// k1 r + k2 r^2 + ... + k5 r^5 (+ k0) from the powers of r, as an exact sum of integer
+/// multiples, converted once to T. The half-integer coefficients of phi2 come in doubled
+/// and the result is halved by a wider target exponent (half = true).
+template <class S, class T>
+constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4, int k5, bool half) {
+  using I = Q<S, tag::Integer>;
+  const auto sum = ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
+  if (!half) return T(sum);
+  return quotient<T>(T(sum), I(2));
+}
+}  // namespace detail
+
 template <class S>
 constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
   PathPoint<S> p{};
-  const auto& c = q.c;
   if constexpr (kFixedFormulas<S>) {
-    using QC = QuinticCoef_1<S>;
     using U = Unit_1<S>;
+    using B = QuinticDeriv_1<S>;
+    using PP = PathParam_1<S>;
     const Time_s<S> tau = Time_s<S>(t_s - q.t0_s);
     const bool after = q.duration_s < tau;
     U r = after ? U(1) : U(tau * q.inv_duration_1_s);   // r in [0, 1]: Q1.30
     if (r < U(0)) r = U(0);
     if (U(1) < r) r = U(1);
-    p.s = PathParam_1<S>(c[0] + r * QC(c[1] + r * QC(c[2] + r * QC(c[3] + r * QC(c[4] + r * c[5])))));
+    std::array<U, 6> rp{U(1), r, U(0), U(0), U(0), U(0)};
+    for (std::size_t i = 2; i < 6; ++i) rp[i] = U(rp[i - 1] * r);
+    const U sigma = detail::basis<S, U>(rp, 0, 0, 0, 10, -15, 6, false);
+    const U phi1 = detail::basis<S, U>(rp, 0, 1, 0, -6, 8, -3, false);
+    const U phi2 = detail::basis<S, U>(rp, 0, 0, 1, -3, 3, -1, true);
+    p.s = PP(PP(PP(q.s0 + PP(q.h * sigma)) + PP(q.v0_d * phi1)) + PP(q.a0_d2 * phi2));
     if (!after) {
-      using QD = QuinticDeriv_1<S>;
-      const QD ds = QD(c[1] + r * QD(QD(QD(2) * c[2]) + r * QD(QD(QD(3) * c[3]) + r * QD(QD(QD(4) * c[4]) + r * QD(QD(5) * c[5])))));
-      const QD dds = QD(QD(QD(2) * c[2]) + r * QD(QD(QD(6) * c[3]) + r * QD(QD(QD(12) * c[4]) + r * QD(QD(20) * c[5]))));
-      p.sd_1_s = PathRate_1_s<S>(q.inv_duration_1_s * ds);
-      p.sdd_1_s2 = PathAccel_1_s2<S>(q.inv_duration_1_s * PathAccel_1_s2<S>(q.inv_duration_1_s * dds));
+      // d/dr and d2/dr2 of the basis: (30, -60, 30) r^2.., (1, 0, -18, 32, -15), (2, -9, 12, -5) / 2;
+      // (60, -180, 120) r.., (-36, 96, -60) r.., (2, -18, 36, -20) / 2.
+      const B ds1 = detail::basis<S, B>(rp, 0, 0, 30, -60, 30, 0, false);
+      const B dp1 = detail::basis<S, B>(rp, 1, 0, -18, 32, -15, 0, false);
+      const B dp2 = detail::basis<S, B>(rp, 0, 2, -9, 12, -5, 0, true);
+      const B dds1 = detail::basis<S, B>(rp, 0, 60, -180, 120, 0, 0, false);
+      const B ddp1 = detail::basis<S, B>(rp, 0, -36, 96, -60, 0, 0, false);
+      const B ddp2 = detail::basis<S, B>(rp, 2, -18, 36, -20, 0, 0, true);
+      using QC = QuinticCoef_1<S>;
+      const QC dsdr = QC(QC(QC(q.h * ds1) + QC(q.v0_d * dp1)) + QC(q.a0_d2 * dp2));
+      const QC d2sdr2 = QC(QC(QC(q.h * dds1) + QC(q.v0_d * ddp1)) + QC(q.a0_d2 * ddp2));
+      p.sd_1_s = PathRate_1_s<S>(q.inv_duration_1_s * dsdr);
+      p.sdd_1_s2 = PathAccel_1_s2<S>(q.inv_duration_1_s * PathAccel_1_s2<S>(q.inv_duration_1_s * d2sdr2));
     }
   } else {
+    const auto& c = q.c;
     S tau = t_s - q.t0_s;
     if (tau < S(0)) tau = S(0);
     const bool after = q.duration_s < tau;
@@ -143,12 +176,19 @@ PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<Position_m<S>
 template <class S>
 constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) {
   using R = Ratio_1<S>;
-  using QC = QuinticDeriv_1<S>;
   if (r <= R(0)) { sigma = R(0); dsigma = R(0); return; }
   if (R(1) <= r) { sigma = R(1); dsigma = R(0); return; }
-  const R r2 = R(r * r);
-  sigma = R(R(r2 * r) * QC(QC(10) + r * QC(QC(-15) + r * QC(6))));
-  dsigma = R(r2 * QC(QC(30) + r * QC(QC(-60) + r * QC(30))));
+  if constexpr (kFixedFormulas<S>) {
+    using U = Unit_1<S>;
+    std::array<U, 6> rp{U(1), U(r), U(0), U(0), U(0), U(0)};
+    for (std::size_t i = 2; i < 6; ++i) rp[i] = U(rp[i - 1] * rp[1]);
+    sigma = detail::basis<S, R>(rp, 0, 0, 0, 10, -15, 6, false);
+    dsigma = detail::basis<S, R>(rp, 0, 0, 30, -60, 30, 0, false);
+  } else {
+    const R r2 = R(r * r);
+    sigma = R(R(r2 * r) * (R(10) + r * (R(-15) + r * R(6))));
+    dsigma = R(r2 * (R(30) + r * (R(-60) + r * R(30))));
+  }
 }
 
 /// A smooth speed ramp from `from` at t0 to `to` at t0 + duration (held after).
