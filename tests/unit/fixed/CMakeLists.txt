@@ -15,3 +15,11 @@ endforeach()
 add_test(NAME fixed.compile_fails.control
   COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only
           -I${CMAKE_SOURCE_DIR}/firmware/include ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail.cpp)
+
+# The fixed-point controller against double: range headroom over the sizing runs,
+# open-loop accuracy, closed loop (ideal and in-process CANopen), determinism, overflow.
+if(TARGET flexarm_simlib AND TARGET flexarm_sim_canopen)
+  add_executable(flexarm_fixed_law_tests fixed_law_test.cpp)
+  target_link_libraries(flexarm_fixed_law_tests PRIVATE flexarm_sim_canopen flexarm_simlib GTest::gtest_main flexarm_warnings)
+  gtest_discover_tests(flexarm_fixed_law_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fixed" TIMEOUT 600)
+endif()
