@@ -40,13 +40,16 @@ fi
 ir() {  # ir <scalar> <region> <N>
   local out
   out=$(mktemp)
-  valgrind --tool=callgrind --toggle-collect="*control_step<$1>(*, $1)" --callgrind-out-file="$out" \
+  local pattern="*control_step<$1>(*, $1)"
+  # fixed point: the template argument is the family, the time argument its Q format.
+  [[ $1 == fixed ]] && pattern='*control_step<flexarm::fw::FixedPoint>(*tag::Time>::type)'
+  valgrind --tool=callgrind --toggle-collect="$pattern" --callgrind-out-file="$out" \
     "$bin/flexarm-step-count" "$1" "$2" "$3" >/dev/null 2>&1
   awk '/^totals:/ {print $2}' "$out"
   rm -f "$out"
 }
 printf '%-32s %12s\n' "step" "Ir/step"
-for s in double float; do
+for s in double float fixed; do
   for r in outside inside; do
     a=$(ir "$s" "$r" 1000)
     b=$(ir "$s" "$r" 2000)

@@ -3,7 +3,7 @@
 // itself is flexarm_ctl_loop (ctl_loop.hpp); this file is the SocketCAN platform, the
 // candump log, real-time set-up, signals and the output files.
 //   flexarm-ctl [SCENARIO] [--if vcan0] [--mode lockstep|realtime] [--profile robust|paper]
-//               [--scalar double|float] [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
+//               [--scalar double|float|fixed] [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
 // Exit status: 0 run completed and drives disabled; 1 run-time error (interface, start-up,
 // output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
 // kept); 128+N after signal N (safe state first).

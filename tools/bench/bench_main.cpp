@@ -21,9 +21,10 @@ namespace {
 // compute_model: kinematics, Jacobians, inertia/coupling terms and det A at one state.
 template <class S>
 void BM_ComputeModel(benchmark::State& state) {
+  using W = fw::Rate_rad_s<S>;
   const fw::ArmParams<S> arm{};
-  fw::Vec3<S> q = fw::ScenarioParams<S>{}.q0_rad;
-  fw::Vec3<S> qd(S(0.3), S(-0.2), S(0.1));
+  fw::Vec3<fw::Angle_rad<S>> q = fw::ScenarioParams<S>{}.q0_rad;
+  fw::Vec3<W> qd(W(0.3), W(-0.2), W(0.1));
   for (auto _ : state) {
     benchmark::DoNotOptimize(q.data());
     benchmark::DoNotOptimize(qd.data());
@@ -33,6 +34,7 @@ void BM_ComputeModel(benchmark::State& state) {
 }
 BENCHMARK_TEMPLATE(BM_ComputeModel, double);
 BENCHMARK_TEMPLATE(BM_ComputeModel, float);
+BENCHMARK_TEMPLATE(BM_ComputeModel, fw::FixedPoint);
 
 // control_step: one full control cycle (checks, model, entry/exit logic, reference
 // acceleration, algebraic loop, eq. (12)) in the requested region, same input each time.
@@ -60,6 +62,8 @@ const bool kControlStepRegistered = [] {
   benchmark::RegisterBenchmark("BM_ControlStep<double>/inside", BM_ControlStep<double>, Region::kInside);
   benchmark::RegisterBenchmark("BM_ControlStep<float>/outside", BM_ControlStep<float>, Region::kOutside);
   benchmark::RegisterBenchmark("BM_ControlStep<float>/inside", BM_ControlStep<float>, Region::kInside);
+  benchmark::RegisterBenchmark("BM_ControlStep<fixed>/outside", BM_ControlStep<fw::FixedPoint>, Region::kOutside);
+  benchmark::RegisterBenchmark("BM_ControlStep<fixed>/inside", BM_ControlStep<fw::FixedPoint>, Region::kInside);
   return true;
 }();
 

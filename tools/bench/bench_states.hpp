@@ -24,23 +24,24 @@ struct StepInputs {
   fw::ControlParams<S> cp = fw::robust_profile<S>();
   fw::ControllerState<S> st{};
   fw::Measurement<S> meas{};
-  S t_s = S(0.12);
+  fw::Time_s<S> t_s = fw::Time_s<S>(0.12);
 };
 
 /// Builds the inputs and runs one step; `mode` is the mode that step reported (the
 /// caller checks it is the wanted one: kVibrationSuppression or kNeighbourhood).
 template <class S>
 StepInputs<S> make_step_inputs(Region r, fw::Mode& mode) {
+  using W = fw::Rate_rad_s<S>;
   StepInputs<S> in{};
   const fw::ScenarioParams<S> sc{};
   in.meas.q_rad = sc.q0_rad;
   in.st = fw::control_init(in.arm, sc, in.meas);
-  in.meas.qd_rad_s = fw::Vec3<S>(S(0.01), S(-0.01), S(0.005));
-  in.meas.base_deflection_m = S(2e-5);
-  in.meas.base_velocity_m_s = S(2e-4);
+  in.meas.qd_rad_s = fw::Vec3<W>(W(0.01), W(-0.01), W(0.005));
+  in.meas.base_deflection_m = fw::Deflection_m<S>(2e-5);
+  in.meas.base_velocity_m_s = fw::BaseVelocity_m_s<S>(2e-4);
   if (r == Region::kInside) {
     fw::Measurement<S> kick = in.meas;
-    kick.base_accel_m_s2 = S(2) * in.cp.entry_base_accel_m_s2;
+    kick.base_accel_m_s2 = fw::BaseAccel_m_s2<S>(fw::Ratio_1<S>(2) * in.cp.entry_base_accel_m_s2);
     (void)fw::control_step(in.arm, in.cp, in.st, kick, in.t_s);
   }
   mode = fw::control_step(in.arm, in.cp, in.st, in.meas, in.t_s).mode;

@@ -11,6 +11,7 @@
 
 #include "bench_states.hpp"
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/scalar.hpp"
 
 namespace flexarm::fw {
 extern template ControlOutput<double> control_step(const ArmParams<double>&, const ControlParams<double>&,
@@ -18,6 +19,9 @@ extern template ControlOutput<double> control_step(const ArmParams<double>&, con
                                                    double);
 extern template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                                   ControllerState<float>&, const Measurement<float>&, float);
+extern template ControlOutput<FixedPoint> control_step(const ArmParams<FixedPoint>&, const ControlParams<FixedPoint>&,
+                                                       ControllerState<FixedPoint>&, const Measurement<FixedPoint>&,
+                                                       Time_s<FixedPoint>);
 }  // namespace flexarm::fw
 
 namespace {
@@ -38,21 +42,23 @@ int run(flexarm::bench::Region region, long n) {
     return 1;
   }
   std::printf("%ld steps, mode %d, tau [%.6g %.6g %.6g] Nm\n", n, static_cast<int>(out.mode),
-              static_cast<double>(out.tau_Nm[0]), static_cast<double>(out.tau_Nm[1]),
-              static_cast<double>(out.tau_Nm[2]));
+              flexarm::fw::to_double(out.tau_Nm[0]), flexarm::fw::to_double(out.tau_Nm[1]),
+              flexarm::fw::to_double(out.tau_Nm[2]));
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4 || (std::strcmp(argv[1], "double") != 0 && std::strcmp(argv[1], "float") != 0) ||
-      (std::strcmp(argv[2], "inside") != 0 && std::strcmp(argv[2], "outside") != 0)) {
-    std::fprintf(stderr, "usage: flexarm-step-count double|float inside|outside N\n");
+  const bool scalar_ok = std::strcmp(argv[1], "double") == 0 || std::strcmp(argv[1], "float") == 0 ||
+                         std::strcmp(argv[1], "fixed") == 0;
+  if (argc != 4 || !scalar_ok || (std::strcmp(argv[2], "inside") != 0 && std::strcmp(argv[2], "outside") != 0)) {
+    std::fprintf(stderr, "usage: flexarm-step-count double|float|fixed inside|outside N\n");
     return 2;
   }
   const auto region = std::strcmp(argv[2], "inside") == 0 ? flexarm::bench::Region::kInside
                                                           : flexarm::bench::Region::kOutside;
   const long n = std::strtol(argv[3], nullptr, 10);
+  if (std::strcmp(argv[1], "fixed") == 0) return run<flexarm::fw::FixedPoint>(region, n);
   return std::strcmp(argv[1], "double") == 0 ? run<double>(region, n) : run<float>(region, n);
 }

@@ -88,7 +88,7 @@ TEST_F(SimCli, ScalarFloatRunsFig7AndSaysSoInTheSummary) {
 TEST_F(SimCli, UnknownScalarExits2AndRunsNothing) {
   const Outcome o = run_cli("fig7 --scalar quad --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
-  EXPECT_NE(o.err.find("unknown scalar 'quad' (double or float)"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("unknown scalar 'quad' (double, float or fixed)"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
   EXPECT_EQ(run_cli("fig7 --set sim.scalar=half --out " + out(), dir_.string()).status, 2);
   EXPECT_FALSE(std::filesystem::exists(out()));

@@ -1,5 +1,5 @@
 // flexarm-sim: command-line front end of flexarm_simlib. See docs/simulator.md.
-//   flexarm-sim [SCENARIO] [--profile robust|paper] [--scalar double|float] [--set name=value]...
+//   flexarm-sim [SCENARIO] [--profile robust|paper] [--scalar double|float|fixed] [--set name=value]...
 //               [--out DIR] [--plot]
 //   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario FILE]
 // Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration

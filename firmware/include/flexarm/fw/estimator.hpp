@@ -200,13 +200,25 @@ class BaseEstimator {
   }
 
   // The design's constants (double and float: the matrices the update multiplies).
-  [[nodiscard]] Vec2<S> gain() const requires std::is_arithmetic_v<S> { return Vec2<S>(gain_x_, gain_v_); }
-  [[nodiscard]] Mat2<S> phi() const requires std::is_arithmetic_v<S> {
-    Mat2<S> m;
+  // (Member templates, so that an explicit instantiation for a fixed-point family does not
+  // instantiate them.)
+  template <class T = S>
+    requires std::is_arithmetic_v<T>
+  [[nodiscard]] Vec2<T> gain() const {
+    return Vec2<T>(gain_x_, gain_v_);
+  }
+  template <class T = S>
+    requires std::is_arithmetic_v<T>
+  [[nodiscard]] Mat2<T> phi() const {
+    Mat2<T> m;
     m << phi00_, phi01_, phi10_, phi11_;
     return m;
   }
-  [[nodiscard]] Vec2<S> gamma() const requires std::is_arithmetic_v<S> { return Vec2<S>(gamma0_, gamma1_); }
+  template <class T = S>
+    requires std::is_arithmetic_v<T>
+  [[nodiscard]] Vec2<T> gamma() const {
+    return Vec2<T>(gamma0_, gamma1_);
+  }
 
  private:
   Unit_1<S> phi00_ = Unit_1<S>(1);

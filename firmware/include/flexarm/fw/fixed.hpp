@@ -177,8 +177,10 @@ class Fixed {
     for (int i = 0; i < Exp; ++i) x /= 2.0;
     const double lim = static_cast<double>(kRawMax);
     if (!(x <= lim + 0.5 && x >= -lim - 0.5)) detail::flag_overflow();  // compile error
-    const double r = x < 0.0 ? -static_cast<double>(static_cast<std::int64_t>(-x + 0.5))
-                             : static_cast<double>(static_cast<std::int64_t>(x + 0.5));
+    // Round to nearest, ties away: truncate, then step away from zero on a half or more.
+    const auto t = static_cast<std::int64_t>(x);
+    const double frac = x - static_cast<double>(t);
+    const std::int64_t r = frac >= 0.5 ? t + 1 : (frac <= -0.5 ? t - 1 : t);
     return static_cast<Rep>(r);
   }
 

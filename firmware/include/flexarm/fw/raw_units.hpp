@@ -30,34 +30,29 @@ constexpr void require_arithmetic() {
 /// Fixed point: raw * K in T's format, rounded to nearest (ties away), saturating with
 /// the status flag. K (a compile-time constant) is held as a 31-bit integer K * 2^e, so
 /// the product with a 31-bit raw value is an exact int64 (relative error of K < 2^-31).
-template <double K>
-consteval int scale_exponent() {
-  double k = K < 0.0 ? -K : K;
+struct Scale {
+  std::int64_t raw;  ///< round(K * 2^e), 2^30 <= |raw| < 2^31
+  int e;
+};
+constexpr Scale make_scale(double k) {  // used only to initialise constexpr constants
+  double a = k < 0.0 ? -k : k;
   int e = 0;
-  while (k >= 2147483648.0) { k /= 2.0; --e; }
-  while (k < 1073741824.0) { k *= 2.0; ++e; }
-  return e;
+  while (a >= 2147483648.0) { a /= 2.0; --e; }
+  while (a < 1073741824.0) { a *= 2.0; ++e; }
+  const auto t = static_cast<std::int64_t>(a);
+  const std::int64_t r = (a - static_cast<double>(t)) >= 0.5 ? t + 1 : t;
+  return {k < 0.0 ? -r : r, e};
 }
-template <double K>
-consteval std::int64_t scale_raw() {
-  double k = K;
-  constexpr int kE = scale_exponent<K>();
-  for (int i = 0; i < kE; ++i) k *= 2.0;
-  for (int i = 0; i < -kE; ++i) k /= 2.0;
-  return static_cast<std::int64_t>(k < 0.0 ? k - 0.5 : k + 0.5);
-}
-consteval double pow2(int e) {
+constexpr double pow2(int e) {
   double r = 1.0;
   for (int i = 0; i < e; ++i) r *= 2.0;
   for (int i = 0; i < -e; ++i) r /= 2.0;
   return r;
 }
-template <class T, double K>
-constexpr T scaled_fixed(std::int64_t raw) {
-  constexpr int kE = scale_exponent<K>();
-  constexpr std::int64_t kRaw = scale_raw<K>();
-  // value = raw * kRaw * 2^-kE; T's raw = value * 2^-T::kExponent
-  return T::from_raw(fx::detail::rescale(raw * kRaw, -kE - T::kExponent));
+template <class T>
+constexpr T scaled_fixed(std::int64_t raw, Scale k) {
+  // value = raw * k.raw * 2^-k.e; T's raw = value * 2^-T::kExponent
+  return T::from_raw(fx::detail::rescale(raw * k.raw, -k.e - T::kExponent));
 }
 }  // namespace raw_detail
 
@@ -65,7 +60,8 @@ constexpr T scaled_fixed(std::int64_t raw) {
 template <class T>
 constexpr T position_rad(std::int32_t counts) {
   if constexpr (fx::is_fixed_v<T>) {
-    return raw_detail::scaled_fixed<T, hal::units::kRadPerCount>(counts);
+    constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kRadPerCount);
+    return raw_detail::scaled_fixed<T>(counts, kScale);
   } else {
     raw_detail::require_arithmetic<T>();
     constexpr T kScale = static_cast<T>(hal::units::kRadPerCount);
@@ -77,7 +73,8 @@ constexpr T position_rad(std::int32_t counts) {
 template <class T>
 constexpr T velocity_rad_s(std::int16_t lsb) {
   if constexpr (fx::is_fixed_v<T>) {
-    return raw_detail::scaled_fixed<T, hal::units::kRadPerSecPerLsb>(lsb);
+    constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kRadPerSecPerLsb);
+    return raw_detail::scaled_fixed<T>(lsb, kScale);
   } else {
     raw_detail::require_arithmetic<T>();
     constexpr T kScale = static_cast<T>(hal::units::kRadPerSecPerLsb);
@@ -89,7 +86,8 @@ constexpr T velocity_rad_s(std::int16_t lsb) {
 template <class T>
 constexpr T deflection_m(std::int32_t lsb) {
   if constexpr (fx::is_fixed_v<T>) {
-    return raw_detail::scaled_fixed<T, hal::units::kDeflectionMPerLsb>(lsb);
+    constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kDeflectionMPerLsb);
+    return raw_detail::scaled_fixed<T>(lsb, kScale);
   } else {
     raw_detail::require_arithmetic<T>();
     constexpr T kScale = static_cast<T>(hal::units::kDeflectionMPerLsb);
@@ -101,7 +99,8 @@ constexpr T deflection_m(std::int32_t lsb) {
 template <class T>
 constexpr T torque_Nm(std::int16_t permille) {
   if constexpr (fx::is_fixed_v<T>) {
-    return raw_detail::scaled_fixed<T, hal::units::kTorqueNmPerLsb>(permille);
+    constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kTorqueNmPerLsb);
+    return raw_detail::scaled_fixed<T>(permille, kScale);
   } else {
     raw_detail::require_arithmetic<T>();
     constexpr T kScale = static_cast<T>(hal::units::kTorqueNmPerLsb);
@@ -119,8 +118,9 @@ template <class T>
 constexpr std::int16_t torque_permille(T tau_Nm) {
   if constexpr (fx::is_fixed_v<T>) {
     // tau / LSB in integer arithmetic (ties away), then the PDO's symmetric range.
-    constexpr double kPerRawLsb = raw_detail::pow2(T::kExponent) / hal::units::kTorqueNmPerLsb;
-    const auto p = raw_detail::scaled_fixed<fx::Fixed<std::int64_t, 0>, kPerRawLsb>(tau_Nm.raw()).raw();
+    constexpr raw_detail::Scale kPerRawLsb =
+        raw_detail::make_scale(raw_detail::pow2(T::kExponent) / hal::units::kTorqueNmPerLsb);
+    const auto p = raw_detail::scaled_fixed<fx::Fixed<std::int64_t, 0>>(tau_Nm.raw(), kPerRawLsb).raw();
     if (p >= hal::units::kInt16Max) return hal::units::kInt16Max;
     if (p <= -hal::units::kInt16Max) return static_cast<std::int16_t>(-hal::units::kInt16Max);
     return static_cast<std::int16_t>(p);

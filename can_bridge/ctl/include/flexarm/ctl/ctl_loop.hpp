@@ -1,5 +1,5 @@
 // The controller loop of flexarm-ctl as a library: start-up (fw::Startup), the 1 kHz cycle
-// (fw::Cycle<S>, S = double or float by SimConfig::scalar; estimator, control law), stop /
+// (fw::Cycle<S>, S = double, float or fw::FixedPoint by SimConfig::scalar; estimator, control law), stop /
 // safe state and the flexarm-sim
 // recorder (sim::RunRecorder), against any hal::CanPort. What the loop needs from the
 // platform is the small Platform interface: how to wait for frames, the wall clock,
