@@ -239,3 +239,84 @@ TEST(Lockstep, QuickStopGoesOutInEverySafeBatch) {
   }
   EXPECT_EQ(command_batches, 5);
 }
+
+namespace {
+
+/// Start-up with NMT reset communication (flexarm-ctl's, both modes) on the rig's bus:
+/// the fake nodes answer the reset with their boot-ups (plant 1); at step `second_at` a
+/// second plant powers up on the same bus and sends the boot-ups of nodes 1-4 too. It
+/// booted after the master's reset (flexarm-plant drops what was queued before it existed),
+/// so it answers as unconfigured nodes 1-4. Returns the start-up status.
+fw::Startup::Status startup_with_second_plant(Rig& r, fw::Startup& s, int second_at) {
+  for (int i = 0; i < 2000; ++i) {
+    r.cycle.master().receive();
+    const auto st = s.poll(r.clock.now_ns());
+    r.bus.process();
+    if (i == 0) r.bus.boot_all();  // plant 1: boot-up after the reset
+    if (i == second_at) r.bus.boot_all();  // plant 2 powers up
+    if (st != fw::Startup::Status::kBusy) return st;
+    r.clock.advance_ns(kMs / 4);
+  }
+  return s.status();
+}
+
+bool nmt_start_sent(const Rig& r) {
+  for (const auto& f : r.bus.log) {
+    co::NmtMessage m{};
+    if (co::classify(f.id).kind == co::CobKind::kNmt && co::decode_nmt(f, m) == co::DecodeStatus::kOk &&
+        m.command == co::NmtCommand::kStart) {
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+// A second flexarm-plant that appears during start-up (HIL second_plant under load: it
+// booted after flexarm-ctl's reset) gets NMT start without the SDO configuration. Its
+// boot-ups came before NMT start, so the cycle never saw a reset; both plants then answer
+// and the cycle reported causes other than the duplicate node (in-process with two
+// EmulatedBus: "drive left operation enabled" from the second plant's statusword; in a
+// loaded HIL run: the control law's torque limit after 60 running cycles). The second
+// boot-up names the node before NMT start, whenever it comes.
+TEST(Lockstep, SecondPlantBootingDuringStartUpFailsItNamingTheNode) {
+  for (const int second_at : {0, 1, 5, 20}) {  // with plant 1's boot-ups, then in the SDO configuration
+    Rig r(lockstep());
+    r.sp.reset_communication = true;
+    fw::Startup s(r.cycle.master(), r.sp);
+    ASSERT_EQ(startup_with_second_plant(r, s, second_at), fw::Startup::Status::kFailed) << second_at;
+    EXPECT_EQ(s.error().error, fw::StepError::kBootUpAgain) << second_at;
+    EXPECT_EQ(s.error().node, 1) << second_at;
+    EXPECT_FALSE(nmt_start_sent(r)) << second_at;
+    if (second_at == 20) {  // in the middle of the SDO configuration
+      EXPECT_GT(s.sdo_transfers(), 0u);
+      EXPECT_LT(s.sdo_transfers(), 3u * 2u * fw::Startup::kDriveItems + 2u);
+    }
+  }
+}
+
+TEST(Lockstep, OneBootUpPerNodeAfterTheResetStartsNormally) {
+  Rig r(lockstep());
+  r.sp.reset_communication = true;
+  fw::Startup s(r.cycle.master(), r.sp);
+  ASSERT_EQ(startup_with_second_plant(r, s, -1), fw::Startup::Status::kDone);
+  EXPECT_TRUE(nmt_start_sent(r));
+}
+
+TEST(Lockstep, BootUpOnceSeenFailsStartUpWithoutReset) {
+  Rig r(lockstep());  // sp.reset_communication = false: a boot-up or heartbeat is enough
+  fw::Startup s(r.cycle.master(), r.sp);
+  r.bus.boot_all();
+  for (int i = 0; i < 2000 && s.status() == fw::Startup::Status::kBusy; ++i) {
+    r.cycle.master().receive();
+    s.poll(r.clock.now_ns());
+    r.bus.process();
+    if (i == 5) r.bus.send(co::encode_heartbeat({3, co::NmtState::kBootUp}));  // node 3 again
+    r.clock.advance_ns(kMs / 4);
+  }
+  ASSERT_EQ(s.status(), fw::Startup::Status::kFailed);
+  EXPECT_EQ(s.error().error, fw::StepError::kBootUpAgain);
+  EXPECT_EQ(s.error().node, 3);
+  EXPECT_FALSE(nmt_start_sent(r));
+}

@@ -9,6 +9,12 @@
 //        0x1400:05 RPDO1 deadline, 0x6007 = 3 (quick stop on connection loss);
 //      the gauge: 0x1017 producer heartbeat time;
 //   3. NMT start (all nodes).
+// A node id that boots twice during start-up (after the reset: more than one boot-up;
+// without it: a boot-up once the node was seen) fails the start-up at once naming the
+// node (StepError::kBootUpAgain): two nodes with one id (a second plant on the bus, one
+// that booted only after the reset and so answers as an unconfigured node), or a node
+// that reset and lost its configuration. Later boot-ups are the cycle's (cycle.hpp:
+// kNodeNotOperational).
 // CiA 402 enabling, the run, stop and disable follow in the cycle (cycle.hpp), which needs
 // SYNC running. A failing step names the node and the step (StartupError; no strings).
 // The sequencer never sleeps: poll(now) advances it, the platform decides how to wait.
@@ -66,6 +72,7 @@ enum class StepError : std::uint8_t {
   kSdoTimeout,   ///< no SDO answer within the client timeout (abort 0x05040000 sent)
   kMismatch,     ///< read-back value != written value
   kSendFailed,   ///< the port refused the frame
+  kBootUpAgain,  ///< a second boot-up of the node during start-up (node id twice / reset)
 };
 
 constexpr const char* step_error_name(StepError e) {
@@ -76,6 +83,7 @@ constexpr const char* step_error_name(StepError e) {
     case StepError::kSdoTimeout: return "no SDO answer (timeout)";
     case StepError::kMismatch: return "read-back value differs";
     case StepError::kSendFailed: return "frame not sent";
+    case StepError::kBootUpAgain: return "boot-up again during start-up (node id used twice, or the node reset)";
   }
   return "unknown";
 }
@@ -146,6 +154,9 @@ class Startup {
         return status_;
       }
     }
+    if (const std::uint8_t twice = status_ == Status::kBusy ? booted_again() : 0; twice != 0) {
+      return fail({Step::kWaitBoot, StepError::kBootUpAgain, twice, 0, 0, 0, 0, 0, now_ns});
+    }
     while (status_ == Status::kBusy) {
       switch (phase_) {
         case Phase::kWaitBoot: {
@@ -159,6 +170,7 @@ class Startup {
             }
             return status_;
           }
+          for (std::size_t i = 0; i < kNodes; ++i) boot_ups_seen_[i] = heartbeat(i).boot_ups;
           phase_ = Phase::kConfigure;
           node_ = 0;
           item_ = 0;
@@ -190,6 +202,17 @@ class Startup {
   }
   [[nodiscard]] bool seen(std::size_t i) const {
     return p_.reset_communication ? heartbeat(i).boot_ups > boot_ups0_[i] : heartbeat(i).seen;
+  }
+  /// The first node with a boot-up too many (0: none): after the reset exactly one; without
+  /// it none once the wait for the nodes is over.
+  [[nodiscard]] std::uint8_t booted_again() const {
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      const std::uint64_t n = heartbeat(i).boot_ups;
+      const bool again = p_.reset_communication ? n > boot_ups0_[i] + 1
+                                                : phase_ != Phase::kWaitBoot && n != boot_ups_seen_[i];
+      if (again) return static_cast<std::uint8_t>(i + 1);
+    }
+    return 0;
   }
   [[nodiscard]] static std::size_t items_of(std::size_t node_index) {
     return node_index < 3 ? kDriveItems : 1;
@@ -261,6 +284,7 @@ class Startup {
   StartupError error_{};
   std::uint64_t t0_ns_ = 0;
   std::array<std::uint64_t, kNodes> boot_ups0_{};
+  std::array<std::uint64_t, kNodes> boot_ups_seen_{};  ///< at the end of the wait for the nodes
   bool started_ = false;
   std::size_t node_ = 0;
   std::size_t item_ = 0;
