@@ -99,7 +99,10 @@ alive() {
   [ -n "${BG[$1]:-}" ] || return 1
   local st
   if [ -r "/proc/$1/stat" ]; then
-    read -r st <"/proc/$1/stat" 2>/dev/null || return 1
+    # The child may exit and be reaped by bash between the test and the open: the open's
+    # error is the redirection's, so it is silenced around the whole command (a
+    # "2>/dev/null" after "<file" comes too late); a vanished /proc entry = exited.
+    { read -r st <"/proc/$1/stat"; } 2>/dev/null || return 1
     st=${st##*) }; st=${st%% *}
     [ "$st" != Z ] && [ "$st" != X ]
   else
@@ -539,7 +542,7 @@ ctl_kill() {
   sig INT "$cd"; reap "$cd"
   expect_rc 137
   local out i
-  for i in 1 2 3; do printf -v "K_emcy$i" -1.0; printf -v "K_qs$i" -1.0; printf -v "K_sod$i" -1.0; printf -v "K_other$i" ''; done
+  for i in 1 2 3; do printf -v "K_emcy$i" %s -1.0; printf -v "K_qs$i" %s -1.0; printf -v "K_sod$i" %s -1.0; printf -v "K_other$i" %s ''; done
   out=$(awk '
     function us(s) { gsub(/[()]/, "", s); sub(/\./, "", s); return s + 0 }
     BEGIN { for (i = 0; i < 256; i++) H[sprintf("%02X", i)] = i }
@@ -595,8 +598,10 @@ gauge_stale() {
 }
 
 # second_plant: two flexarm-plant processes answer as nodes 1-4. Reaction: a start-up
-# failure naming a node (exit 1), or the duplicate-node fault in the first cycle that gets
-# two TPDO1 of one node (exit 3, during enabling, safe state). Neither plant may keep a
+# failure naming a node (exit 1: both plants' SDO answers, or a second boot-up of a node id:
+# under load the second plant powers up only after flexarm-ctl's reset), or the
+# duplicate-node fault in the first cycle that gets two TPDO1 of one node (exit 3, during
+# enabling, safe state). Neither plant may keep a
 # drive in operation enabled.
 second_plant() {
   new_run
