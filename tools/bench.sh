@@ -33,16 +33,18 @@ fi
 # both runs): the difference between N = 2000 and N = 1000 is exactly 1000 steps.
 # --toggle-collect toggles collection at every entry and exit of a matching function, so
 # the pattern must match the outer overload alone: its demangled name ends in
-# "..., double)" (the time argument), while the inner overload's ends in
+# "...tag::Time>::type)" (the time argument, Time_s<S>), while the inner overload's ends in
 # "ModelTerms<double> const&)" and its lambda's in "() const". The former pattern
 # '*control_step<double>*' matched all three, so collection was off inside the inner
 # overload and only the model evaluation was counted (1450 / 1125 instead of 2176 / 1905).
 ir() {  # ir <scalar> <region> <N>
   local out
   out=$(mktemp)
-  local pattern="*control_step<$1>(*, $1)"
-  # fixed point: the template argument is the family, the time argument its Q format.
-  [[ $1 == fixed ]] && pattern='*control_step<flexarm::fw::FixedPoint>(*tag::Time>::type)'
+  # The time argument is Time_s<S>, which demangles as "...tag::Time>::type)"; the
+  # inner overload ends in "ModelTerms<S> const&)" and its lambda in "() const".
+  local family=$1
+  [[ $1 == fixed ]] && family=flexarm::fw::FixedPoint
+  local pattern="*control_step<$family>(*tag::Time>::type)"
   valgrind --tool=callgrind --toggle-collect="$pattern" --callgrind-out-file="$out" \
     "$bin/flexarm-step-count" "$1" "$2" "$3" >/dev/null 2>&1
   awk '/^totals:/ {print $2}' "$out"
