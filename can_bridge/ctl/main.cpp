@@ -186,6 +186,7 @@ int main(int argc, char** argv) {
     if (!scenario_arg.empty()) sim::apply_toml_file(cfg, sim::resolve_scenario_path(scenario_arg));
     if (!scalar.empty()) cfg.scalar = sim::parse_scalar(scalar);
     for (const std::string& s : sets) sim::apply_set(cfg, s);
+    sim::check_scalar_ranges(cfg);
   } catch (const sim::ConfigError& e) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());
     return 2;

@@ -94,6 +94,20 @@ TEST_F(SimCli, UnknownScalarExits2AndRunsNothing) {
   EXPECT_FALSE(std::filesystem::exists(out()));
 }
 
+TEST_F(SimCli, FixedScalarRejectsParametersOutsideTheirFormats) {
+  // K_p's format Q19.12 holds |x| < 524288; Time_s Q6.25 holds 64 s of control-law time.
+  Outcome o = run_cli("fig7 --scalar fixed --set kp_x=1e6 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("--scalar fixed: kp_x = 1e+06 1/s^2 is outside its fixed-point format Q19.12"), std::string::npos)
+      << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+  o = run_cli("fig7 --scalar fixed --set scenario.hold_s=70 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("scenario.duration_s + scenario.hold_s"), std::string::npos) << o.err;
+  // The same values are fine in double (kp_x up to 1e7).
+  EXPECT_NE(run_cli("fig7 --set kp_x=1e6 --set scenario.hold_s=0 --out " + out(), dir_.string()).status, 2);
+}
+
 TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
   const Outcome o = run_cli("fig7 --transport canopen --plant model --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);

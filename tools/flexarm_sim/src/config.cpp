@@ -8,6 +8,12 @@
 #include <filesystem>
 #include <sstream>
 #include <toml++/toml.h>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "flexarm/fw/fixed_convert.hpp"
+#include "flexarm/fw/params.hpp"
 
 namespace flexarm::sim {
 namespace {
@@ -499,4 +505,38 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
   return out;
 }
 
+namespace {
+template <class T>
+void check_fits(const char* name, double v, const char* unit) {
+  if constexpr (fx::is_fixed_v<T>) {
+    if (!fx::representable<T>(v)) {
+      throw ConfigError("--scalar fixed: " + std::string(name) + " = " + fmt_num(v) + " " + unit +
+                        " is outside its fixed-point format Q" + std::to_string(31 + T::kExponent) + "." +
+                        std::to_string(-T::kExponent) + " (|x| < " + fmt_num(std::ldexp(1.0, 31 + T::kExponent)) +
+                        "; docs/fixed-point.md)");
+    }
+  }
+}
+}  // namespace
+
+void check_scalar_ranges(const SimConfig& cfg) {
+  if (cfg.scalar != ScalarKind::kFixed) return;
+  using X = fw::FixedPoint;
+  std::vector<double> values;
+  fw::ControlParams<double> cd = cfg.control;
+  fw::visit_params(cd, [&](auto&&, double& v, double, double, auto&&) { values.push_back(v); });
+  fw::ControlParams<X> cx{};
+  std::size_t i = 0;
+  fw::visit_params(cx, [&](const char* name, auto& v, double, double, const char* unit) {
+    check_fits<std::remove_reference_t<decltype(v)>>(name, values[i++], unit);
+  });
+  const fw::ScenarioParams<X> sx{};
+  check_fits<decltype(sx.duration_s)>("scenario.duration_s", cfg.scenario.duration_s, "s");
+  check_fits<decltype(sx.path_length_m)>("scenario.path_length_m", cfg.scenario.path_length_m, "m");
+  for (int j = 0; j < 3; ++j) check_fits<fw::Angle_rad<X>>("scenario.q0_rad", cfg.scenario.q0_rad[j], "rad");
+  // The law's time reaches duration + hold (+ a re-plan): Time_s holds 64 s.
+  check_fits<fw::Time_s<X>>("scenario.duration_s + scenario.hold_s", cfg.scenario.duration_s + cfg.hold_s + 1.0, "s");
+}
+
 }  // namespace flexarm::sim
+

@@ -127,6 +127,14 @@ int main(int argc, char** argv) {
       opt.durations_s = parse_value_list(durations, "--durations");
       for (double l : opt.lengths_m) apply_set(base, "scenario.path_length_m=" + std::to_string(l));
       for (double d : opt.durations_s) apply_set(base, "scenario.duration_s=" + std::to_string(d));
+      for (double l : opt.lengths_m) {
+        for (double d : opt.durations_s) {
+          SimConfig one = base;
+          one.scenario.path_length_m = l;
+          one.scenario.duration_s = d;
+          check_scalar_ranges(one);
+        }
+      }
       opt.strategy = parse_strategy(strategy);
       if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
     } catch (const ConfigError& e) {
@@ -151,6 +159,7 @@ int main(int argc, char** argv) {
   SimConfig cfg;
   try {
     cfg = build_config(common, scenario_arg);
+    check_scalar_ranges(cfg);
     if (cfg.transport.kind == TransportKind::kCanopen && cfg.plant != PlantKind::kMujoco) {
       throw ConfigError("transport canopen runs the emulated CANopen nodes around the MuJoCo plant: --plant model is not available with it");
     }

@@ -73,6 +73,10 @@ void apply_toml_text(SimConfig& cfg, std::string_view text, const std::string& o
 /// (optionally prefixed "control."), "scenario.<key>", "sim.<key>". The value is read
 /// as a TOML value (200, 2e4, "text", [0, 20, 20]); an unquoted word is taken as a string.
 void apply_set(SimConfig& cfg, std::string_view assignment);
+/// --scalar fixed: every parameter must fit its quantity's fixed-point format (a
+/// saturated gain or duration would change the controller silently). Throws ConfigError
+/// naming the first that does not; no-op for double and float.
+void check_scalar_ranges(const SimConfig& cfg);
 
 /// Resolves a scenario argument: an existing file path, or the name of a shipped
 /// scenario ("fig7" -> <scenarios>/fig7.toml). Throws ConfigError if neither exists.
