@@ -118,7 +118,7 @@ TEST_F(FixedTest, QuotientErrorIsAtMostHalfAnLsb) {
 }
 
 // The stated bound of docs/fixed-point.md: |error| <= 2 LSB of Q1.30 (1.9e-9) for every
-// angle of a Q-29 format (|angle| < 4 rad); measured 1.53 LSB.
+// angle of a Q-29 format (|angle| < 4 rad); measured 1.46 LSB (every 1999th raw value).
 TEST_F(FixedTest, SinCosErrorBound) {
   using A = fx::Fixed<std::int32_t, -29>;
   double worst = 0.0;
