@@ -22,6 +22,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(hal)
 add_subdirectory(firmware)
+if(FLEXARM_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(tools/trace_replay)  # the host trace replay needs only firmware + hal
+endif()
 
 if(NOT FLEXARM_FIRMWARE_ONLY)
   find_package(mujoco REQUIRED)

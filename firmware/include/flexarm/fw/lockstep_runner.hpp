@@ -1,0 +1,156 @@
+// The lock-step controller loop of flexarm-ctl (can_bridge/ctl/ctl_loop.cpp,
+// run_controller_as with LoopConfig::lockstep) without the host parts (recorder, vectors,
+// std::function, heap): start-up on simulated time, fw::Cycle<S> on the 1 ms grid until the
+// motion + hold is over (stop, disable) or a fault (safe phase), NMT enter pre-operational.
+// Used by the trace replays (host: tools/trace_replay, board: firmware/board/*/replay_main.cpp)
+// so that both run the same sequence of Cycle calls as flexarm-ctl did when it recorded
+// the trace. docs/target-notes.md.
+//
+// Platform (template): wall_ns() -> uint64 and wait_readable(timeout_ns) -> bool, as
+// ctl::Platform (a replay's wall clock is virtual: waiting for a frame the trace does not
+// have lets the whole timeout pass, as InProcessPlatform does).
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <span>
+
+#include "flexarm/fw/cycle.hpp"
+#include "flexarm/fw/scalar.hpp"
+#include "flexarm/fw/startup.hpp"
+#include "flexarm/hal/can.hpp"
+#include "flexarm/hal/clock.hpp"
+
+namespace flexarm::fw {
+
+/// Lock-step: received frames get the simulated time (ctl_loop.cpp's RestampPort).
+class RestampPort final : public hal::CanPort {
+ public:
+  RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}
+  std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
+  std::size_t receive(std::span<hal::RxFrame> out) override {
+    const std::size_t n = inner_.receive(out);
+    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
+    return n;
+  }
+  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
+
+ private:
+  hal::CanPort& inner_;
+  const hal::Clock& clock_;
+};
+
+struct LockstepRunConfig {
+  std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
+  std::uint64_t safe_wait_ns = 20'000'000ULL;         ///< ctl_loop.cpp kSafeWait_ns
+  double scenario_duration_s = 3.5;                   ///< SimConfig scenario.duration_s
+  double hold_s = 1.0;                                ///< SimConfig hold_s
+  StartupParams startup = [] {
+    StartupParams p{};
+    p.reset_communication = true;  // ctl::startup_params()
+    return p;
+  }();
+};
+
+struct LockstepRunResult {
+  bool started = false;
+  StartupError startup_error{};
+  std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, incomplete_cycles = 0, safe_cycles = 0;
+  bool faulted = false;
+  CycleFault fault{};
+};
+
+template <class S>
+class LockstepRunner {
+ public:
+  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
+
+  [[nodiscard]] Cycle<S>& cycle() { return cycle_; }
+
+  /// The whole run. on_cycle(const CycleReport<S>&) after every cycle.
+  template <class Platform, class OnCycle>
+  LockstepRunResult run(Platform& platform, OnCycle&& on_cycle) {
+    LockstepRunResult res;
+    auto& master = cycle_.master();
+    // ------------------------------------------------------------ start-up
+    Startup startup(master, rc_.startup);
+    Startup::Status ss = Startup::Status::kBusy;
+    for (;;) {
+      master.send_heartbeat(clock_.now_ns());
+      master.receive();
+      ss = startup.poll(clock_.now_ns());
+      if (ss != Startup::Status::kBusy) break;
+      if (!platform.wait_readable(rc_.plant_timeout_ns)) clock_.advance_ns(rc_.plant_timeout_ns);
+      clock_.advance_ns(hal::canopen::kNsPerMs);
+    }
+    if (ss != Startup::Status::kDone) {
+      res.startup_error = startup.error();
+      return res;
+    }
+    res.started = true;
+    // ------------------------------------------------------------ cycles
+    const std::uint64_t period = cycle_.config().period_ns;
+    std::uint64_t t = ((clock_.now_ns() / period) + 1) * period;
+    cycle_.enable();
+    for (;;) {
+      clock_.set_ns(t);
+      const std::uint64_t w_sync = platform.wall_ns();
+      const std::uint64_t bound = cycle_.phase() == CyclePhase::kSafe ? rc_.safe_wait_ns : rc_.plant_timeout_ns;
+      const auto& rep = cycle_.run_once(t, [&](std::uint64_t) {
+        const std::uint64_t spent = platform.wall_ns() - w_sync;
+        if (spent >= bound) return false;
+        platform.wait_readable(bound - spent);
+        return true;
+      });
+      on_cycle(rep);
+      if (rep.law_ran) {
+        const auto& st = cycle_.controller();
+        // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
+        const double t_s = time_s<double>(rep.t_start_ns - cycle_.run_t0_ns());
+        const double motion_end =
+            std::max(rc_.scenario_duration_s, to_double(st.plan.t0_s) + to_double(st.plan.duration_s));
+        if (t_s > motion_end + rc_.hold_s + 0.5e-3) cycle_.request_stop();
+      }
+      if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) break;
+      t = cycle_.next_start_ns();
+    }
+    master.nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
+    res.cycles = cycle_.cycles();
+    res.run_cycles = cycle_.run_cycles();
+    res.overruns = cycle_.overruns();
+    res.incomplete_cycles = cycle_.incomplete_cycles();
+    res.safe_cycles = cycle_.safe_cycles();
+    res.faulted = cycle_.faulted();
+    res.fault = cycle_.fault();
+    return res;
+  }
+
+ private:
+  hal::ManualClock clock_;
+  RestampPort restamp_;
+  Cycle<S> cycle_;
+  LockstepRunConfig rc_;
+};
+
+/// The replay platform: a virtual wall clock; a frame is "readable" when the trace port
+/// has one due; waiting for one it does not have lets the whole timeout pass.
+template <class Port>
+class TraceReplayPlatform {
+ public:
+  explicit TraceReplayPlatform(Port& port) : port_(port) {}
+  [[nodiscard]] std::uint64_t wall_ns() const { return w_; }
+  bool wait_readable(std::uint64_t timeout_ns) {
+    port_.note_wait();
+    if (port_.ready()) return true;
+    w_ += timeout_ns;
+    return port_.ready();
+  }
+
+ private:
+  Port& port_;
+  std::uint64_t w_ = 0;
+};
+
+}  // namespace flexarm::fw

@@ -1,0 +1,127 @@
+// A CanPort fed from a recorded bus trace (tools/trace/candump_to_trace.py), heap-free, for
+// replaying a lock-step HIL run: on the host (tools/trace_replay) and on the board images.
+// docs/target-notes.md "Trace format".
+//
+// The trace holds the frames the controller RECEIVED, in groups keyed by when it received
+// them in its own terms: (sync, tx) = SYNCs the controller had sent, frames it had sent
+// since (and including) the last SYNC (before the first SYNC: all frames sent). receive()
+// delivers a group once the controller's own transmissions reached its key, so a replay
+// is causal: an answer is never delivered before the request it answers. In the cycle
+// phase the key is (k, 1) or (k, 2): the answers to SYNC k, in cycle k.
+//
+// A group flagged kAfterWait (same key as the one before, but received in a later
+// Master::receive() burst, after the platform waited) is delivered only after the next
+// note_wait(): the replay platform calls it in wait_readable().
+//
+// Every frame sent is handed to a TxSink (the replay's output) and counted.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "flexarm/hal/can.hpp"
+
+namespace flexarm::hal {
+
+struct TraceGroup {
+  std::uint32_t sync = 0;   ///< SYNCs the controller had sent
+  std::uint16_t tx = 0;     ///< frames sent since (and including) that SYNC
+  std::uint8_t count = 0;   ///< frames in this group (consecutive in the frame table), >= 1
+  std::uint8_t flags = 0;   ///< kAfterWait: not in the same receive burst as the group before
+  static constexpr std::uint8_t kAfterWait = 1;
+};
+
+struct TraceFrame {
+  std::uint16_t id = 0;
+  std::uint8_t len = 0;
+  std::uint8_t flags = 0;  ///< 0 (classical data frame); reserved
+  std::array<std::uint8_t, 8> data{};
+};
+
+/// SYNC as the master sends it (COB-ID 0x080, with or without the counter byte).
+constexpr bool is_sync_frame(const CanFrame& f) { return f.id == 0x080 && f.len <= 1 && !f.rtr; }
+
+class TxSink {
+ public:
+  TxSink() = default;
+  TxSink(const TxSink&) = delete;
+  TxSink& operator=(const TxSink&) = delete;
+  TxSink(TxSink&&) = delete;
+  TxSink& operator=(TxSink&&) = delete;
+  virtual ~TxSink() = default;
+  virtual void transmitted(const CanFrame& f) = 0;
+};
+
+class TraceCanPort final : public CanPort {
+ public:
+  TraceCanPort(std::span<const TraceGroup> groups, std::span<const TraceFrame> frames, TxSink& sink)
+      : groups_(groups), frames_(frames), sink_(sink) {}
+
+  std::size_t send(std::span<const CanFrame> frames) override {
+    for (const auto& f : frames) {
+      if (is_sync_frame(f)) {
+        ++syncs_;
+        tx_since_sync_ = 1;
+      } else {
+        ++tx_since_sync_;
+      }
+      ++counters_.tx_frames;
+      sink_.transmitted(f);
+    }
+    return frames.size();
+  }
+
+  std::size_t receive(std::span<RxFrame> out) override {
+    std::size_t n = 0;
+    while (n < out.size() && ready()) {
+      const TraceFrame& t = frames_[frame_];
+      RxFrame r{};
+      r.frame.id = t.id;
+      r.frame.len = t.len;
+      for (std::size_t i = 0; i < t.len && i < t.data.size(); ++i) r.frame.data[i] = t.data[i];
+      r.t_ns = 0;  // the lock-step platform restamps with its simulated time
+      out[n++] = r;
+      waited_ = false;
+      ++frame_;
+      ++counters_.rx_frames;
+      if (++in_group_ == groups_[group_].count) {
+        ++group_;
+        in_group_ = 0;
+      }
+    }
+    return n;
+  }
+
+  [[nodiscard]] CanBusState bus_state() const override { return CanBusState::kErrorActive; }
+  [[nodiscard]] CanPortCounters counters() const override { return counters_; }
+
+  /// A frame is due: the controller has reached the next group's key.
+  [[nodiscard]] bool ready() const {
+    if (group_ >= groups_.size() || frame_ >= frames_.size()) return false;
+    const TraceGroup& g = groups_[group_];
+    const bool reached = g.sync < syncs_ || (g.sync == syncs_ && g.tx <= tx_since_sync_);
+    const bool new_burst = in_group_ == 0 && (g.flags & TraceGroup::kAfterWait) != 0;
+    return reached && (!new_burst || waited_);
+  }
+  /// The platform waited for frames (a new receive burst may come).
+  void note_wait() { waited_ = true; }
+  [[nodiscard]] bool exhausted() const { return group_ >= groups_.size(); }
+  [[nodiscard]] std::size_t groups_delivered() const { return group_; }
+  [[nodiscard]] std::uint32_t syncs_sent() const { return syncs_; }
+
+ private:
+  std::span<const TraceGroup> groups_;
+  std::span<const TraceFrame> frames_;
+  TxSink& sink_;
+  std::size_t group_ = 0;
+  std::size_t in_group_ = 0;
+  std::size_t frame_ = 0;
+  std::uint32_t syncs_ = 0;
+  std::uint32_t tx_since_sync_ = 0;
+  bool waited_ = false;
+  CanPortCounters counters_{};
+};
+
+}  // namespace flexarm::hal
