@@ -12,7 +12,7 @@ set(_m4f_elf ${_m4f_dir}/firmware/board/cortex_m4f/flexarm_fw_m4f.elf)
 # firmware/board/cortex_m4f/main.cpp, as computed on the M4 (newlib sinf/cosf,
 # -ffp-contract=off). A change of model.hpp's arithmetic changes it: update it here after
 # checking the run's worst_err_vs_double is still small.
-set(FLEXARM_M4F_MODEL_CHECKSUM "0x21c43730" CACHE STRING
+set(FLEXARM_M4F_MODEL_CHECKSUM "0x23c7597b" CACHE STRING
     "expected compute_model<float> checksum printed by flexarm_fw_m4f.elf")
 
 # (a) configure + build the image. Fixture setup for everything below.

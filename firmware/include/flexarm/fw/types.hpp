@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>  // cross(): declared in Core, defined here
 #include <cmath>
 
+#include "flexarm/fw/float_trig.hpp"  // math::sin/cos(float): the same bits on every platform
+
 namespace flexarm::fw {
 
 template <class S> using Vec2 = Eigen::Matrix<S, 2, 1>;
@@ -19,6 +21,8 @@ template <class S> using Mat23 = Eigen::Matrix<S, 2, 3>;
 template <class S> using Mat32 = Eigen::Matrix<S, 3, 2>;
 
 namespace math {
+// float: float_trig.hpp (non-templates, preferred); double: the C library's (the HIL
+// trace and the simulator's results were computed with glibc's).
 template <class S> auto sin(S x) { using std::sin; return sin(x); }
 template <class S> auto cos(S x) { using std::cos; return cos(x); }
 template <class S> S sqrt(S x) { using std::sqrt; return sqrt(x); }
