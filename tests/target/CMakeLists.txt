@@ -10,3 +10,26 @@ add_test(NAME target.host_replay_double
                  ${_target_out}/host)
 set_tests_properties(target.host_replay_double PROPERTIES
   LABELS target TIMEOUT 300 FIXTURES_SETUP flexarm_target_host_replay)
+
+# Board images (presets mps2-an386, ...): build, run under QEMU (-icount shift=0), compare
+# with the host replay of the same scalar cycle by cycle; OUT/<board>/target-report.json.
+set(_cross_tools ${PROJECT_SOURCE_DIR}/tools/cross)
+foreach(_b IN ITEMS "mps2-an386|an386|float")
+  string(REPLACE "|" ";" _b ${_b})
+  list(GET _b 0 _board)
+  list(GET _b 1 _short)
+  list(GET _b 2 _scalar)
+  set(_dir ${CMAKE_BINARY_DIR}/${_board})
+  set(_elf ${_dir}/firmware/board/cortex_m4f/flexarm_target_${_short}.elf)
+  add_test(NAME target.${_short}_build
+           COMMAND ${_cross_tools}/build-board.sh ${_board} ${_dir} flexarm_target_${_short}.elf)
+  set_tests_properties(target.${_short}_build PROPERTIES
+    LABELS target TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_SETUP flexarm_target_${_short}
+    RESOURCE_LOCK flexarm_target_${_short}_tree)
+  add_test(NAME target.${_short}_${_scalar}_replay
+           COMMAND ${_trace_tools}/target-test.sh ${_board} ${_scalar} ${_elf} ${_target_out}/host
+                   ${_target_out}/${_board})
+  set_tests_properties(target.${_short}_${_scalar}_replay PROPERTIES
+    LABELS target TIMEOUT 900 SKIP_RETURN_CODE 77
+    FIXTURES_REQUIRED "flexarm_target_${_short};flexarm_target_host_replay")
+endforeach()

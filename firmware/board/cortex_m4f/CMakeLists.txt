@@ -45,3 +45,29 @@ foreach(_probe none new matrixxf)
   target_link_libraries(flexarm_m4f_heap_probe_${_probe}.elf PRIVATE Eigen3::Eigen flexarm_embedded)
   flexarm_m4f_link(flexarm_m4f_heap_probe_${_probe}.elf)
 endforeach()
+
+# The trace replay image (docs/target-notes.md): fw::LockstepRunner<float> on the recorded
+# fig7 HIL bus trace, linked in as a generated header; one cycle per 1 kHz SysTick interrupt.
+# Only in the board presets (mps2-an386), which set FLEXARM_TARGET_IMAGE.
+option(FLEXARM_TARGET_IMAGE "Build the trace replay image flexarm_target_<board>.elf" OFF)
+if(FLEXARM_TARGET_IMAGE)
+  find_program(FLEXARM_PYTHON3 python3 REQUIRED)
+  find_program(FLEXARM_XZ xz REQUIRED)
+  set(FLEXARM_TARGET_TRACE_LOG ${PROJECT_SOURCE_DIR}/tests/target/data/fig7-hil-lockstep.candump.log.xz
+      CACHE FILEPATH "candump log (.xz) of the lock-step HIL run the target image replays")
+  set(_trace_dir ${CMAKE_CURRENT_BINARY_DIR}/target_trace)
+  set(_trace_conv ${PROJECT_SOURCE_DIR}/tools/trace/candump_to_trace.py)
+  add_custom_command(
+    OUTPUT ${_trace_dir}/target_trace.hpp
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_trace_dir}
+    COMMAND ${FLEXARM_XZ} -dkc ${FLEXARM_TARGET_TRACE_LOG} > ${_trace_dir}/candump.log
+    COMMAND ${FLEXARM_PYTHON3} ${_trace_conv} ${_trace_dir}/candump.log --header ${_trace_dir}/target_trace.hpp
+    DEPENDS ${FLEXARM_TARGET_TRACE_LOG} ${_trace_conv}
+    COMMENT "trace header from ${FLEXARM_TARGET_TRACE_LOG}"
+    VERBATIM)
+  add_executable(flexarm_target_an386.elf target_main.cpp ${_trace_dir}/target_trace.hpp)
+  target_include_directories(flexarm_target_an386.elf PRIVATE ${_trace_dir})
+  target_compile_definitions(flexarm_target_an386.elf PRIVATE FLEXARM_TARGET_BOARD="mps2-an386")
+  target_link_libraries(flexarm_target_an386.elf PRIVATE flexarm_firmware flexarm_embedded flexarm_warnings)
+  flexarm_m4f_link(flexarm_target_an386.elf)
+endif()

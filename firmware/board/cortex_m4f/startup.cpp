@@ -30,6 +30,8 @@ void MemManage_Handler();
 void BusFault_Handler();
 void UsageFault_Handler();
 void Default_Handler();
+// Weak: an image that runs on the SysTick interrupt defines its own (target_main.cpp).
+void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
 [[noreturn]] void __assert_func(const char* file, int line, const char* func, const char* expr);
 }
 
@@ -67,7 +69,7 @@ __attribute__((section(".isr_vector"), used)) const VectorTable g_vector_table =
         Default_Handler,                     // DebugMonitor
         nullptr,                             // reserved
         Default_Handler,                     // PendSV
-        Default_Handler,                     // SysTick (the image polls it, no interrupt)
+        SysTick_Handler,                     // SysTick (weak: Default_Handler unless defined)
         Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
         Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
         Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,

@@ -8,7 +8,9 @@
 //
 // Platform (template): wall_ns() -> uint64 and wait_readable(timeout_ns) -> bool, as
 // ctl::Platform (a replay's wall clock is virtual: waiting for a frame the trace does not
-// have lets the whole timeout pass, as InProcessPlatform does).
+// have lets the whole timeout pass, as InProcessPlatform does); optionally
+// cycle_start(t_ns), called before every cycle (a board waits there for its SysTick slot;
+// it does not change simulated time or anything the cycle sees).
 #pragma once
 
 #include <algorithm>
@@ -95,6 +97,7 @@ class LockstepRunner {
     std::uint64_t t = ((clock_.now_ns() / period) + 1) * period;
     cycle_.enable();
     for (;;) {
+      if constexpr (requires { platform.cycle_start(t); }) platform.cycle_start(t);
       clock_.set_ns(t);
       const std::uint64_t w_sync = platform.wall_ns();
       const std::uint64_t bound = cycle_.phase() == CyclePhase::kSafe ? rc_.safe_wait_ns : rc_.plant_timeout_ns;
