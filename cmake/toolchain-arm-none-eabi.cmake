@@ -18,7 +18,13 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 # The Cortex-M4F dialect. The firmware's own -fno-exceptions/-fno-rtti (cmake/Embedded.cmake)
 # are repeated here so every translation unit of the cross build, including the board
 # startup code, has them. -ffp-contract=off: bit-identical float results with the host.
-set(FLEXARM_M4F_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")
+# The CPU: Cortex-M4F by default; a board preset may set FLEXARM_ARM_CPU_FLAGS (mps2-an385:
+# "-mcpu=cortex-m3 -mthumb -mfloat-abi=soft").
+if(DEFINED FLEXARM_ARM_CPU_FLAGS AND NOT FLEXARM_ARM_CPU_FLAGS STREQUAL "")
+  set(FLEXARM_M4F_CPU_FLAGS "${FLEXARM_ARM_CPU_FLAGS}")
+else()
+  set(FLEXARM_M4F_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")
+endif()
 set(_flexarm_m4f_flags
   "${FLEXARM_M4F_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-unwind-tables -fno-asynchronous-unwind-tables -ffp-contract=off")
 set(CMAKE_CXX_FLAGS_INIT "${_flexarm_m4f_flags}")

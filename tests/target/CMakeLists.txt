@@ -14,7 +14,7 @@ set_tests_properties(target.host_replay_double PROPERTIES
 # Board images (presets mps2-an386, ...): build, run under QEMU (-icount shift=0), compare
 # with the host replay of the same scalar cycle by cycle; OUT/<board>/target-report.json.
 set(_cross_tools ${PROJECT_SOURCE_DIR}/tools/cross)
-foreach(_b IN ITEMS "mps2-an386|an386|float")
+foreach(_b IN ITEMS "mps2-an386|an386|float" "mps2-an385|an385|fixed")
   string(REPLACE "|" ";" _b ${_b})
   list(GET _b 0 _board)
   list(GET _b 1 _short)

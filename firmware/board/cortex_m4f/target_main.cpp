@@ -238,7 +238,19 @@ int main() {
   auto& port = g_port.make(std::span<const hal::TraceGroup>(flexarm::trace::kGroups),
                            std::span<const hal::TraceFrame>(flexarm::trace::kFrames), sink);
   const auto& cc = g_cc.make(make_config());
+#if defined(FLEXARM_TARGET_FIXED)
+  // The estimator designed at compile time: no floating point at run time (Cortex-M3).
+  static constexpr fw::BaseEstimator<Scalar> kEstimator = [] {
+    fw::BaseEstimator<Scalar> e{};
+    e.init(fw::design_estimator_scalar(fw::ArmParams<Scalar>{}, fw::EstimatorParams<Scalar>{}));
+    return e;
+  }();
+  static constexpr bool kEstimatorOk =
+      fw::design_estimator_scalar(fw::ArmParams<Scalar>{}, fw::EstimatorParams<Scalar>{}).ok;
+  auto& runner = g_runner.make(port, cc, fw::LockstepRunConfig{}, kEstimator, kEstimatorOk);
+#else
   auto& runner = g_runner.make(port, cc, fw::LockstepRunConfig{});
+#endif
   auto& platform = g_platform.make(port, sink);
   Line().str("flexarm target: board=").str(FLEXARM_TARGET_BOARD).str(" scalar=").str(kScalarName).flush();
   systick_start_1khz();

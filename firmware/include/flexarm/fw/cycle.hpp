@@ -164,6 +164,13 @@ class Cycle {
       : port_(port), clock_(clock), cfg_(cfg), master_(port, clock) {
     estimator_ok_ = estimator_.init(cfg_.arm, cfg_.estimator);
   }
+  /// With an estimator designed elsewhere, e.g. at compile time (design_estimator_scalar),
+  /// so that constructing the cycle runs no floating point for a fixed-point family (the
+  /// constructor above designs it in double). estimator_ok: the design's ok.
+  Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg, const BaseEstimator<S>& estimator,
+        bool estimator_ok)
+      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock), estimator_(estimator),
+        estimator_ok_(estimator_ok) {}
 
   [[nodiscard]] hal::canopen::Master& master() { return master_; }
   [[nodiscard]] const CycleConfig<S>& config() const { return cfg_; }

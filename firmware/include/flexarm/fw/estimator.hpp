@@ -131,6 +131,164 @@ EstimatorDesign design_estimator(const ArmParams<S>& arm, const EstimatorParams<
                           to_double(arm.base_damping_Ns_m), pd);
 }
 
+/// The design of design_estimator in plain double arithmetic, constexpr (no Eigen, no
+/// library call), with the same operations in the same order as the Eigen version
+/// (2x2 products as a(i,0)*b(0,j) + a(i,1)*b(1,j), -ffp-contract=off). Evaluated at compile
+/// time it leaves no floating-point code in an image: the fixed-point firmware on a core
+/// without FPU (mps2-an385) gets its estimator constants this way (Cycle's constructor
+/// with a BaseEstimator). docs/target-notes.md.
+struct ScalarEstimatorDesign {
+  double phi[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+  double gamma[2] = {0.0, 0.0};
+  double gain[2] = {0.0, 0.0};
+  double base_inertia_kg = 1.0;
+  double base_stiffness_N_m = 0.0;
+  double base_damping_Ns_m = 0.0;
+  bool ok = false;
+};
+
+namespace detail {
+struct M2 {
+  double m[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+};
+constexpr M2 mul(const M2& a, const M2& b) {
+  M2 r{};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) r.m[i][j] = a.m[i][0] * b.m[0][j] + a.m[i][1] * b.m[1][j];
+  return r;
+}
+constexpr M2 mul_bt(const M2& a, const M2& b) {  // a * b^T
+  M2 r{};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) r.m[i][j] = a.m[i][0] * b.m[j][0] + a.m[i][1] * b.m[j][1];
+  return r;
+}
+constexpr M2 eye(double d) {
+  M2 r{};
+  r.m[0][0] = d;
+  r.m[1][1] = d;
+  return r;
+}
+constexpr double cabs(double x) { return x < 0.0 ? -x : x; }
+/// x * 2^e, exact for normal results.
+constexpr double ldexp_exact(double x, int e) {
+  for (; e > 0; --e) x *= 2.0;
+  for (; e < 0; ++e) x *= 0.5;
+  return x;
+}
+}  // namespace detail
+
+constexpr ScalarEstimatorDesign design_estimator_scalar(double hb, double kb, double db,
+                                                        const EstimatorParams<double>& p) {
+  using detail::M2;
+  ScalarEstimatorDesign d{};
+  d.base_inertia_kg = hb;
+  d.base_stiffness_N_m = kb;
+  d.base_damping_Ns_m = db;
+  if (!(0.0 < p.period_s) || !(0.0 < hb)) return d;
+  M2 a{};
+  a.m[0][0] = 0.0;
+  a.m[0][1] = 1.0;
+  a.m[1][0] = -kb / hb;
+  a.m[1][1] = -db / hb;
+  M2 term = detail::eye(1.0);
+  M2 phi = detail::eye(1.0);
+  M2 gam = detail::eye(1.0);
+  for (auto& row : gam.m)
+    for (double& v : row) v = v * p.period_s;
+  for (int n = 1; n < 12; ++n) {
+    M2 t = detail::mul(term, a);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        term.m[i][j] = t.m[i][j] * p.period_s / static_cast<double>(n);
+        phi.m[i][j] += term.m[i][j];
+        gam.m[i][j] += term.m[i][j] * p.period_s / static_cast<double>(n + 1);
+      }
+  }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) d.phi[i][j] = phi.m[i][j];
+  for (int i = 0; i < 2; ++i) d.gamma[i] = gam.m[i][0] * 0.0 + gam.m[i][1] * 1.0;
+  if (0.0 < p.gain_x) {
+    d.gain[0] = p.gain_x;
+    d.gain[1] = p.gain_v_1_s;
+    d.ok = true;
+    return d;
+  }
+  const double su = p.force_noise_N / hb;
+  M2 q{};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) q.m[i][j] = (d.gamma[i] * d.gamma[j]) * (su * su);
+  const double r = p.meas_noise_m * p.meas_noise_m;
+  M2 pm = detail::eye(1e-6);
+  double k0 = 0.0;
+  double k1 = 0.0;
+  for (int it = 0; it < 200000; ++it) {
+    const M2 pp0 = detail::mul_bt(detail::mul(phi, pm), phi);
+    M2 pp{};
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) pp.m[i][j] = pp0.m[i][j] + q.m[i][j];
+    const double den = pp.m[0][0] + r;
+    const double kn0 = pp.m[0][0] / den;
+    const double kn1 = pp.m[1][0] / den;
+    M2 ikc = detail::eye(1.0);
+    ikc.m[0][0] -= kn0;
+    ikc.m[1][0] -= kn1;
+    pm = detail::mul(ikc, pp);
+    // pm = 0.5 * (pm + pm^T) as Eigen evaluates it in place, column by column
+    pm.m[0][0] = 0.5 * (pm.m[0][0] + pm.m[0][0]);
+    pm.m[1][0] = 0.5 * (pm.m[1][0] + pm.m[0][1]);
+    pm.m[0][1] = 0.5 * (pm.m[0][1] + pm.m[1][0]);
+    pm.m[1][1] = 0.5 * (pm.m[1][1] + pm.m[1][1]);
+    const double dk = detail::cabs(kn0 - k0) + detail::cabs(kn1 - k1) * p.period_s;
+    k0 = kn0;
+    k1 = kn1;
+    if (it > 10 && dk < 1e-13) {
+      d.gain[0] = k0;
+      d.gain[1] = k1;
+      d.ok = k0 == k0 && k1 == k1 && detail::cabs(k0) < 1e300 && detail::cabs(k1) < 1e300;
+      return d;
+    }
+  }
+  d.gain[0] = k0;
+  d.gain[1] = k1;
+  return d;
+}
+
+/// design_estimator_scalar from the controller's parameters (constexpr for every family).
+template <class S>
+constexpr ScalarEstimatorDesign design_estimator_scalar(const ArmParams<S>& arm, const EstimatorParams<S>& p) {
+  auto d = [](auto v) constexpr -> double {
+    if constexpr (fx::is_fixed_v<decltype(v)>) {
+      return detail::ldexp_exact(static_cast<double>(v.raw()), decltype(v)::kExponent);
+    } else {
+      return static_cast<double>(v);
+    }
+  };
+  EstimatorParams<double> pd{};
+  pd.period_s = d(p.period_s);
+  pd.force_noise_N = d(p.force_noise_N);
+  pd.meas_noise_m = d(p.meas_noise_m);
+  pd.gain_x = d(p.gain_x);
+  pd.gain_v_1_s = d(p.gain_v_1_s);
+  return design_estimator_scalar(d(base_inertia_kg(arm)), d(arm.base_stiffness_N_m), d(arm.base_damping_Ns_m), pd);
+}
+
+/// v converted to quantity Q: from_double's rounding (nearest, ties away from zero),
+/// constexpr, for values inside Q's range.
+template <class Q>
+constexpr Q constexpr_from_double(double v) {
+  if constexpr (fx::is_fixed_v<Q>) {
+    const double s = detail::ldexp_exact(v, -Q::kExponent);
+    auto t = static_cast<std::int64_t>(s);
+    const double f = s - static_cast<double>(t);
+    if (f >= 0.5) ++t;
+    if (f <= -0.5) --t;
+    return Q::from_raw(t);
+  } else {
+    return static_cast<Q>(v);
+  }
+}
+
 template <class S>
 class BaseEstimator {
  public:
@@ -152,6 +310,28 @@ class BaseEstimator {
     kb_ = from_double<Stiffness_N_m<S>>(d.base_stiffness_N_m);
     db_ = from_double<Damping_Ns_m<S>>(d.base_damping_Ns_m);
     return d.ok;
+  }
+
+  /// The same from a ScalarEstimatorDesign, constexpr (see design_estimator_scalar).
+  constexpr bool init(const ScalarEstimatorDesign& d) {
+    phi00_ = constexpr_from_double<Unit_1<S>>(d.phi[0][0]);
+    phi01_ = constexpr_from_double<EstPhi01_s<S>>(d.phi[0][1]);
+    phi10_ = constexpr_from_double<EstPhi10_1_s<S>>(d.phi[1][0]);
+    phi11_ = constexpr_from_double<Unit_1<S>>(d.phi[1][1]);
+    gamma0_ = constexpr_from_double<EstGamma0_s2<S>>(d.gamma[0]);
+    gamma1_ = constexpr_from_double<EstGamma1_s<S>>(d.gamma[1]);
+    gain_x_ = constexpr_from_double<Unit_1<S>>(d.gain[0]);
+    gain_v_ = constexpr_from_double<EstGainV_1_s<S>>(d.gain[1]);
+    hb_ = constexpr_from_double<Mass_kg<S>>(d.base_inertia_kg);
+    kb_ = constexpr_from_double<Stiffness_N_m<S>>(d.base_stiffness_N_m);
+    db_ = constexpr_from_double<Damping_Ns_m<S>>(d.base_damping_Ns_m);
+    return d.ok;
+  }
+  /// Bitwise equality of the constants (a design computed two ways).
+  [[nodiscard]] constexpr bool same_constants(const BaseEstimator& o) const {
+    return phi00_ == o.phi00_ && phi01_ == o.phi01_ && phi10_ == o.phi10_ && phi11_ == o.phi11_ &&
+           gamma0_ == o.gamma0_ && gamma1_ == o.gamma1_ && gain_x_ == o.gain_x_ && gain_v_ == o.gain_v_ &&
+           hb_ == o.hb_ && kb_ == o.kb_ && db_ == o.db_;
   }
 
   /// Starts at a measured deflection, at rest.

@@ -48,6 +48,10 @@ struct LockstepRunConfig {
   std::uint64_t safe_wait_ns = 20'000'000ULL;         ///< ctl_loop.cpp kSafeWait_ns
   double scenario_duration_s = 3.5;                   ///< SimConfig scenario.duration_s
   double hold_s = 1.0;                                ///< SimConfig hold_s
+  /// The same two in ns, for the fixed-point family (its stop test is integer: no floating
+  /// point in the image); keep them equal to the two above.
+  std::uint64_t scenario_duration_ns = 3'500'000'000ULL;
+  std::uint64_t hold_ns = 1'000'000'000ULL;
   StartupParams startup = [] {
     StartupParams p{};
     p.reset_communication = true;  // ctl::startup_params()
@@ -68,6 +72,10 @@ class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
+  /// With a prepared estimator (Cycle's second constructor).
+  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
+                 const BaseEstimator<S>& estimator, bool estimator_ok)
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimator, estimator_ok), rc_(rc) {}
 
   [[nodiscard]] Cycle<S>& cycle() { return cycle_; }
 
@@ -108,14 +116,7 @@ class LockstepRunner {
         return true;
       });
       on_cycle(rep);
-      if (rep.law_ran) {
-        const auto& st = cycle_.controller();
-        // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
-        const double t_s = time_s<double>(rep.t_start_ns - cycle_.run_t0_ns());
-        const double motion_end =
-            std::max(rc_.scenario_duration_s, to_double(st.plan.t0_s) + to_double(st.plan.duration_s));
-        if (t_s > motion_end + rc_.hold_s + 0.5e-3) cycle_.request_stop();
-      }
+      if (rep.law_ran && stop_due(rep.t_start_ns - cycle_.run_t0_ns())) cycle_.request_stop();
       if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) break;
       t = cycle_.next_start_ns();
     }
@@ -131,6 +132,29 @@ class LockstepRunner {
   }
 
  private:
+  /// ctl_loop.cpp's stop test: t > max(scenario duration, plan end) + hold + 0.5 ms.
+  [[nodiscard]] bool stop_due(std::uint64_t t_ns) const {
+    const auto& plan = cycle_.controller().plan;
+    if constexpr (kIsFixed<S>) {
+      // Exact integer form (the double test cannot tie: the plan end is dyadic, the grid
+      // plus 1.0005 s is not): t_ns - hold - 0.5 ms > end, end = max(duration, t0 + T).
+      using T = Time_s<S>;
+      constexpr int kE = T::kExponent;
+      static_assert(kE < 0 && kE > -32, "Time_s: a fractional format");
+      const std::int64_t lhs = static_cast<std::int64_t>(t_ns) - static_cast<std::int64_t>(rc_.hold_ns) - 500'000;
+      if (lhs <= static_cast<std::int64_t>(rc_.scenario_duration_ns)) return false;
+      const std::int64_t raw_end = static_cast<std::int64_t>(plan.t0_s.raw()) + plan.duration_s.raw();
+      // lhs ns > raw_end * 2^E s  <=>  lhs * 2^-E > raw_end * 1e9
+      return (lhs << -kE) > raw_end * 1'000'000'000LL;
+    } else {
+      // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
+      const double t_s = time_s<double>(t_ns);
+      const double motion_end =
+          std::max(rc_.scenario_duration_s, to_double(plan.t0_s) + to_double(plan.duration_s));
+      return t_s > motion_end + rc_.hold_s + 0.5e-3;
+    }
+  }
+
   hal::ManualClock clock_;
   RestampPort restamp_;
   Cycle<S> cycle_;
