@@ -33,3 +33,18 @@ foreach(_b IN ITEMS "mps2-an386|an386|float" "mps2-an385|an385|fixed")
     LABELS target TIMEOUT 900 SKIP_RETURN_CODE 77
     FIXTURES_REQUIRED "flexarm_target_${_short};flexarm_target_host_replay")
 endforeach()
+
+# No floating point in the Cortex-M3 image, as a link error (tools/cross/float-link-test.sh,
+# probes in firmware/board/cortex_m4f/float_probes/), in the mps2-an385 tree.
+set(_an385_dir ${CMAKE_BINARY_DIR}/mps2-an385)
+foreach(_p IN ITEMS "none|link|float_probe_control" "float|fail|float_link_error_float"
+                    "double|fail|float_link_error_double" "libm|fail|float_link_error_libm")
+  string(REPLACE "|" ";" _p ${_p})
+  list(GET _p 0 _probe)
+  list(GET _p 1 _expect)
+  list(GET _p 2 _name)
+  add_test(NAME target.${_name} COMMAND ${_cross_tools}/float-link-test.sh ${_an385_dir} ${_probe} ${_expect})
+  set_tests_properties(target.${_name} PROPERTIES
+    LABELS target TIMEOUT 600 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED flexarm_target_an385
+    RESOURCE_LOCK flexarm_target_an385_tree)
+endforeach()

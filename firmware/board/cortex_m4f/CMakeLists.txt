@@ -110,3 +110,14 @@ if(FLEXARM_TARGET_IMAGE)
     flexarm_no_float_link(${_img})
   endif()
 endif()
+
+# Probes for the no-floating-point negative test (tests/target, tools/cross/float-link-test.sh):
+# never built by default. float_probe_none must link (control); float_probe_float,
+# float_probe_double and float_probe_libm must FAIL to link on an undefined __wrap_ float
+# routine or libm function.
+foreach(_probe none float double libm)
+  add_executable(flexarm_float_probe_${_probe}.elf EXCLUDE_FROM_ALL float_probes/${_probe}.cpp)
+  target_link_libraries(flexarm_float_probe_${_probe}.elf PRIVATE flexarm_firmware flexarm_embedded)
+  flexarm_m4f_link(flexarm_float_probe_${_probe}.elf)
+  flexarm_no_float_link(flexarm_float_probe_${_probe}.elf)
+endforeach()
