@@ -22,7 +22,8 @@ us in the qemu guest). A received frame more than --burst-gap-us (default 50) af
 previous received frame, with no sent frame between them, starts a new group with flag 1
 ("after a wait"): the replay delivers it only after the platform waited again. This
 matters in start-up only, where every wait is one more simulated millisecond (e.g. the
-four boot-ups arriving in four waits); in a cycle all frames get the SYNC's time. It is a
+four boot-ups arriving in four waits), and is applied only there; in a cycle all frames
+get the SYNC's time, so the frames of one cycle stay one group. It is a
 heuristic on wall-clock stamps; the replay's master heartbeats (due on simulated time)
 check it.
 
@@ -66,7 +67,7 @@ def parse(path):
     return frames
 
 
-def group(frames, burst_gap_s):
+def group(frames, burst_gap_s, cycle_bursts=False):
     syncs, tx_since = 0, 0
     groups = []  # [sync, tx, [(id, data)], flags]
     txs = []
@@ -82,7 +83,10 @@ def group(frames, burst_gap_s):
                 tx_since += 1
             continue
         same_key = bool(groups) and groups[-1][0] == syncs and groups[-1][1] == tx_since
-        new_burst = last_rx is not None and t - last_rx > burst_gap_s
+        # Bursts matter only before the first SYNC (start-up: one wait = one more simulated
+        # millisecond); in a cycle every frame gets the SYNC's time, so a cycle's frames
+        # stay one group (a smaller trace).
+        new_burst = (syncs == 0 or cycle_bursts) and last_rx is not None and t - last_rx > burst_gap_s
         last_rx = t
         if same_key and not new_burst and len(groups[-1][2]) < 255:
             groups[-1][2].append((cob, data))
@@ -140,9 +144,12 @@ def main():
     ap.add_argument("--header")
     ap.add_argument("--tx")
     ap.add_argument("--burst-gap-us", type=float, default=50.0)
+    ap.add_argument("--cycle-bursts", action="store_true",
+                    help="keep the receive bursts in the cycles too (the cycle then polls once per burst, "
+                         "as in the HIL run: same frames, more work per cycle)")
     a = ap.parse_args()
     frames = parse(a.log)
-    groups, txs = group(frames, a.burst_gap_us * 1e-6)
+    groups, txs = group(frames, a.burst_gap_us * 1e-6, a.cycle_bursts)
     if a.bin:
         write_bin(a.bin, groups)
     if a.header:
