@@ -2,6 +2,8 @@
 // static analysis (explicit list; new headers are added here when their owner is ready
 // for lint). Also checks that each header is self-contained enough to be included first.
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/float_trig.hpp"
+#include "flexarm/fw/lockstep_runner.hpp"
 #include "flexarm/fw/model.hpp"
 #include "flexarm/fw/params.hpp"
 #include "flexarm/fw/params_convert.hpp"
@@ -23,8 +25,11 @@
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
 #include "flexarm/hal/strain_gauge.hpp"
+#include "flexarm/hal/trace_can_port.hpp"
 #include "flexarm/hal/units.hpp"
 #include "flexarm/hal/units_si.hpp"
 
 // Instantiate the class templates of the headers so their member functions are analysed.
 template class flexarm::hal::Ring<flexarm::hal::CanFrame, 8>;
+template class flexarm::fw::LockstepRunner<double>;
+template class flexarm::fw::TraceReplayPlatform<flexarm::hal::TraceCanPort>;
