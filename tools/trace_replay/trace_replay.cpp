@@ -6,6 +6,7 @@
 // (candump_to_trace.py --tx). docs/target-notes.md.
 //
 //   flexarm-trace-replay TRACE.fxtr --scalar double|float|fixed [--out FILE] [--hold-s 1]
+//                        [--cycles CSV]   (per cycle: phase, law ran, mode, t, torques)
 // Exit 0 run completed (no fault), 3 fault, 1 start-up failed / bad trace, 2 usage.
 #include <cstdio>
 #include <cstring>
@@ -77,7 +78,7 @@ class FileSink final : public hal::TxSink {
 };
 
 template <class S>
-int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc) {
+int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc, std::FILE* cycles) {
   FileSink sink(out);
   hal::TraceCanPort port(tr.groups, tr.frames, sink);
   fw::CycleConfig<S> cc{};
@@ -103,7 +104,14 @@ int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc) {
     runner = std::make_unique<fw::LockstepRunner<S>>(port, cc, rc);
   }
   fw::TraceReplayPlatform<hal::TraceCanPort> platform(port);
-  const fw::LockstepRunResult r = runner->run(platform, [](const fw::CycleReport<S>&) {});
+  if (cycles != nullptr) std::fprintf(cycles, "cycle,phase,law_ran,mode,t_s,tau1_Nm,tau2_Nm,tau3_Nm\n");
+  const fw::LockstepRunResult r = runner->run(platform, [&](const fw::CycleReport<S>& rep) {
+    if (cycles == nullptr) return;
+    std::fprintf(cycles, "%llu,%s,%d,%d,%.6f,%.9g,%.9g,%.9g\n", static_cast<unsigned long long>(rep.cycle),
+                 fw::phase_name(rep.phase), rep.law_ran ? 1 : 0, static_cast<int>(rep.out.mode),
+                 fw::to_double(rep.t_s), fw::to_double(rep.out.tau_Nm[0]), fw::to_double(rep.out.tau_Nm[1]),
+                 fw::to_double(rep.out.tau_Nm[2]));
+  });
   std::fprintf(stderr,
                "flexarm-trace-replay: %s, %llu cycles (%llu running), %llu incomplete, fault %s (node %u), "
                "trace groups delivered %zu of %zu\n",
@@ -120,15 +128,17 @@ int main(int argc, char** argv) {
   const char* trace = nullptr;
   std::string scalar = "double";
   const char* out_path = nullptr;
+  const char* cycles_path = nullptr;
   fw::LockstepRunConfig rc;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--scalar" && i + 1 < argc) scalar = argv[++i];
     else if (a == "--out" && i + 1 < argc) out_path = argv[++i];
+    else if (a == "--cycles" && i + 1 < argc) cycles_path = argv[++i];
     else if (a == "--hold-s" && i + 1 < argc) rc.hold_s = std::stod(argv[++i]);
     else if (a[0] != '-' && trace == nullptr) trace = argv[i];
     else {
-      std::fprintf(stderr, "usage: flexarm-trace-replay TRACE.fxtr [--scalar double|float|fixed] [--out FILE] [--hold-s S]\n");
+      std::fprintf(stderr, "usage: flexarm-trace-replay TRACE.fxtr [--scalar double|float|fixed] [--out FILE] [--cycles CSV] [--hold-s S]\n");
       return 2;
     }
   }
@@ -140,11 +150,13 @@ int main(int argc, char** argv) {
   }
   std::FILE* out = out_path != nullptr ? std::fopen(out_path, "w") : stdout;
   if (out == nullptr) return 1;
+  std::FILE* cyc = cycles_path != nullptr ? std::fopen(cycles_path, "w") : nullptr;
   int rc_ = 2;
-  if (scalar == "double") rc_ = replay<double>(tr, out, rc);
-  else if (scalar == "float") rc_ = replay<float>(tr, out, rc);
-  else if (scalar == "fixed") rc_ = replay<fw::FixedPoint>(tr, out, rc);
+  if (scalar == "double") rc_ = replay<double>(tr, out, rc, cyc);
+  else if (scalar == "float") rc_ = replay<float>(tr, out, rc, cyc);
+  else if (scalar == "fixed") rc_ = replay<fw::FixedPoint>(tr, out, rc, cyc);
   else std::fprintf(stderr, "flexarm-trace-replay: unknown scalar %s\n", scalar.c_str());
   if (out != stdout) std::fclose(out);
+  if (cyc != nullptr) std::fclose(cyc);
   return rc_;
 }
