@@ -1,6 +1,8 @@
 # can_bridge: host-side bridges between the hal CanPort interface and real buses.
 #   flexarm_socketcan  SocketCAN (Linux raw PF_CAN socket) implementation of hal::CanPort.
-#   protocol/          (another component) added when it has a CMakeLists.txt.
+#   ctl_loop/          library flexarm_ctl_loop: the OS-free controller loop of flexarm-ctl
+#   ctl/               executable flexarm-ctl (Linux; guards itself)
+#   protocol/          EDS and DBC files (no build)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_library(flexarm_socketcan STATIC src/socketcan_port.cpp)
   add_library(flexarm::socketcan ALIAS flexarm_socketcan)
@@ -11,7 +13,5 @@ else()
   message(STATUS "can_bridge: not Linux, flexarm_socketcan (SocketCAN) not built")
 endif()
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/protocol/CMakeLists.txt)
-  add_subdirectory(protocol)
-endif()
-add_subdirectory(ctl)  # flexarm-ctl (Linux; guards itself)
+include(${PROJECT_SOURCE_DIR}/cmake/Subdirs.cmake)
+flexarm_add_subdirectories(ctl_loop ctl)

@@ -10,6 +10,3 @@ target_compile_options(flexarm_embedded INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
 target_compile_definitions(flexarm_embedded INTERFACE EIGEN_NO_MALLOC EIGEN_NO_IO)
 
-# Bit-reproducible floating point between host and target: no FMA contraction anywhere
-# (see docs/interpretation.md, "float determinism").
-add_compile_options(-ffp-contract=off)

@@ -1,10 +1,8 @@
-# Every test directory with a CMakeLists.txt is added: unit/<area>, hil/<area>, fuzz, target.
+# The test folders, listed explicitly (cmake/Subdirs.cmake fails the configure when a
+# folder with a CMakeLists.txt is missing from this list).
 include(GoogleTest)
-file(GLOB _flexarm_test_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
-  unit/* hil hil/* fuzz fuzz/* target)
-list(SORT _flexarm_test_dirs)
-foreach(_d IN LISTS _flexarm_test_dirs)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_d} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
-    add_subdirectory(${_d})
-  endif()
-endforeach()
+include(${PROJECT_SOURCE_DIR}/cmake/Subdirs.cmake)
+flexarm_add_subdirectories(
+  unit/closed_loop unit/cross unit/cycle unit/fixed unit/hal unit/lint unit/model
+  unit/nodes unit/plant unit/sim unit/arch
+  hil fuzz target)

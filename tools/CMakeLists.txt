@@ -1,8 +1,9 @@
-# Host tools with a CMake target (benchmarks, simulator front ends) live in tools/<name>/.
-file(GLOB _flexarm_tool_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} *)
-list(SORT _flexarm_tool_dirs)
-foreach(_d IN LISTS _flexarm_tool_dirs)
-  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_d} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
-    add_subdirectory(${_d})
-  endif()
-endforeach()
+# Host tools with a CMake target, listed explicitly (cmake/Subdirs.cmake).
+#   simlib          library flexarm_simlib: added by the top level, before can_bridge/
+#   simlib_canopen  library flexarm_sim_canopen: flexarm-sim --transport canopen
+#   flexarm_sim     executables flexarm-sim, flexarm-fixed
+#   trace_replay    executable flexarm-trace-replay
+#   bench           executables flexarm-bench, flexarm-step-count
+include(${PROJECT_SOURCE_DIR}/cmake/Subdirs.cmake)
+flexarm_add_subdirectories(simlib_canopen flexarm_sim trace_replay bench
+  ADDED_ELSEWHERE simlib)

@@ -34,6 +34,6 @@ for profile in ("robust", "paper"):
 PY
 lengths=0.016,0.02,0.024,0.028,0.032,0.036,0.04,0.05,0.06,0.08,0.1,0.125,0.15,0.175,0.2
 "$sim" sweep --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-robust"
-"$sim" sweep --scenario "$root/tools/flexarm_sim/scenarios/fig7-anticipate.toml" --lengths "$lengths" \
+"$sim" sweep --scenario "$root/tools/simlib/scenarios/fig7-anticipate.toml" --lengths "$lengths" \
   --durations 3.5,9 --out "$out/sweep-anticipate"
 echo "tables: $out/sweep-robust/sweep.md $out/sweep-anticipate/sweep.md"

@@ -24,7 +24,6 @@
 #include "flexarm/hal/object_dictionary.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
-#include "flexarm/hal/strain_gauge.hpp"
 #include "flexarm/hal/trace_can_port.hpp"
 #include "flexarm/hal/units.hpp"
 #include "flexarm/hal/units_si.hpp"

@@ -16,9 +16,7 @@
 #include "flexarm/sim/recorder.hpp"
 #include "flexarm/sim/run.hpp"
 #include "flexarm/sim/sweep.hpp"
-#ifdef FLEXARM_SIM_HAVE_CANOPEN
 #include "flexarm/sim/canopen_run.hpp"
-#endif
 
 namespace {
 
@@ -175,7 +173,6 @@ int main(int argc, char** argv) {
 
   RunResult r;
   if (cfg.transport.kind == TransportKind::kCanopen) {
-#ifdef FLEXARM_SIM_HAVE_CANOPEN
     std::error_code ec;
     std::filesystem::create_directories(out_dir, ec);
     if (ec) {
@@ -191,10 +188,6 @@ int main(int argc, char** argv) {
                 << cr.incomplete_cycles << " incomplete, " << cr.syncs << " SYNCs, run from SYNC "
                 << cr.run_start_sync << ", virtual wall " << cr.virtual_wall_s << " s\n";
     }
-#else
-    std::cerr << "flexarm-sim: error: --transport canopen is not built in (needs flexarm_ctl_loop and flexarm_plant_nodes)\n";
-    return 1;
-#endif
   } else {
     r = run_scenario(cfg);
   }

@@ -92,8 +92,6 @@ struct ControllerState {
   std::uint32_t flags = 0;
   Time_s<S> t_in_s = Time_s<S>(-1);
   Time_s<S> t_out_s = Time_s<S>(-1);
-  DetA_kgm3<S> det_a_at_entry = DetA_kgm3<S>(0);
-  ComSpeed_m_s<S> vcx_in_m_s = ComSpeed_m_s<S>(0);      ///< v_cx(t_in)
   ComSpeed_m_s<S> vcx_hold_m_s = ComSpeed_m_s<S>(0);    ///< v_cx_bar
   SpeedRamp<S> com_ref{};   ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
   Vec2<TipAccel_m_s2<S>> last_tip_accel_m_s2 = Vec2<TipAccel_m_s2<S>>::Zero();
@@ -298,8 +296,6 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
       st.flags |= on_accel ? flag::kEnteredOnAccel : flag::kEnteredOnBeta;
       st.flags &= ~flag::kExitArmed;
       st.t_in_s = t_s;
-      st.det_a_at_entry = m.det_a;
-      st.vcx_in_m_s = vcx;
       ++st.entries;
       if (momentum) {
         st.vcx_hold_m_s = hold_speed();

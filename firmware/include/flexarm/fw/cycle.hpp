@@ -482,7 +482,6 @@ class Cycle {
       all = all && (s == hal::cia402::State::kSwitchOnDisabled || s == hal::cia402::State::kReadyToSwitchOn);
     }
     if (all || t_start_ns_ - phase_t0_ns_ > cfg_.disable_timeout_ns) {
-      disable_timed_out_ = !all;
       phase_ = CyclePhase::kStopped;
     }
   }
@@ -555,7 +554,6 @@ class Cycle {
   std::uint64_t next_start_ns_ = 0;
   std::uint64_t phase_t0_ns_ = 0;
   bool phase_t0_set_ = false;
-  bool disable_timed_out_ = false;
   bool sync_ok_ = false;
   std::uint64_t run_t0_ns_ = 0;
   std::uint64_t cycles_ = 0;

@@ -40,9 +40,6 @@ enum class Step : std::uint8_t {
   kWriteProducerHeartbeat,  ///< 0x1017 (gauge)
   kReadBack,        ///< value read back differs from the written one
   kNmtStart,        ///< NMT start could not be sent
-  kEnable,          ///< CiA 402 did not reach operation enabled (cycle.hpp)
-  kRun,             ///< fault while running (cycle.hpp)
-  kDisable,         ///< drive did not reach switch on disabled at stop
 };
 
 constexpr const char* step_name(Step s) {
@@ -57,9 +54,6 @@ constexpr const char* step_name(Step s) {
     case Step::kWriteProducerHeartbeat: return "SDO write 0x1017:00 producer heartbeat";
     case Step::kReadBack: return "SDO read-back mismatch";
     case Step::kNmtStart: return "NMT start";
-    case Step::kEnable: return "CiA 402 enable (operation enabled)";
-    case Step::kRun: return "run";
-    case Step::kDisable: return "CiA 402 disable";
   }
   return "unknown";
 }
@@ -192,7 +186,6 @@ class Startup {
   [[nodiscard]] Status status() const { return status_; }
   [[nodiscard]] const StartupError& error() const { return error_; }
   [[nodiscard]] std::uint32_t sdo_transfers() const { return transfers_; }
-  [[nodiscard]] const std::array<ConfigItem, kDriveItems>& drive_items() const { return drive_items_; }
 
  private:
   enum class Phase : std::uint8_t { kWaitBoot, kConfigure, kNmtStart };

@@ -1,6 +1,6 @@
 // Fixed-size Eigen aliases and scalar helpers shared by the firmware core.
 // The scalar S is a template parameter everywhere (double, float; fixed point later):
-// only +, -, *, /, comparisons, sqrt, sin and cos are used, each found by ADL through
+// only +, -, *, /, comparisons, abs, isfinite, sin and cos are used, each found by ADL through
 // the fw::math wrappers below so a fixed-point type can supply its own.
 #pragma once
 
@@ -25,11 +25,8 @@ namespace math {
 // trace and the simulator's results were computed with glibc's).
 template <class S> auto sin(S x) { using std::sin; return sin(x); }
 template <class S> auto cos(S x) { using std::cos; return cos(x); }
-template <class S> S sqrt(S x) { using std::sqrt; return sqrt(x); }
 template <class S> S abs(S x) { return x < S(0) ? -x : x; }
 template <class S> bool isfinite(S x) { using std::isfinite; return isfinite(x); }
-template <class S> S clamp(S x, S lo, S hi) { return x < lo ? lo : (hi < x ? hi : x); }
-template <class S> S sign(S x) { return x < S(0) ? S(-1) : S(1); }
 }  // namespace math
 
 }  // namespace flexarm::fw

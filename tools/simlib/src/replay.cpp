@@ -73,8 +73,6 @@ fw::ControllerState<S> convert_state(const fw::ControllerState<double>& st) {
   r.flags = st.flags;
   r.t_in_s = cv<fw::Time_s<S>>(st.t_in_s);
   r.t_out_s = cv<fw::Time_s<S>>(st.t_out_s);
-  r.det_a_at_entry = cv<fw::DetA_kgm3<S>>(st.det_a_at_entry);
-  r.vcx_in_m_s = cv<fw::ComSpeed_m_s<S>>(st.vcx_in_m_s);
   r.vcx_hold_m_s = cv<fw::ComSpeed_m_s<S>>(st.vcx_hold_m_s);
   r.com_ref.t0_s = cv<fw::Time_s<S>>(st.com_ref.t0_s);
   r.com_ref.duration_s = cv<fw::Time_s<S>>(st.com_ref.duration_s);

@@ -79,7 +79,7 @@ void apply_set(SimConfig& cfg, std::string_view assignment);
 void check_scalar_ranges(const SimConfig& cfg);
 
 /// Resolves a scenario argument: an existing file path, or the name of a shipped
-/// scenario ("fig7" -> <scenarios>/fig7.toml). Throws ConfigError if neither exists.
+/// scenario ("fig7" -> fig7.toml in shipped_scenario_dir()). Throws ConfigError if neither exists.
 std::string resolve_scenario_path(const std::string& arg);
 std::string shipped_scenario_dir();
 

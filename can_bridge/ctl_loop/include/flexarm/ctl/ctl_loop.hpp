@@ -5,7 +5,7 @@
 // platform is the small Platform interface: how to wait for frames, the wall clock,
 // sleeping until a wall time, whether a stop was requested. Implementations:
 //   - flexarm-ctl (can_bridge/ctl/main.cpp): SocketCAN, ppoll, clock_nanosleep, signals;
-//   - flexarm-sim --transport canopen (tools/flexarm_sim/src/canopen_run.cpp): in-process,
+//   - flexarm-sim --transport canopen (tools/simlib_canopen/src/canopen_run.cpp): in-process,
 //     "waiting" runs the emulated plant (EmulatedBus) and the wall clock is virtual.
 // Both run this same code, so a lock-step HIL run and the in-process run execute the same
 // controller code path. docs/hil.md "Controller side", "HIL vs simulation".

@@ -1,0 +1,8 @@
+# flexarm_ctl_loop: the controller loop (fw::Startup + fw::Cycle<S> + recorder) behind a
+# small Platform interface (wait for frames, wall clock, sleep, stop request); OS-free,
+# used by flexarm-ctl (SocketCAN, can_bridge/ctl) and by flexarm-sim --transport canopen
+# (in-process, tools/simlib_canopen). Library folder; depends on firmware, hal and
+# flexarm_simlib (scenario configuration and recorder). docs/hil.md "Controller side".
+add_library(flexarm_ctl_loop STATIC ctl_loop.cpp)
+target_include_directories(flexarm_ctl_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(flexarm_ctl_loop PUBLIC flexarm_firmware flexarm_hal flexarm_simlib PRIVATE flexarm_warnings)
