@@ -10,8 +10,8 @@ packages=(
   # libraries (all header-only or Debian-packaged; nothing is downloaded at build time)
   libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  # static analysis
-  clang-tidy cppcheck valgrind
+  # static analysis, formatting, API docs (Doxygen: lint.doxygen), the pre-commit hooks
+  clang-tidy clang-format cppcheck valgrind doxygen pre-commit
   # plots
   python3 python3-matplotlib python3-numpy
   # CAN: a real vcan where the host kernel has no CAN: Debian's kernel booted in qemu

@@ -38,3 +38,13 @@ foreach(_t IN ITEMS cppcheck clang-tidy)
 endforeach()
 # clang-tidy parses every TU like a compiler: give it both cores to itself.
 set_tests_properties(lint.clang_tidy PROPERTIES PROCESSORS 2)
+
+# Doxygen: the /// comments of the public headers build without a warning
+# (cmake/Doxygen.cmake: WARN_AS_ERROR = FAIL_ON_WARNINGS). Skipped (77) without doxygen.
+if(TARGET flexarm_doxygen)
+  add_test(NAME lint.doxygen COMMAND ${DOXYGEN_EXECUTABLE} ${CMAKE_BINARY_DIR}/Doxyfile.flexarm_doxygen
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME lint.doxygen COMMAND sh -c "echo 'doxygen not installed (tools/setup.sh)'; exit 77")
+endif()
+set_tests_properties(lint.doxygen PROPERTIES LABELS lint SKIP_RETURN_CODE 77 TIMEOUT 300)
