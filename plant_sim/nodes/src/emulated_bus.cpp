@@ -113,6 +113,7 @@ void EmulatedBus::write_truth(const TruthSample& s) {
 
 void EmulatedBus::step_physics() {
   const Joint3 tau{d1_.applied_torque_Nm(), d2_.applied_torque_Nm(), d3_.applied_torque_Nm()};
+  stepped_tau_Nm_ = tau;
   const Status st = plant_->step(tau, static_cast<double>(cfg_.period_ns) * 1e-9);
   ++stats_.steps;
   if (!st) {
@@ -126,7 +127,13 @@ void EmulatedBus::step_physics() {
 
 void EmulatedBus::handle_sync(const hal::RxFrame& rx, std::uint64_t now_ns) {
   co::Sync sync{};
-  if (co::decode_sync(rx.frame, sync) != co::DecodeStatus::kOk) return;
+  if (co::decode_sync(rx.frame, sync) != co::DecodeStatus::kOk) {
+    // Wrong DLC, counter or an RTR: no time step, EMCY 0x8240 from every node.
+    ++stats_.bad_syncs;
+    for (auto* d : drives_) d->on_bad_sync();
+    gauge_.on_bad_sync();
+    return;
+  }
   ++stats_.syncs;
   if (cfg_.mode == StepMode::kRealTime) {
     if (!rt_started_) {
@@ -134,10 +141,13 @@ void EmulatedBus::handle_sync(const hal::RxFrame& rx, std::uint64_t now_ns) {
       rt_next_ns_ = now_ns + cfg_.period_ns;
     }
   }
-  // 1. sample (with the torque applied over the period that ends here)
+  // 1. sample, with the torque applied over the period that ends here: the last physics
+  // step's (0x6077), not the drives' torque now, which a controlword since then may
+  // already have changed (a final disable voltage).
   TruthSample now_sample{};
   now_sample.index = cfg_.mode == StepMode::kLockStep ? stats_.syncs - 1 : stats_.steps;
   sample_into(now_sample);
+  now_sample.tau_Nm = stepped_tau_Nm_;
   history_[history_n_ % history_.size()] = now_sample;
   ++history_n_;
   const std::uint64_t d = cfg_.sensors.delay_periods;

@@ -55,12 +55,39 @@ NodeCore::NmtResult NodeCore::on_nmt(const CanFrame& f) {
       hb_ = hal::monitor::HeartbeatProducer{};
       hb_.node = node_;
       nmt_ = NmtState::kBootUp;  // initialising: boot-up at the next poll
+      sync_error_reported_ = false;
+      if (m.command == co::NmtCommand::kResetNode) {  // application reset: errors gone
+        counters_.emcy_dropped += n_deferred_;
+        n_deferred_ = 0;
+      }
       break;
     default:
       nmt_ = co::apply_nmt(nmt_, m.command);
+      send_deferred_emcy();
       break;
   }
   return r;
+}
+
+bool NodeCore::emcy_allowed() const {
+  return booted() && (nmt_ == NmtState::kPreOperational || nmt_ == NmtState::kOperational);
+}
+
+void NodeCore::send_deferred_emcy() {
+  if (!emcy_allowed()) return;
+  for (std::size_t i = 0; i < n_deferred_; ++i) {
+    send(co::encode_emcy(deferred_[i]));
+    ++counters_.emcy_sent;
+  }
+  n_deferred_ = 0;
+}
+
+void NodeCore::on_bad_sync(std::uint8_t error_register) {
+  if (!emcy_allowed()) return;  // stopped: SYNC is not consumed at all
+  ++counters_.bad_syncs;
+  if (sync_error_reported_) return;
+  sync_error_reported_ = true;
+  send_emcy(co::emcy_code::kSyncLength, static_cast<std::uint8_t>(error_register | kErrCommunication));
 }
 
 std::optional<sdo::Message> NodeCore::on_sdo(const CanFrame& f) {
@@ -95,6 +122,7 @@ bool NodeCore::poll_heartbeat(std::uint64_t now_ns) {
     ++counters_.boot_ups;
   }
   if (f) send(*f);
+  if (!was_booted) send_deferred_emcy();  // raised before a reset communication
   return !was_booted;
 }
 
@@ -106,26 +134,38 @@ void NodeCore::send(const CanFrame& f) {
 void NodeCore::send_emcy(std::uint16_t code, std::uint8_t error_register) {
   last_emcy_ = co::Emcy{node_, code, error_register, {}};
   dict_.set(0x1001, 0, error_register);
-  send(co::encode_emcy(last_emcy_));
-  ++counters_.emcy_sent;
+  if (emcy_allowed()) {
+    send(co::encode_emcy(last_emcy_));
+    ++counters_.emcy_sent;
+  } else if (n_deferred_ < deferred_.size()) {
+    deferred_[n_deferred_++] = last_emcy_;
+    ++counters_.emcy_deferred;
+  } else {
+    ++counters_.emcy_dropped;
+  }
 }
 
 // ------------------------------------------------------------------ EmulatedDrive
 EmulatedDrive::EmulatedDrive(hal::CanPort& port, NodeId node, const NodeOptions& options)
     : opt_(options), core_(port, node, hal::od::drive_entries()) {
-  on_reset();
+  reset_application();
 }
 
-void EmulatedDrive::on_reset() {
+void EmulatedDrive::reset_application() {
   sm_ = c4::DriveStateMachine{};
-  rpdo_deadline_ = hal::monitor::Deadline{};
-  window_ = hal::monitor::SyncWindow{};
-  status_timer_ = hal::monitor::EventPdoTimer{};
-  status_sent_ = false;
   latched_ = active_ = 0;
   clamped_ = false;
   error_register_ = 0;
   pdo_length_reported_ = false;
+  pdo_too_long_reported_ = false;
+  reset_communication();
+}
+
+void EmulatedDrive::reset_communication() {
+  rpdo_deadline_ = hal::monitor::Deadline{};
+  window_ = hal::monitor::SyncWindow{};
+  status_timer_ = hal::monitor::EventPdoTimer{};
+  status_sent_ = false;
   configure_from_dictionary();
   // 0x1016 (re)configured: monitoring re-arms at the next master heartbeat.
   const auto hb = static_cast<std::uint32_t>(core_.dict().get(kConsumerHeartbeat, 1));
@@ -179,6 +219,7 @@ void EmulatedDrive::after_transition(c4::State before, std::uint64_t now_ns) {
   if (before == c4::State::kFault) {  // fault reset (transition 15)
     error_register_ = 0;
     pdo_length_reported_ = false;
+    pdo_too_long_reported_ = false;
     core_.send_emcy(co::emcy_code::kNoError, 0);
   }
   if (sm_.state == c4::State::kQuickStopActive || sm_.state == c4::State::kFaultReactionActive) {
@@ -203,6 +244,10 @@ void EmulatedDrive::on_controlword(std::uint16_t cw, std::uint64_t now_ns) {
 void EmulatedDrive::comm_error(std::uint16_t code, std::uint64_t now_ns) {
   error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric | kErrCommunication);
   core_.send_emcy(code, error_register_);
+  abort_connection(now_ns);
+}
+
+void EmulatedDrive::abort_connection(std::uint64_t now_ns) {
   const c4::State before = sm_.state;
   switch (core_.dict().get(c4::kAbortConnectionOption, 0)) {
     case 1: sm_.on_fault(); break;
@@ -214,6 +259,29 @@ void EmulatedDrive::comm_error(std::uint16_t code, std::uint64_t now_ns) {
   }
   after_transition(before, now_ns);
 }
+
+bool EmulatedDrive::rpdo_length_ok(CanFrame& f, std::uint8_t mapped_len) {
+  if (f.rtr) return false;
+  const auto err = static_cast<std::uint8_t>(error_register_ | kErrCommunication);
+  if (f.len < mapped_len) {
+    if (!pdo_length_reported_) {
+      pdo_length_reported_ = true;
+      core_.send_emcy(co::emcy_code::kPdoLength, err);
+    }
+    return false;
+  }
+  if (f.len > mapped_len) {
+    ++core_.counters().rpdo_too_long;
+    if (!pdo_too_long_reported_) {
+      pdo_too_long_reported_ = true;
+      core_.send_emcy(co::emcy_code::kPdoLengthExceeded, err);
+    }
+    f.len = mapped_len;  // the mapped bytes are processed (CiA 301 allows it, CANopenNode does)
+  }
+  return true;
+}
+
+void EmulatedDrive::on_bad_sync() { core_.on_bad_sync(error_register_); }
 
 void EmulatedDrive::inject_fault(std::uint16_t code, std::uint64_t now_ns) {
   error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric);
@@ -231,11 +299,24 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
   switch (info.kind) {
     case co::CobKind::kNmt: {
       const bool was_op = core_.operational();
+      const NmtState nmt_before = core_.nmt();
       const auto r = core_.on_nmt(f);
       if (!r.addressed) return;
-      if (r.command == co::NmtCommand::kResetNode ||
-          r.command == co::NmtCommand::kResetCommunication) {
-        on_reset();
+      // CiA 402 abort connection events: NMT stopped entered, reset communication.
+      const bool stop = r.command == co::NmtCommand::kStop && nmt_before != NmtState::kStopped;
+      const bool reset_comm = r.command == co::NmtCommand::kResetCommunication;
+      if ((stop || reset_comm) && sm_.state == c4::State::kOperationEnabled) {
+        if (core_.dict().get(c4::kAbortConnectionOption, 0) == c4::kAbortConnectionFault) {
+          error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric | kErrCommunication);
+        }
+        abort_connection(now_ns);
+      }
+      if (r.command == co::NmtCommand::kResetNode) {
+        reset_application();
+        return;
+      }
+      if (reset_comm) {
+        reset_communication();
         return;
       }
       if (!was_op && core_.operational()) {
@@ -274,15 +355,11 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
     }
     case co::CobKind::kRpdo1: {
       if (info.node != node() || !core_.operational()) return;
+      CanFrame g = f;
       hal::pdo::TorqueCommand cmd{};
-      const auto st = hal::pdo::decode(f, node(), cmd);
-      if (st != co::DecodeStatus::kOk) {
+      if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo1.dlc) ||
+          hal::pdo::decode(g, node(), cmd) != co::DecodeStatus::kOk) {
         ++cnt.rpdo_rejected;
-        if (st == co::DecodeStatus::kWrongLen && !pdo_length_reported_) {
-          pdo_length_reported_ = true;
-          core_.send_emcy(co::emcy_code::kPdoLength,
-                          static_cast<std::uint8_t>(error_register_ | kErrCommunication));
-        }
         return;
       }
       if (opt_.enforce_sync_window && !window_.in_window(rx.t_ns)) {
@@ -297,8 +374,10 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
     }
     case co::CobKind::kRpdo2: {
       if (info.node != node() || !core_.operational()) return;
+      CanFrame g = f;
       hal::pdo::Control c{};
-      if (hal::pdo::decode(f, node(), c) != co::DecodeStatus::kOk) {
+      if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo2.dlc) ||
+          hal::pdo::decode(g, node(), c) != co::DecodeStatus::kOk) {
         ++cnt.rpdo_rejected;
         return;
       }
@@ -317,6 +396,7 @@ void EmulatedDrive::on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx
   if (!core_.booted()) return;
   window_.on_sync(counter, rx_t_ns);
   ++core_.counters().syncs;
+  core_.on_good_sync();
   auto& d = core_.dict();
   if (core_.operational()) {
     core_.send(hal::pdo::encode(node(), feedback));
@@ -386,11 +466,16 @@ void EmulatedGauge::on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns)
   (void)now_ns;
   if (!core_.booted()) return;
   ++core_.counters().syncs;
+  core_.on_good_sync();
   core_.dict().set(0x2100, 0, d.deflection_lsb);
   if (core_.operational()) {
     core_.send(hal::pdo::encode(node(), d));
     ++core_.counters().tpdo_sent;
   }
+}
+
+void EmulatedGauge::on_bad_sync() {
+  if (core_.booted()) core_.on_bad_sync(static_cast<std::uint8_t>(core_.dict().get(0x1001, 0)));
 }
 
 void EmulatedGauge::poll(std::uint64_t now_ns) { core_.poll_heartbeat(now_ns); }

@@ -766,3 +766,203 @@ TEST(LockstepNodeTime, ReceiveOverflowSendsCanOverrun) {
   }
   EXPECT_GT(r.bus->stats().rx_overflow, 0u);
 }
+
+// ------------------------------------------------------------------ CiA 301 / 402 conformance
+// (docs/can-protocol.md "Conformance"; issue 11 items 1-8)
+
+CanFrame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  CanFrame f{};
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(bytes.size());
+  std::size_t i = 0;
+  for (auto b : bytes) f.data[i++] = b;
+  return f;
+}
+
+/// Booted, started, drive 1 operation enabled, RPDO deadline off (only the event under test).
+void start_enabled(Rig& r, std::int16_t abort_option) {
+  r.run();
+  for (auto n : co::kDriveNodeIds) EXPECT_EQ(r.download(n, 0x1400, 5, 0, 2), 0u);
+  EXPECT_EQ(r.download(1, 0x6007, 0, static_cast<std::uint32_t>(abort_option), 2), 0u);
+  r.run({co::encode_nmt({co::NmtCommand::kStart, 0})});
+  r.enable(1);
+  ASSERT_EQ(r.bus->drive(0).cia402_state(), c4::State::kOperationEnabled);
+}
+
+TEST(Conformance, NoEmcyInNmtStoppedItIsSentWhenPreOperationalAgain) {
+  Rig r;
+  start_enabled(r, 0);  // 0x6007 = 0: the state machine stays, only the EMCY is under test
+  const std::uint64_t t0 = 1000 * kMs;
+  r.at(t0, {co::encode_heartbeat({127, co::NmtState::kOperational})});
+  r.run({co::encode_nmt({co::NmtCommand::kStop, 1})});
+  // Master heartbeat lost while stopped: no EMCY on the bus (CiA 301: EMCY only in
+  // pre-operational and operational), 0x1001 set, the EMCY kept.
+  const auto out = r.at(t0 + 251 * kMs);
+  EXPECT_TRUE(with_id(out, 0x081).empty());
+  EXPECT_EQ(r.bus->drive(0).core().counters().emcy_deferred, 1u);
+  EXPECT_EQ(r.bus->drive(0).core().dict().get(0x1001, 0) & 0x11, 0x11);
+  const auto pre = r.run({co::encode_nmt({co::NmtCommand::kEnterPreOperational, 1})});
+  const auto e = emcy_of(pre, 1);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->error_code, co::emcy_code::kHeartbeatError);
+  EXPECT_EQ(r.bus->drive(0).core().counters().emcy_dropped, 0u);
+}
+
+struct AbortCase {
+  std::int16_t option;
+  c4::State at_once;
+  c4::State after_reaction;
+};
+constexpr AbortCase kAbortCases[] = {
+    {0, c4::State::kOperationEnabled, c4::State::kOperationEnabled},
+    {1, c4::State::kFaultReactionActive, c4::State::kFault},
+    {2, c4::State::kSwitchOnDisabled, c4::State::kSwitchOnDisabled},
+    {3, c4::State::kQuickStopActive, c4::State::kSwitchOnDisabled},
+};
+
+TEST(Conformance, AbortConnectionOptionOnNmtStop) {
+  for (const auto& c : kAbortCases) {
+    SCOPED_TRACE(c.option);
+    Rig r;
+    start_enabled(r, c.option);
+    r.run({co::encode_nmt({co::NmtCommand::kStop, 1})});
+    EXPECT_EQ(r.bus->drive(0).cia402_state(), c.at_once);
+    EXPECT_EQ(r.bus->drive(0).applied_torque_permille(), 0);
+    r.clock.advance_ns(11 * kMs);
+    r.run();
+    EXPECT_EQ(r.bus->drive(0).cia402_state(), c.after_reaction);
+    // Drive 2 (switch on disabled) is idle: nothing happens to it.
+    EXPECT_EQ(r.bus->drive(1).cia402_state(), c4::State::kSwitchOnDisabled);
+  }
+}
+
+TEST(Conformance, AbortConnectionOptionOnResetCommunication) {
+  for (const auto& c : kAbortCases) {
+    SCOPED_TRACE(c.option);
+    Rig r;
+    start_enabled(r, c.option);
+    const auto boot = r.run({co::encode_nmt({co::NmtCommand::kResetCommunication, 0})});
+    EXPECT_EQ(with_id(boot, 0x701).size(), 1u);  // re-booted
+    EXPECT_EQ(r.bus->drive(0).cia402_state(), c.at_once);
+    r.clock.advance_ns(11 * kMs);
+    r.run();
+    EXPECT_EQ(r.bus->drive(0).cia402_state(), c.after_reaction);
+    // The master's start-up reset of an idle drive faults nothing, whatever 0x6007 says.
+    EXPECT_EQ(r.bus->drive(1).cia402_state(), c4::State::kSwitchOnDisabled);
+    if (c.option == 1) {
+      EXPECT_EQ(r.upload(1, 0x1001, 0).value_or(0) & 0x11u, 0x11u);
+    }
+  }
+}
+
+TEST(Conformance, ResetCommunicationKeepsTheApplicationArea) {
+  Rig r;
+  start_enabled(r, 0);
+  EXPECT_EQ(r.download(1, 0x6072, 0, 1234, 2), 0u);
+  EXPECT_EQ(r.download(1, 0x1017, 0, 50, 2), 0u);
+  r.run({co::encode_nmt({co::NmtCommand::kResetCommunication, 1})});
+  // 0x1000-0x1FFF back to the defaults; the CiA 402 state (0x0237 stays) and 0x6000 area kept.
+  EXPECT_EQ(r.upload(1, 0x1017, 0), 100u);
+  EXPECT_EQ(r.upload(1, 0x6072, 0), 1234u);
+  EXPECT_EQ(r.bus->drive(0).cia402_state(), c4::State::kOperationEnabled);
+  EXPECT_EQ(r.upload(1, 0x6041, 0).value_or(0) & 0x6Fu, 0x27u);
+  // Reset node (application) does re-initialise it.
+  r.run({co::encode_nmt({co::NmtCommand::kResetNode, 1})});
+  EXPECT_EQ(r.bus->drive(0).cia402_state(), c4::State::kSwitchOnDisabled);
+  EXPECT_EQ(r.upload(1, 0x6072, 0), 32767u);
+}
+
+TEST(Conformance, ShortRpdo1AndRpdo2BothGiveEmcy8210) {
+  Rig r;
+  start_enabled(r, 0);
+  const auto a = r.run({frame_of(0x201, {0x10})});
+  ASSERT_TRUE(emcy_of(a, 1));
+  EXPECT_EQ(emcy_of(a, 1)->error_code, co::emcy_code::kPdoLength);
+  // Drive 2: a short controlword (shutdown 0x06 in one byte) is discarded with EMCY 0x8210.
+  const auto b = r.run({frame_of(0x302, {0x06})});
+  const auto e = emcy_of(b, 2);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->error_code, co::emcy_code::kPdoLength);
+  EXPECT_EQ(e->error_register & 0x10, 0x10);
+  EXPECT_EQ(r.bus->drive(1).cia402_state(), c4::State::kSwitchOnDisabled);
+  EXPECT_EQ(r.bus->drive(1).core().counters().rpdo_rejected, 1u);
+  EXPECT_FALSE(emcy_of(r.run({frame_of(0x302, {0x06})}), 2));  // once until a fault reset
+}
+
+TEST(Conformance, TooLongRpdoUsesTheMappedBytesWithEmcy8220) {
+  Rig r;
+  start_enabled(r, 0);
+  r.sync();
+  const auto a = r.run({frame_of(0x201, {0xF4, 0x01, 0xAA})});  // 500 + one extra byte
+  const auto e = emcy_of(a, 1);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->error_code, co::emcy_code::kPdoLengthExceeded);
+  EXPECT_EQ(r.bus->drive(0).latched_target_permille(), 500);
+  EXPECT_FALSE(emcy_of(r.run({frame_of(0x201, {0x2C, 0x01, 0, 0, 0, 0, 0, 0})}), 1));  // once
+  EXPECT_EQ(r.bus->drive(0).latched_target_permille(), 300);
+  EXPECT_EQ(r.bus->drive(0).core().counters().rpdo_too_long, 2u);
+  r.sync();
+  EXPECT_EQ(r.bus->drive(0).applied_torque_permille(), 300);
+  // RPDO2 the same: controlword 0x0006 + padding is a shutdown.
+  const auto b = r.run({frame_of(0x302, {0x06, 0x00, 0x00, 0x00})});
+  ASSERT_TRUE(emcy_of(b, 2));
+  EXPECT_EQ(emcy_of(b, 2)->error_code, co::emcy_code::kPdoLengthExceeded);
+  EXPECT_EQ(r.bus->drive(1).cia402_state(), c4::State::kReadyToSwitchOn);
+}
+
+TEST(Conformance, TpdoCobIdsSayNoRtrAndRtrsGetNoAnswer) {
+  Rig r;
+  r.boot_and_start();
+  for (auto n : co::kDriveNodeIds) {
+    EXPECT_EQ(r.upload(n, 0x1800, 1), 0x40000180u + n);
+    EXPECT_EQ(r.upload(n, 0x1801, 1), 0x40000280u + n);
+  }
+  EXPECT_EQ(r.upload(4, 0x1800, 1), 0x40000184u);
+  CanFrame rtr = frame_of(0x181, {});
+  rtr.rtr = true;
+  EXPECT_TRUE(r.run({rtr}).empty());
+}
+
+TEST(Conformance, BadSyncGivesEmcy8240AndNoStep) {
+  Rig r;
+  r.boot_and_start();
+  r.sync();
+  const auto steps = r.bus->stats().steps;
+  const auto a = r.run({frame_of(0x080, {0x02, 0x00})});  // DLC 2
+  for (co::NodeId n = 1; n <= 4; ++n) {
+    const auto e = emcy_of(a, n);
+    ASSERT_TRUE(e) << int{n};
+    EXPECT_EQ(e->error_code, co::emcy_code::kSyncLength);
+    EXPECT_EQ(e->error_register & 0x10, 0x10);
+  }
+  EXPECT_TRUE(with_id(a, 0x181).empty());  // not a SYNC: no TPDO1
+  EXPECT_EQ(r.bus->stats().steps, steps);
+  EXPECT_FALSE(emcy_of(r.run({frame_of(0x080, {0xF5})}), 1));  // counter 245 > 240: same run
+  EXPECT_EQ(r.bus->stats().bad_syncs, 2u);
+  EXPECT_EQ(r.bus->drive(0).core().counters().bad_syncs, 2u);
+  r.sync();
+  const auto b = r.run({frame_of(0x080, {0x00})});  // counter 0 in a DLC 1 SYNC
+  ASSERT_TRUE(emcy_of(b, 3));
+  EXPECT_EQ(emcy_of(b, 3)->error_code, co::emcy_code::kSyncLength);
+  EXPECT_EQ(r.bus->stats().steps, steps + 1);
+}
+
+TEST(Conformance, TorqueActualCoversThePeriodEvenAtTheFinalDisableVoltage) {
+  Rig r{BusConfig{}};  // lock-step
+  start_enabled(r, 0);
+  r.sync();
+  r.run({torque(1, 500)});
+  r.sync();  // 500 active from here
+  pdo::Feedback fb{};
+  ASSERT_EQ(pdo::decode(with_id(r.sync(), 0x181).at(0), 1, fb), co::DecodeStatus::kOk);
+  EXPECT_EQ(fb.torque_permille, 500);
+  // Disable voltage between two SYNCs: the period that ends at the next SYNC was still
+  // driven with 500 (the plant integrated it), so its TPDO1 and 0x6077 say 500.
+  r.run({pdo::encode(1, pdo::Control{0x00})});
+  ASSERT_EQ(pdo::decode(with_id(r.sync(), 0x181).at(0), 1, fb), co::DecodeStatus::kOk);
+  EXPECT_EQ(fb.torque_permille, 500);
+  EXPECT_EQ(r.upload(1, 0x6077, 0), 500u);
+  EXPECT_EQ(r.bus->last_sample().tau_Nm[0], 0.0);  // truth row: 0 applied from here
+  ASSERT_EQ(pdo::decode(with_id(r.sync(), 0x181).at(0), 1, fb), co::DecodeStatus::kOk);
+  EXPECT_EQ(fb.torque_permille, 0);
+}

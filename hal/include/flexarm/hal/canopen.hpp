@@ -170,6 +170,8 @@ inline constexpr std::uint16_t kCanErrorPassive = 0x8120;
 inline constexpr std::uint16_t kHeartbeatError = 0x8130;  ///< life guard / heartbeat
 inline constexpr std::uint16_t kBusOffRecovered = 0x8140;
 inline constexpr std::uint16_t kPdoLength = 0x8210;  ///< PDO not processed, length error
+inline constexpr std::uint16_t kPdoLengthExceeded = 0x8220;  ///< PDO longer than mapped
+inline constexpr std::uint16_t kSyncLength = 0x8240;  ///< unexpected SYNC data length
 inline constexpr std::uint16_t kRpdoTimeout = 0x8250;
 }  // namespace emcy_code
 

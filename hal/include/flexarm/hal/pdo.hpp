@@ -37,6 +37,10 @@ struct Entry {
   }
 };
 
+/// 0x14xx:01 / 0x18xx:01 bit 30 (CiA 301 7.5.2.35): set = no RTR allowed on this PDO. The
+/// nodes do not answer RTRs, so every TPDO COB-ID object carries it.
+inline constexpr std::uint32_t kCobIdNoRtr = 0x40000000u;
+
 enum class Direction : std::uint8_t { kRx, kTx };  ///< seen from the device (RPDO / TPDO)
 
 struct Def {

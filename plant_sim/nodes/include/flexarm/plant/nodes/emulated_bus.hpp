@@ -81,6 +81,7 @@ struct BusStats {
   std::uint64_t step_failures = 0;  ///< MuJoCo divergence (plant reset to q0, drives fault)
   std::uint64_t emcy_sent = 0;
   std::uint64_t rx_overflow = 0;    ///< frames the port's receive queue lost (EMCY 0x8110)
+  std::uint64_t bad_syncs = 0;      ///< SYNC with a wrong DLC / counter: no step (EMCY 0x8240)
 };
 
 class EmulatedBus {
@@ -146,6 +147,7 @@ class EmulatedBus {
   std::array<TruthSample, SensorConfig::kMaxDelayPeriods + 1> history_{};
   std::uint64_t history_n_ = 0;
   TruthSample last_{};
+  Joint3 stepped_tau_Nm_{};  ///< torques of the last physics step (0 before the first)
   BusStats stats_{};
   bool rt_started_ = false;
   std::uint64_t rt_next_ns_ = 0;

@@ -9,6 +9,7 @@
 // the node's own dictionary).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 
@@ -47,8 +48,12 @@ struct NodeCounters {
   std::uint64_t tpdo_sent = 0;
   std::uint64_t rpdo_accepted = 0;
   std::uint64_t rpdo_late = 0;      ///< outside the SYNC window, discarded
-  std::uint64_t rpdo_rejected = 0;  ///< wrong length / invalid value, discarded
+  std::uint64_t rpdo_rejected = 0;  ///< too short / RTR / invalid value, discarded
+  std::uint64_t rpdo_too_long = 0;  ///< longer than mapped: mapped bytes used (EMCY 0x8220)
+  std::uint64_t bad_syncs = 0;      ///< SYNC with a wrong DLC or counter (EMCY 0x8240)
   std::uint64_t boot_ups = 0;
+  std::uint64_t emcy_deferred = 0;  ///< raised in NMT stopped / initialising, sent later
+  std::uint64_t emcy_dropped = 0;   ///< deferred queue full (kMaxDeferredEmcy), or reset node
 };
 
 /// NMT slave, heartbeat producer (0x1017), SDO server and EMCY producer of one node.
@@ -77,7 +82,16 @@ class NodeCore {
   /// the boot-up message was sent by this call.
   bool poll_heartbeat(std::uint64_t now_ns);
   void send(const hal::CanFrame& f);
+  /// EMCY (CiA 301 7.2.7): sent in pre-operational and operational only. Raised in
+  /// stopped (or while initialising after a reset communication) it is kept, up to
+  /// kMaxDeferredEmcy, and sent when the node is pre-operational or operational again;
+  /// 0x1001 is updated at once either way.
   void send_emcy(std::uint16_t code, std::uint8_t error_register);
+  /// SYNC consumer: a SYNC with a wrong DLC or counter. EMCY 0x8240 once per run of bad
+  /// SYNCs (re-armed by the next good one: a stream of bad ones is one EMCY, not a flood).
+  void on_bad_sync(std::uint8_t error_register);
+  void on_good_sync() { sync_error_reported_ = false; }
+  static constexpr std::size_t kMaxDeferredEmcy = 4;
 
   [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] NmtState nmt() const { return nmt_; }
@@ -91,6 +105,8 @@ class NodeCore {
 
  private:
   void reset_dictionary(bool communication_only);
+  void send_deferred_emcy();
+  [[nodiscard]] bool emcy_allowed() const;  ///< booted and pre-operational / operational
   hal::CanPort& port_;
   NodeId node_;
   std::span<const hal::od::Entry> entries_;
@@ -99,6 +115,9 @@ class NodeCore {
   hal::monitor::HeartbeatProducer hb_{};
   NmtState nmt_ = NmtState::kBootUp;  ///< initialising until the boot-up is sent
   hal::canopen::Emcy last_emcy_{};
+  std::array<hal::canopen::Emcy, kMaxDeferredEmcy> deferred_{};
+  std::size_t n_deferred_ = 0;
+  bool sync_error_reported_ = false;
   NodeCounters counters_{};
 };
 
@@ -118,6 +137,13 @@ class NodeCore {
 ///   0x6007 action: 0 none, 1 fault (fault reaction = torque 0 for reaction_time, then
 ///   fault), 2 disable voltage, 3 quick stop (torque 0, quick stop active, then per
 ///   0x605A). Error register 0x1001 bit 4 (communication) + bit 0 (generic).
+/// - 0x6007 also acts on NMT stop and NMT reset communication (CiA 402 abort connection
+///   events; no EMCY: they are commands), but only in operation enabled: an idle drive is
+///   not faulted by the master's start-up reset. Reset communication resets 0x1000-0x1FFF
+///   and the communication timers only; the CiA 402 state machine, targets and error
+///   register keep their values (reset node re-initialises everything).
+/// - RPDO length: shorter than mapped -> discarded, EMCY 0x8210; longer -> the mapped
+///   bytes are used, EMCY 0x8220 (as CANopenNode). Each code once until a fault reset.
 /// - Fault reset (controlword bit 7 rising edge in fault) clears 0x1001 and sends
 ///   EMCY 0x0000.
 class EmulatedDrive {
@@ -137,6 +163,8 @@ class EmulatedDrive {
   /// The node's receive queue lost frames: EMCY 0x8110 (CAN overrun), then the 0x6007
   /// connection-loss action, as for a lost heartbeat or RPDO.
   void on_rx_overflow(std::uint64_t now_ns) { comm_error(hal::canopen::emcy_code::kCanOverrun, now_ns); }
+  /// A SYNC with a wrong DLC or counter (ignored for timing): EMCY 0x8240 (NodeCore).
+  void on_bad_sync();
 
   /// The torque the power stage applies right now (per mille of 0x6076; 0 when not
   /// following the target).
@@ -157,8 +185,14 @@ class EmulatedDrive {
   void on_controlword(std::uint16_t cw, std::uint64_t now_ns);
   void after_transition(hal::cia402::State before, std::uint64_t now_ns);
   void comm_error(std::uint16_t code, std::uint64_t now_ns);
+  /// The 0x6007 action (0 none, 1 fault, 2 disable voltage, 3 quick stop).
+  void abort_connection(std::uint64_t now_ns);
+  /// RPDO length check: false = discard (too short, RTR); a too-long frame is cut to the
+  /// mapped length. EMCY 0x8210 / 0x8220 once each.
+  bool rpdo_length_ok(hal::CanFrame& f, std::uint8_t mapped_len);
   void configure_from_dictionary();
-  void on_reset();
+  void reset_application();    ///< power-on / NMT reset node: everything
+  void reset_communication();  ///< NMT reset communication: timers and monitors only
   void mirror();
 
   NodeOptions opt_;
@@ -177,6 +211,7 @@ class EmulatedDrive {
   std::uint64_t reaction_done_ns_ = 0;
   std::uint8_t error_register_ = 0;
   bool pdo_length_reported_ = false;
+  bool pdo_too_long_reported_ = false;
 };
 
 /// Base strain gauge (node 4): NMT, heartbeat, SDO, TPDO1 deflection at every SYNC.
@@ -185,6 +220,8 @@ class EmulatedGauge {
   EmulatedGauge(hal::CanPort& port, NodeId node = hal::canopen::kGaugeNodeId);
   void on_frame(const hal::RxFrame& rx, std::uint64_t now_ns);
   void on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns);
+  /// A SYNC with a wrong DLC or counter: EMCY 0x8240 (NodeCore::on_bad_sync).
+  void on_bad_sync();
   void poll(std::uint64_t now_ns);
   [[nodiscard]] const NodeCore& core() const { return core_; }
   NodeCore& core() { return core_; }
