@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "eds_ini.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/object_dictionary.hpp"
 #include "flexarm/hal/pdo.hpp"
@@ -20,45 +21,10 @@ namespace pdo = flexarm::hal::pdo;
 namespace co = flexarm::hal::canopen;
 
 namespace {
-using Ini = std::map<std::string, std::map<std::string, std::string>>;
+using eds::Ini;
+using eds::parse_ini;
+using eds::value_of;
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? std::string{} : s.substr(b, e - b + 1);
-}
-std::string upper(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-Ini parse_ini(const std::string& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in.good()) << path;
-  Ini ini;
-  std::string line, section;
-  while (std::getline(in, line)) {
-    line = trim(line);
-    if (line.empty() || line[0] == ';') continue;
-    if (line.front() == '[' && line.back() == ']') {
-      section = upper(line.substr(1, line.size() - 2));
-      ini[section];
-      continue;
-    }
-    const auto eq = line.find('=');
-    if (eq != std::string::npos) ini[section][upper(trim(line.substr(0, eq)))] = trim(line.substr(eq + 1));
-  }
-  return ini;
-}
-/// CiA 306 value: decimal, 0x hex, optionally "$NODEID+..." (node-relative).
-std::int64_t value_of(std::string v, bool& plus_node) {
-  plus_node = false;
-  const std::string key = "$NODEID+";
-  if (upper(v).rfind(key, 0) == 0) {
-    plus_node = true;
-    v = v.substr(key.size());
-  }
-  return std::stoll(v, nullptr, 0);
-}
 std::string section_of(const od::Entry& e, bool compound) {
   char buf[16];
   if (compound) std::snprintf(buf, sizeof buf, "%04XSUB%X", e.index, e.sub);
@@ -81,6 +47,24 @@ void check_eds(const std::string& file, std::span<const od::Entry> entries, int 
   EXPECT_EQ(ini.at("DEVICEINFO").at("NROFRXPDO"), std::to_string(n_rx));
   EXPECT_EQ(ini.at("DEVICEINFO").at("NROFTXPDO"), std::to_string(n_tx));
   EXPECT_EQ(ini.at("DEVICEINFO").at("BAUDRATE_1000"), "1");
+  // CiA 306 [FileInfo]: creation and modification stamps, hh:mm(AM|PM) and mm-dd-yyyy.
+  for (const char* k : {"CREATIONTIME", "MODIFICATIONTIME"}) {
+    ASSERT_TRUE(ini.at("FILEINFO").count(k)) << file << " lacks " << k;
+    unsigned h = 0, m = 0;
+    char ap[3] = {};
+    EXPECT_EQ(std::sscanf(ini.at("FILEINFO").at(k).c_str(), "%2u:%2u%2[AP]M", &h, &m, ap), 3) << k;
+    EXPECT_TRUE(h >= 1 && h <= 12 && m <= 59) << k;
+  }
+  for (const char* k : {"CREATIONDATE", "MODIFICATIONDATE"}) {
+    ASSERT_TRUE(ini.at("FILEINFO").count(k)) << file << " lacks " << k;
+    unsigned mo = 0, d = 0, y = 0;
+    EXPECT_EQ(std::sscanf(ini.at("FILEINFO").at(k).c_str(), "%2u-%2u-%4u", &mo, &d, &y), 3) << k;
+    EXPECT_TRUE(mo >= 1 && mo <= 12 && d >= 1 && d <= 31 && y >= 2000) << k;
+  }
+  for (const char* k : {"CREATEDBY", "MODIFIEDBY"}) {
+    ASSERT_TRUE(ini.at("FILEINFO").count(k)) << file << " lacks " << k;
+    EXPECT_FALSE(ini.at("FILEINFO").at(k).empty()) << k;
+  }
   std::set<std::uint16_t> indices;
   std::map<std::uint16_t, int> subs;
   for (const auto& e : entries) {
