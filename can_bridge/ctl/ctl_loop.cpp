@@ -199,6 +199,11 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
   res.safe_cycles = cycle->safe_cycles();
   res.faulted = cycle->faulted();
   res.fault = cycle->fault();
+  if (res.faulted) {
+    std::array<hal::JointDriveState, 3> ds{};
+    for (std::size_t i = 0; i < 3; ++i) ds[i] = master.drive(i).evaluate(clock.now_ns());
+    res.safe = safe_state_of(ds, res.fault.t_ns);
+  }
   res.plant_timeout = res.fault.cause == fw::FaultCause::kPlantNotAnswering;
   return res;
 }
@@ -217,6 +222,39 @@ std::string fault_text(const fw::CycleFault& f, const std::string& ifname) {
     std::snprintf(b, sizeof b, " code 0x%04X", f.emcy_code);
     s += b;
   }
+  return s;
+}
+
+std::array<DriveSafeState, 3> safe_state_of(const std::array<hal::JointDriveState, 3>& drives,
+                                            std::uint64_t fault_t_ns) {
+  std::array<DriveSafeState, 3> out{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto s = drives[i].state;
+    out[i].last_state = s;
+    out[i].confirmed = s != hal::cia402::State::kUnknown && s != hal::cia402::State::kOperationEnabled;
+    out[i].reported_after_fault = s != hal::cia402::State::kUnknown && drives[i].status_t_ns >= fault_t_ns;
+  }
+  return out;
+}
+
+std::string safe_state_text(const std::array<DriveSafeState, 3>& safe) {
+  std::string yes, no;
+  int n_yes = 0, n_no = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string n = std::to_string(i + 1);
+    if (safe[i].confirmed) {
+      yes += (yes.empty() ? "" : ", ") + n;
+      ++n_yes;
+    } else {
+      ++n_no;
+      const bool none = safe[i].last_state == hal::cia402::State::kUnknown;
+      no += (no.empty() ? "" : ", ") + n + (none ? " (no statusword)" : std::string(" (last statusword: ") +
+                                                                          hal::cia402::name(safe[i].last_state) + ")");
+    }
+  }
+  std::string s;
+  if (n_yes > 0) s = std::string(n_yes > 1 ? "confirmed by drives " : "confirmed by drive ") + yes;
+  if (n_no > 0) s += (s.empty() ? "" : "; ") + std::string(n_no > 1 ? "NOT confirmed by drives " : "NOT confirmed by drive ") + no;
   return s;
 }
 

@@ -5,8 +5,9 @@
 //   flexarm-ctl [SCENARIO] [--if vcan0] [--mode lockstep|realtime] [--profile robust|paper]
 //               [--scalar double|float|fixed] [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
 // Exit status: 0 run completed and drives disabled; 1 run-time error (interface, start-up,
-// output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
-// kept); 128+N after signal N (safe state first).
+// output files); 2 bad command line / configuration; 3 fault (safe state confirmed by every
+// drive, logs kept); 4 fault, safe state NOT confirmed by every drive (ctl.json
+// "safe_state" says which); 128+N after signal N (safe state first).
 #include <CLI/CLI.hpp>
 #include <poll.h>
 #include <sched.h>
@@ -33,6 +34,7 @@
 
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
+#include "flexarm/hal/cia402.hpp"
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/recorder.hpp"
 
@@ -280,6 +282,20 @@ int main(int argc, char** argv) {
                                {"max", static_cast<double>(pmax) * 1e-3}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
+    if (loop.faulted) {
+      nlohmann::json drives = nlohmann::json::array();
+      for (std::size_t i = 0; i < 3; ++i) {
+        const auto& d = loop.safe[i];
+        drives.push_back({{"node", i + 1}, {"confirmed", d.confirmed},
+                          {"last_state", hal::cia402::name(d.last_state)},
+                          {"reported_after_fault", d.reported_after_fault}});
+      }
+      j["safe_state"] = {{"confirmed", loop.safe_confirmed()}, {"drives", drives}};
+      j["safe_state_confirmed"] = loop.safe_confirmed();
+    } else {
+      j["safe_state"] = nullptr;
+      j["safe_state_confirmed"] = nullptr;
+    }
     j["rx_rejected_frames"] = loop.rx_rejected;
     j["rx_unknown_frames"] = loop.rx_unknown;
     j["rt_warning"] = rt_warn;
@@ -291,14 +307,17 @@ int main(int argc, char** argv) {
               " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC)\n",
               loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles,
               static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3);
+  const std::string safe_text = loop.faulted ? ctl::safe_state_text(loop.safe) : std::string();
   if (g_signal != 0) {
-    std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop)\n", static_cast<int>(g_signal));
+    std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop) %s\n",
+                 static_cast<int>(g_signal), safe_text.c_str());
     return 128 + g_signal;
   }
   if (loop.faulted) {
     std::fprintf(stderr, "flexarm-ctl: FAULT: %s; safe state: zero torque, quick stop on all drives; logs in %s\n",
                  ctl::fault_text(loop.fault, ifname).c_str(), out_dir.c_str());
-    return 3;
+    std::fprintf(stderr, "flexarm-ctl: safe state %s\n", safe_text.c_str());
+    return loop.safe_confirmed() ? 3 : 4;
   }
   return rc;
 }

@@ -18,7 +18,7 @@
 # every fault passed.
 #
 # What every fault run asserts (docs/hil.md "Fault tests on vcan"): flexarm-ctl exits 3
-# within FLEXARM_FAULT_HANG_S (30) s of the injection (else it is killed: FAIL; that is
+# (4 when a drive could not confirm the safe state; ctl.json safe_state_confirmed) within FLEXARM_FAULT_HANG_S (30) s of the injection (else it is killed: FAIL; that is
 # the only wall-clock assertion, a hang bound); the FAULT: line and ctl.json "fault" name
 # the cause and node; the safe state in its candump.log (quick stop 30N#0200 to every
 # drive, zero torque 20N#0000 after it and nothing else, last line NMT pre-operational
@@ -309,6 +309,20 @@ end_run() {
 }
 
 expect_rc() { [ "$rc" = "$1" ] || fail "flexarm-ctl exit status $rc, expected $1"; }
+# expect_fault_rc 3|4|any: a fault exits 3 when every drive confirmed the safe state, 4 when
+# one did not (a dead plant, a drive in NMT stopped or reset: no statusword comes); ctl.json
+# safe_state_confirmed and the "safe state ..." line of stderr must say the same.
+expect_fault_rc() {
+  json_get "$run/ctl.json" safe_state_confirmed; local c=$REPLY
+  case $rc in
+    3) [ "$c" = true ] || fail "exit 3 but ctl.json safe_state_confirmed is '$c'";;
+    4) [ "$c" = false ] || fail "exit 4 but ctl.json safe_state_confirmed is '$c'";;
+    *) fail "flexarm-ctl exit status $rc, expected ${1/any/3 or 4}"; return;;
+  esac
+  [ "$1" = any ] || [ "$rc" = "$1" ] || fail "flexarm-ctl exit status $rc, expected $1"
+  if grep_line "$run/ctl.stderr" "flexarm-ctl: safe state "; then note "${REPLY#flexarm-ctl: }"
+  else fail "stderr has no 'safe state ...' line"; fi
+}
 expect_fault() {  # expect_fault REGEX: the FAULT: line and ctl.json name the cause
   local re="FAULT: $1"
   grep_line "$run/ctl.stderr" "$re" || fail "stderr has no 'FAULT: $1'"
@@ -488,7 +502,7 @@ plant_silent() {  # plant_silent SIG [traffic]
   local tx1=; [ -n "$cg" ] && { sysfs_stat tx_packets; tx1=$REPLY; sig INT "$cg"; reap "$cg"; }
   analyze
   [ -n "$tx1" ] && note "vcan0 tx_packets $tx1 at flexarm-ctl's exit (cangen's 0x7E0 frames included)"
-  expect_rc 3
+  expect_fault_rc 4  # the plant is gone: no drive can confirm
   if [ "$A_fc_nodes" -eq 0 ]; then
     note "SIG$1 to the plant after its complete answer to SYNC $A_last_node_at"
     expect_fault "plant not answering"
@@ -591,7 +605,7 @@ gauge_stale() {
   wait_ctl
   analyze
   note "the gauge's last TPDO1 answered SYNC $A_last184_at (--gauge-stall-after $at_s)"
-  expect_rc 3; expect_fault "node 4: strain gauge data stale"; check_safe; check_csv
+  expect_fault_rc 3; expect_fault "node 4: strain gauge data stale"; check_safe; check_csv
   detection "the last 0x184" $((A_qs_at - A_last184_at)) 1
   wall_notes
   end_run
@@ -616,7 +630,8 @@ second_plant() {
     1) grep_line "$run/ctl.stderr" 'start-up failed: node [1-4]: ' &&
          note "SEEN: exit 1, $REPLY" || fail "exit 1 without 'start-up failed: node N: ...'"
        [ "$nsync" -eq 0 ] || fail "start-up failed after $nsync SYNCs";;
-    3) analyze
+    3|4) analyze
+       expect_fault_rc any
        # Which check fires first depends on when the second plant's nodes answer the
        # reset: both plants' TPDO1 in one cycle (duplicate node), or a boot-up of the
        # slower one after NMT start (a reset of that node id): both name a node.
@@ -626,7 +641,7 @@ second_plant() {
        note "SEEN: exit 3 during enabling at SYNC $A_qs_at ($(json_get "$run/ctl.json" fault; echo "$REPLY"))"
        check_safe
        wall_notes;;
-    *) fail "flexarm-ctl exit status $rc, expected 1 (start-up failure) or 3 (duplicate node)";;
+    *) fail "flexarm-ctl exit status $rc, expected 1 (start-up failure) or 3/4 (duplicate node)";;
   esac
   end_run strict
 }
@@ -641,7 +656,7 @@ corrupt_rpdo() {
   wait_ctl
   analyze '^081#1082'
   injected "EMCY 081#1082" && note "EMCY 081#1082 received after SYNC $A_mark_at"
-  expect_rc 3; expect_fault "node 1: emergency message \\(EMCY\\) code 0x8210"; check_safe; check_csv
+  expect_fault_rc 3; expect_fault "node 1: emergency message \\(EMCY\\) code 0x8210"; check_safe; check_csv
   detection "the EMCY" $((A_qs_at - A_mark_at)) 0
   wall_notes
   end_run
@@ -669,14 +684,14 @@ corrupt_dlc() {
 # nmt_reset / nmt_stop: an NMT command from another master (reset node 1 / stop node 2).
 # Reaction: "node N: SYNC or NMT from another master on the bus", quick stop in the cycle
 # that received the NMT frame (0 SYNCs between).
-nmt_foreign() {  # nmt_foreign FRAME NODE
+nmt_foreign() {  # nmt_foreign FRAME NODE (the node reset / stopped cannot confirm: exit 4)
   start_run && wait_syncs "$AT" || { end_run; return; }
   now_us; t_inj=$REPLY
   cansend "$IF" "$1"
   wait_ctl
   analyze "^$1\$"
   injected "$1" && note "$1 received after SYNC $A_mark_at"
-  expect_rc 3; expect_fault "node $2: SYNC or NMT from another master on the bus"; check_safe; check_csv
+  expect_fault_rc 4; expect_fault "node $2: SYNC or NMT from another master on the bus"; check_safe; check_csv
   detection "the NMT frame" $((A_qs_at - A_mark_at)) 0
   wall_notes
   end_run
@@ -694,7 +709,7 @@ foreign_sync() {
   wait_ctl
   analyze foreign
   injected "a foreign SYNC" && note "first foreign SYNC received after SYNC $A_mark_at; $A_foreign foreign SYNCs in flexarm-ctl's log"
-  expect_rc 3; expect_fault "SYNC or NMT from another master on the bus"; check_safe; check_csv
+  expect_fault_rc 3; expect_fault "SYNC or NMT from another master on the bus"; check_safe; check_csv
   detection "the first foreign SYNC" $((A_qs_at - A_mark_at)) 0
   wall_notes
   end_run
@@ -721,11 +736,12 @@ flood() {
     0) note "the run completed under the flood"; check_csv; expect_identical
        [ $((A_foreign + ${unk:-0} + ${rej:-0})) -gt 0 ] ||
          fail "no flood frame reached flexarm-ctl during its run (cangen's exec outlasted the run?)";;
-    3) json_get "$run/ctl.json" fault; note "faulted: $REPLY"
+    3|4) expect_fault_rc any
+       json_get "$run/ctl.json" fault; note "faulted: $REPLY"
        [ -n "$REPLY" ] && [ "$REPLY" != null ] || fail "exit 3 without a fault in ctl.json"
        grep_line "$run/ctl.stderr" "FAULT: " || fail "exit 3 without a FAULT: line"
        check_safe; check_csv; wall_notes;;
-    *) fail "flexarm-ctl exit status $rc (expected 0 with the reference result, or a clean fault 3)";;
+    *) fail "flexarm-ctl exit status $rc (expected 0 with the reference result, or a clean fault 3 / 4)";;
   esac
   end_run
 }
@@ -769,7 +785,7 @@ if_bounce() {
   now_us; t_done=$REPLY
   wait_ctl
   analyze '' "$t_done"
-  expect_rc 3; expect_fault "CAN interface down on $IF"; check_safe; check_csv
+  expect_fault_rc any; expect_fault "CAN interface down on $IF"; check_safe; check_csv
   note "detection: $A_after_t SYNC(s) logged after 'ip' returned before the first quick stop (rule: 0 or 1)"
   [ "$A_after_t" -le 1 ] || fail "$A_after_t SYNCs logged after the bounce before the quick stop (expected <= 1)"
   json_get "$run/ctl.json" safe_cycles
@@ -799,7 +815,7 @@ if_down_50ms() {
   } | ip -batch -
   wait_ctl
   analyze
-  expect_rc 3; expect_fault "CAN interface down on $IF"; check_csv
+  expect_fault_rc any; expect_fault "CAN interface down on $IF"; check_csv
   json_get "$run/ctl.json" safe_cycles
   [ "$REPLY" = "$SAFE_MIN" ] || fail "safe_cycles $REPLY, expected $SAFE_MIN (bus gone)"
   local l n=0
@@ -823,7 +839,7 @@ if_down() {
   now_us; t_done=$REPLY
   wait_ctl
   analyze '' "$t_done"
-  expect_rc 3; expect_fault "CAN interface down on $IF"; check_csv
+  expect_fault_rc 4; expect_fault "CAN interface down on $IF"; check_csv  # nothing can confirm
   json_get "$run/ctl.json" cycles; local cyc=$REPLY
   json_get "$run/ctl.json" safe_cycles; local sc=$REPLY
   local fc=$((cyc - sc))  # index of the fault cycle

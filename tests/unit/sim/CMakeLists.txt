@@ -9,8 +9,8 @@ add_executable(flexarm_sim_tests
   run_test.cpp
   cli_test.cpp)
 if(TARGET flexarm_sim_canopen)
-  target_sources(flexarm_sim_tests PRIVATE canopen_test.cpp)
-  target_link_libraries(flexarm_sim_tests PRIVATE flexarm_sim_canopen)
+  target_sources(flexarm_sim_tests PRIVATE canopen_test.cpp safe_state_test.cpp)
+  target_link_libraries(flexarm_sim_tests PRIVATE flexarm_sim_canopen flexarm_ctl_loop flexarm_plant_nodes)
 endif()
 target_link_libraries(flexarm_sim_tests PRIVATE flexarm_simlib GTest::gtest_main flexarm_warnings)
 target_compile_definitions(flexarm_sim_tests PRIVATE FLEXARM_SIM_EXE="$<TARGET_FILE:flexarm-sim>")

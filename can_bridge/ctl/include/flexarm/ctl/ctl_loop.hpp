@@ -11,6 +11,7 @@
 // controller code path. docs/hil.md "Controller side", "HIL vs simulation".
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -19,6 +20,7 @@
 #include "flexarm/fw/cycle.hpp"
 #include "flexarm/fw/startup.hpp"
 #include "flexarm/hal/can.hpp"
+#include "flexarm/hal/joint_drive.hpp"
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/run.hpp"
 
@@ -65,6 +67,19 @@ fw::StartupParams startup_params();
 template <class S>
 fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep);
 
+/// What one drive last told the master about its CiA 402 state, after the safe phase.
+struct DriveSafeState {
+  /// The last statusword says the drive does not follow a target (quick stop active,
+  /// switch on disabled, fault, ...); false for operation enabled or no statusword at all
+  /// (e.g. a drive put in NMT stopped, which sends no PDO, or a dead plant).
+  bool confirmed = false;
+  hal::cia402::State last_state = hal::cia402::State::kUnknown;
+  bool reported_after_fault = false;  ///< that statusword came at or after the fault
+};
+/// Pure: the confirmation for each drive from the master's view and the fault time.
+std::array<DriveSafeState, 3> safe_state_of(const std::array<hal::JointDriveState, 3>& drives,
+                                            std::uint64_t fault_t_ns);
+
 struct LoopResult {
   bool started = false;       ///< start-up completed (otherwise nothing ran)
   bool interrupted = false;   ///< stop requested during start-up
@@ -75,6 +90,11 @@ struct LoopResult {
   std::uint64_t safe_cycles = 0;  ///< cycles in the safe phase (fault cycle included)
   bool faulted = false;
   fw::CycleFault fault{};
+  /// faulted: per drive, whether it confirmed the safe state (flexarm-ctl exit 4 if not all).
+  std::array<DriveSafeState, 3> safe{};
+  [[nodiscard]] bool safe_confirmed() const {
+    return safe[0].confirmed && safe[1].confirmed && safe[2].confirmed;
+  }
   bool plant_timeout = false;
   /// Frames the master received and rejected (wrong length/id, RTR, out of range,
   /// late), summed over the drives and the gauge, and frames with an unknown COB-ID.
@@ -97,5 +117,7 @@ LoopResult run_controller(hal::CanPort& port, Platform& platform, const sim::Sim
 std::string fault_text(const fw::CycleFault& f, const std::string& ifname = {});
 /// "node N: step: error (abort code / values)" for a start-up failure.
 std::string startup_text(const fw::StartupError& e);
+/// "confirmed by drives 1, 2; NOT confirmed by drive 3 (last statusword: operation enabled)".
+std::string safe_state_text(const std::array<DriveSafeState, 3>& safe);
 
 }  // namespace flexarm::ctl
