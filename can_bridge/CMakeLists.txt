@@ -2,7 +2,7 @@
 #   flexarm_socketcan  SocketCAN (Linux raw PF_CAN socket) implementation of hal::CanPort.
 #   protocol/          (another component) added when it has a CMakeLists.txt.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  add_library(flexarm_socketcan STATIC src/socketcan_port.cpp)
+  add_library(flexarm_socketcan STATIC src/socketcan_port.cpp src/filter_drop_counter.cpp)
   add_library(flexarm::socketcan ALIAS flexarm_socketcan)
   target_include_directories(flexarm_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(flexarm_socketcan PUBLIC flexarm_hal PRIVATE flexarm_warnings)

@@ -27,11 +27,13 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "flexarm/can_bridge/filter_drop_counter.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 #include "flexarm/hal/cia402.hpp"
@@ -225,6 +227,21 @@ int main(int argc, char** argv) {
     return 1;
   }
   can_bridge::SocketCanPort& sock = *opened.port;
+  // What the kernel filters drop is counted (ctl.json rx_filtered_frames): every id but
+  // the accepted ones and the master's own (RPDO1/2, SDO requests, heartbeat 0x77F).
+  std::vector<can_bridge::CanIdFilter> not_counted = so.filters;
+  for (std::uint32_t n = 1; n <= 4; ++n) {
+    for (std::uint32_t fc : {0x200U, 0x300U, 0x600U}) not_counted.push_back({fc + n, 0x7FF});
+  }
+  not_counted.push_back({hal::canopen::cob::kHeartbeat + hal::canopen::kMasterNodeId, 0x7FF});
+  std::string drop_error;
+  auto drop_counter = sock.kernel_filtering()
+                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
+                          : nullptr;
+  if (sock.kernel_filtering() && !drop_counter) {
+    std::fprintf(stderr, "flexarm-ctl: warning: %s; frames dropped by the kernel filters are not counted\n",
+                 drop_error.c_str());
+  }
   LoggingPort port(sock, ifname);
   if (!port.open_log(out_dir + "/candump.log")) {
     std::fprintf(stderr, "flexarm-ctl: error: cannot write %s/candump.log\n", out_dir.c_str());
@@ -276,6 +293,11 @@ int main(int argc, char** argv) {
     j["incomplete_cycles"] = loop.incomplete_cycles;
     j["safe_cycles"] = loop.safe_cycles;
     j["rx_overflow_frames"] = sock.counters().rx_overflow;
+    // Kernel filters: what the counting socket saw; user-space filters: the port's count.
+    std::optional<std::uint64_t> filtered;
+    if (!sock.kernel_filtering()) filtered = sock.counters().rx_filtered;
+    else if (drop_counter) filtered = drop_counter->count();
+    j["rx_filtered_frames"] = filtered ? nlohmann::json(*filtered) : nlohmann::json(nullptr);
     j["link_down_events"] = sock.counters().link_down_events;
     j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
                                {"p99", static_cast<double>(p99) * 1e-3},

@@ -10,10 +10,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "flexarm/can_bridge/filter_drop_counter.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/plant/nodes/emulated_bus.hpp"
@@ -198,6 +200,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   auto& port = *opened.port;
+  // What the kernel filters drop is counted (printed at the end): every id but the
+  // accepted ones and the nodes' own (EMCY, TPDO1/2, SDO responses, heartbeats).
+  std::vector<can_bridge::CanIdFilter> not_counted = so.filters;
+  for (std::uint32_t n = 1; n <= 4; ++n) {
+    for (std::uint32_t fc : {0x080U, 0x180U, 0x280U, 0x580U, 0x700U}) not_counted.push_back({fc + n, 0x7FF});
+  }
+  std::string drop_error;
+  auto drop_counter = port.kernel_filtering()
+                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
+                          : nullptr;
+  if (port.kernel_filtering() && !drop_counter) {
+    std::fprintf(stderr, "flexarm-plant: warning: %s; frames dropped by the kernel filters are not counted\n",
+                 drop_error.c_str());
+  }
   GaugeStallPort bus_port(port, gauge_stall_s);
   auto created = plant::nodes::EmulatedBus::create(bus_port, cfg);
   if (!created) {
@@ -248,11 +264,14 @@ int main(int argc, char** argv) {
     std::printf("flexarm-plant: gauge TPDO1 stalled after plant t=%.3f s: %" PRIu64 " frames not sent\n",
                 gauge_stall_s, bus_port.stalled());
   }
+  std::string filtered = "unknown";
+  if (!port.kernel_filtering()) filtered = std::to_string(port.counters().rx_filtered);
+  else if (auto n = drop_counter ? drop_counter->count() : std::nullopt) filtered = std::to_string(*n);
   std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
-              ") frames, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
+              ") frames, %s filtered, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
               " EMCYs, plant t=%.3f s q=(%.4f,%.4f,%.4f) rad x_b=%.3e m, drives %s; gauge %s\n",
               static_cast<double>(monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
-              st.tx_dropped, st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
+              st.tx_dropped, filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));
   return 0;

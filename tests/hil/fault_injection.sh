@@ -768,6 +768,11 @@ flood_one_id() {
   analyze
   json_get "$run/ctl.json" rx_overflow_frames
   note "ctl.json rx_overflow_frames $REPLY"
+  # the kernel filter dropped the flood, and the drops were counted (FilterDropCounter)
+  json_get "$run/ctl.json" rx_filtered_frames; local filt=$REPLY
+  note "ctl.json rx_filtered_frames $filt"
+  [[ $filt =~ ^[0-9]+$ ]] && [ "$filt" -gt 0 ] ||
+    fail "ctl.json rx_filtered_frames '$filt', expected > 0 (the flood's frames)"
   expect_rc 0; check_csv; expect_identical
   end_run
 }

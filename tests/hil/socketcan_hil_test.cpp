@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "flexarm/can_bridge/filter_drop_counter.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 
 extern char** environ;
@@ -302,6 +303,58 @@ TEST_F(Hil, CansendFramesAreDecoded) {
   }
   EXPECT_EQ(port->rx_extended(), 1U);  // 12345678#11: CanFrame is 11-bit only
   EXPECT_EQ(port->counters().rx_filtered, 1U);
+}
+
+// ---- 2b. what the kernel filter drops is counted (FilterDropCounter) -------------------
+TEST_F(Hil, KernelFilterDropsAreCounted) {
+  SocketCanOptions o;
+  o.filters = {{0x181, 0x7FF}, {0x080, 0x7FF}};
+  auto port = open(o);
+  ASSERT_TRUE(port);
+  if (!port->kernel_filtering()) GTEST_SKIP() << "no kernel filtering here";
+  std::string err;
+  std::vector<CanIdFilter> not_counted = o.filters;
+  not_counted.push_back({0x201, 0x7FF});  // "our own" transmit id: not a drop
+  auto counter = flexarm::can_bridge::FilterDropCounter::open(ifname_.c_str(), not_counted, &err);
+  ASSERT_TRUE(counter) << err;
+  EXPECT_EQ(counter->count(), 0U);
+  auto tx = open();
+  ASSERT_TRUE(tx);
+  // More dropped frames than the counting socket's queue holds (its drops count too), in
+  // batches (the vcan backlog must not drop them before any socket sees them).
+  std::uint64_t dropped = 0, kept = 0, own = 0, got = 0;
+  std::array<RxFrame, 64> buf{};
+  std::vector<CanFrame> batch;
+  for (int b = 0; b < 40; ++b) {
+    batch.clear();
+    for (int i = 0; i < 50; ++i) batch.push_back(make(i % 10 == 0 ? 0x181 : (i % 10 == 1 ? 0x201 : 0x7E0), {1, 2}));
+    std::size_t sent = 0;
+    for (int tries = 0; sent < batch.size() && tries < 1000; ++tries) {
+      sent += tx->send(std::span<const CanFrame>(batch).subspan(sent));
+      if (sent < batch.size()) sleep_ms(1);
+    }
+    ASSERT_EQ(sent, batch.size());
+    for (const auto& f : batch) {
+      if (f.id == 0x181) ++kept;
+      else if (f.id == 0x201) ++own;
+      else ++dropped;
+    }
+    sleep_ms(2);
+    for (std::size_t n = 0; (n = port->receive(buf)) > 0;) got += n;
+  }
+  ASSERT_EQ(run({"cansend", ifname_, "12345678#11"}), 0);  // extended: the port drops it
+  ++dropped;
+  sleep_ms(50);
+  for (std::size_t n = 0; (n = port->receive(buf)) > 0;) got += n;
+  const auto c = counter->count();
+  ASSERT_TRUE(c);
+  std::printf("  %llu dropped by the kernel filter, counted %llu; %llu kept, %llu own\n",
+              static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(*c),
+              static_cast<unsigned long long>(kept), static_cast<unsigned long long>(own));
+  EXPECT_GT(dropped, 1000U);
+  EXPECT_EQ(*c, dropped);
+  EXPECT_EQ(port->counters().rx_filtered, 0U);  // the kernel dropped them
+  EXPECT_EQ(got, kept);
 }
 
 // ---- 3. one control cycle captured by dumpcap (decoded by tshark on the host) -----
