@@ -310,8 +310,10 @@ end_run() {
 
 expect_rc() { [ "$rc" = "$1" ] || fail "flexarm-ctl exit status $rc, expected $1"; }
 # expect_fault_rc 3|4|any: a fault exits 3 when every drive confirmed the safe state, 4 when
-# one did not (a dead plant, a drive in NMT stopped or reset: no statusword comes); ctl.json
-# safe_state_confirmed and the "safe state ..." line of stderr must say the same.
+# one did not (a dead plant, a drive in NMT stopped or reset: no statusword comes, so 4 is
+# asserted there); ctl.json safe_state_confirmed and the "safe state ..." line of stderr
+# must say the same. Living drives: any (their statusword may miss the safe phase's 20 ms
+# waits in a loaded guest; sim.SafeState.* asserts the confirmation deterministically).
 expect_fault_rc() {
   json_get "$run/ctl.json" safe_state_confirmed; local c=$REPLY
   case $rc in
@@ -605,7 +607,7 @@ gauge_stale() {
   wait_ctl
   analyze
   note "the gauge's last TPDO1 answered SYNC $A_last184_at (--gauge-stall-after $at_s)"
-  expect_fault_rc 3; expect_fault "node 4: strain gauge data stale"; check_safe; check_csv
+  expect_fault_rc any; expect_fault "node 4: strain gauge data stale"; check_safe; check_csv
   detection "the last 0x184" $((A_qs_at - A_last184_at)) 1
   wall_notes
   end_run
@@ -656,7 +658,7 @@ corrupt_rpdo() {
   wait_ctl
   analyze '^081#1082'
   injected "EMCY 081#1082" && note "EMCY 081#1082 received after SYNC $A_mark_at"
-  expect_fault_rc 3; expect_fault "node 1: emergency message \\(EMCY\\) code 0x8210"; check_safe; check_csv
+  expect_fault_rc any; expect_fault "node 1: emergency message \\(EMCY\\) code 0x8210"; check_safe; check_csv
   detection "the EMCY" $((A_qs_at - A_mark_at)) 0
   wall_notes
   end_run
@@ -709,7 +711,7 @@ foreign_sync() {
   wait_ctl
   analyze foreign
   injected "a foreign SYNC" && note "first foreign SYNC received after SYNC $A_mark_at; $A_foreign foreign SYNCs in flexarm-ctl's log"
-  expect_fault_rc 3; expect_fault "SYNC or NMT from another master on the bus"; check_safe; check_csv
+  expect_fault_rc any; expect_fault "SYNC or NMT from another master on the bus"; check_safe; check_csv
   detection "the first foreign SYNC" $((A_qs_at - A_mark_at)) 0
   wall_notes
   end_run

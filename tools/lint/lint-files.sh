@@ -18,5 +18,6 @@ lint_firmware_hal_tus=(
 # clang-tidy profile).
 lint_host_tus=(
   can_bridge/src/socketcan_port.cpp
+  can_bridge/src/filter_drop_counter.cpp
   plant_sim/src/mujoco_plant.cpp
 )
