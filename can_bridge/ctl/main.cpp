@@ -5,8 +5,9 @@
 //   flexarm-ctl [SCENARIO] [--if vcan0] [--mode lockstep|realtime] [--profile robust|paper]
 //               [--scalar double|float|fixed] [--set NAME=VALUE]... [--out DIR] [--timeout-ms N] [-q]
 // Exit status: 0 run completed and drives disabled; 1 run-time error (interface, start-up,
-// output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
-// kept); 128+N after signal N (safe state first).
+// output files); 2 bad command line / configuration; 3 fault (safe state confirmed by every
+// drive, logs kept); 4 fault, safe state NOT confirmed by every drive (ctl.json
+// "safe_state" says which); 128+N after signal N (safe state first).
 #include <CLI/CLI.hpp>
 #include <poll.h>
 #include <sched.h>
@@ -26,13 +27,16 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "flexarm/can_bridge/filter_drop_counter.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
+#include "flexarm/hal/cia402.hpp"
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/recorder.hpp"
 
@@ -223,6 +227,21 @@ int main(int argc, char** argv) {
     return 1;
   }
   can_bridge::SocketCanPort& sock = *opened.port;
+  // What the kernel filters drop is counted (ctl.json rx_filtered_frames): every id but
+  // the accepted ones and the master's own (RPDO1/2, SDO requests, heartbeat 0x77F).
+  std::vector<can_bridge::CanIdFilter> not_counted = so.filters;
+  for (std::uint32_t n = 1; n <= 4; ++n) {
+    for (std::uint32_t fc : {0x200U, 0x300U, 0x600U}) not_counted.push_back({fc + n, 0x7FF});
+  }
+  not_counted.push_back({hal::canopen::cob::kHeartbeat + hal::canopen::kMasterNodeId, 0x7FF});
+  std::string drop_error;
+  auto drop_counter = sock.kernel_filtering()
+                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
+                          : nullptr;
+  if (sock.kernel_filtering() && !drop_counter) {
+    std::fprintf(stderr, "flexarm-ctl: warning: %s; frames dropped by the kernel filters are not counted\n",
+                 drop_error.c_str());
+  }
   LoggingPort port(sock, ifname);
   if (!port.open_log(out_dir + "/candump.log")) {
     std::fprintf(stderr, "flexarm-ctl: error: cannot write %s/candump.log\n", out_dir.c_str());
@@ -274,12 +293,31 @@ int main(int argc, char** argv) {
     j["incomplete_cycles"] = loop.incomplete_cycles;
     j["safe_cycles"] = loop.safe_cycles;
     j["rx_overflow_frames"] = sock.counters().rx_overflow;
+    // Kernel filters: what the counting socket saw; user-space filters: the port's count.
+    std::optional<std::uint64_t> filtered;
+    if (!sock.kernel_filtering()) filtered = sock.counters().rx_filtered;
+    else if (drop_counter) filtered = drop_counter->count();
+    j["rx_filtered_frames"] = filtered ? nlohmann::json(*filtered) : nlohmann::json(nullptr);
     j["link_down_events"] = sock.counters().link_down_events;
     j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
                                {"p99", static_cast<double>(p99) * 1e-3},
                                {"max", static_cast<double>(pmax) * 1e-3}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
+    if (loop.faulted) {
+      nlohmann::json drives = nlohmann::json::array();
+      for (std::size_t i = 0; i < 3; ++i) {
+        const auto& d = loop.safe[i];
+        drives.push_back({{"node", i + 1}, {"confirmed", d.confirmed},
+                          {"last_state", hal::cia402::name(d.last_state)},
+                          {"reported_after_fault", d.reported_after_fault}});
+      }
+      j["safe_state"] = {{"confirmed", loop.safe_confirmed()}, {"drives", drives}};
+      j["safe_state_confirmed"] = loop.safe_confirmed();
+    } else {
+      j["safe_state"] = nullptr;
+      j["safe_state_confirmed"] = nullptr;
+    }
     j["rx_rejected_frames"] = loop.rx_rejected;
     j["rx_unknown_frames"] = loop.rx_unknown;
     j["rt_warning"] = rt_warn;
@@ -291,14 +329,17 @@ int main(int argc, char** argv) {
               " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC)\n",
               loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles,
               static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3);
+  const std::string safe_text = loop.faulted ? ctl::safe_state_text(loop.safe) : std::string();
   if (g_signal != 0) {
-    std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop)\n", static_cast<int>(g_signal));
+    std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop) %s\n",
+                 static_cast<int>(g_signal), safe_text.c_str());
     return 128 + g_signal;
   }
   if (loop.faulted) {
     std::fprintf(stderr, "flexarm-ctl: FAULT: %s; safe state: zero torque, quick stop on all drives; logs in %s\n",
                  ctl::fault_text(loop.fault, ifname).c_str(), out_dir.c_str());
-    return 3;
+    std::fprintf(stderr, "flexarm-ctl: safe state %s\n", safe_text.c_str());
+    return loop.safe_confirmed() ? 3 : 4;
   }
   return rc;
 }
