@@ -4,20 +4,42 @@
   target_report.py --board B --scalar S --qemu-out FILE --host-tx FILE --hil-tx FILE
                    --elf FILE --json OUT [--size arm-none-eabi-size] [--nm arm-none-eabi-nm]
 
---qemu-out is the image's semihosting output ("TX III#DATA" per frame sent, "CY N"
-instructions per cycle, "flexarm target: key=value ..." lines). Frames are split into
+--qemu-out is the image's semihosting output ("TX III#DATA" per frame sent, "CY TOTAL
+RECEIVE MONITOR ESTIMATE LAW TRANSMIT OTHER" instructions per cycle and phase,
+"flexarm target: key=value ..." lines). Frames are split into
 cycles at every SYNC (cycle 0 = start-up, before the first SYNC). Checks:
   - board frames == host frames (same scalar), cycle by cycle (identical_cycles);
   - torque against the double controller that produced the trace (HIL): per cycle, the
     largest |difference| of the three RPDO1 target torques (int16, CAN LSB = 1 per mille
     of rated torque = 1e-5 Nm, the raw 0x6071 value) as a log2 histogram, max, p99, mean.
-Exit 1 if the board and the host differ in any cycle, or the image reported a fault.
+Exit 1 if the board and the host differ in any cycle, the image reported a fault, an
+overrun, less than 10 s of SysTick time with the cycle attached, a second pass that
+differs from the first, phases that do not add up to the total, or the report lacks a
+key of REQUIRED_KEYS.
 """
 import argparse
 import json
 import re
 import subprocess
 import sys
+
+
+# The cycle's phases in the order of the "CY" line (fw::CycleSection; "other" is the
+# runner's own work between them).
+PHASES = ("receive", "monitor", "estimate", "law", "transmit", "other")
+# Keys every report has (issue 9), with the per-phase ones.
+REQUIRED_KEYS = ("board", "scalar", "cycles", "identical_cycles", "max_instructions_per_cycle",
+                 "p99_instructions_per_cycle", "mean_instructions_per_cycle", "text_bytes",
+                 "stack_high_water_bytes", "instructions_per_phase", "overruns", "simulated_ms")
+MIN_SIMULATED_MS = 10000
+# A core that retires one instruction per clock would need this fraction of the 1 ms period.
+CLOCKS_MHZ = (168, 72)
+
+
+def stats(vals):
+    sv = sorted(vals)
+    return {"max": sv[-1] if sv else None, "p99": pct(sv, 99),
+            "mean": round(sum(sv) / len(sv), 1) if sv else None}
 
 
 def cycles_of(lines):
@@ -59,7 +81,9 @@ def main():
 
     raw = open(a.qemu_out, errors="replace").read().splitlines()
     board_tx = [l[3:].strip() for l in raw if l.startswith("TX ")]
-    instr = [int(l.split()[1]) for l in raw if l.startswith("CY ")]
+    cy = [[int(x) for x in l.split()[1:]] for l in raw if l.startswith("CY ")]
+    instr = [c[0] for c in cy]
+    bad_phase_lines = [i for i, c in enumerate(cy) if len(c) != 1 + len(PHASES) or sum(c[1:]) != c[0]]
     info = {}
     for l in raw:
         if l.startswith("flexarm target:"):
@@ -110,7 +134,15 @@ def main():
         "mean_instructions_per_cycle": round(sum(si) / len(si), 1) if si else None,
         "min_instructions_per_cycle": si[0] if si else None,
         "instruction_resolution": 40,
-        "overruns": int(info.get("overruns", -1)),
+        "mark_cost_instructions": int(info.get("mark_cost_instructions", -1)),
+        "instructions_per_phase": {ph: stats([c[1 + k] for c in cy if len(c) > 1 + k]) for k, ph in enumerate(PHASES)},
+        "fraction_of_1ms_if_one_instruction_per_clock": {
+            f"{mhz}MHz": {"max": round(si[-1] / (mhz * 1000.0), 4) if si else None,
+                          "mean": round(sum(si) / len(si) / (mhz * 1000.0), 4) if si else None}
+            for mhz in CLOCKS_MHZ},
+        "overruns": int(info.get("overruns_total", -1)),
+        "simulated_ms": int(info.get("ticks_cycling", -1)),
+        "pass2_identical": info.get("pass2_identical") == "1",
         "text_bytes": text,
         "text_bytes_without_trace": text - trace_bytes if text is not None and trace_bytes else None,
         "trace_bytes": trace_bytes,
@@ -130,9 +162,26 @@ def main():
         json.dump(rep, f, indent=2)
         f.write("\n")
     print(json.dumps(rep, indent=2))
-    ok = first_diff is None and rep["fault"] == "none"
-    if not ok:
-        print(f"FAIL: board != host from cycle {first_diff}, or fault {rep['fault']}", file=sys.stderr)
+    problems = []
+    if first_diff is not None:
+        problems.append(f"board != host from cycle {first_diff}")
+    if rep["fault"] != "none":
+        problems.append(f"fault {rep['fault']}")
+    if rep["overruns"] != 0:
+        problems.append(f"{rep['overruns']} overruns")
+    if rep["simulated_ms"] < MIN_SIMULATED_MS:
+        problems.append(f"only {rep['simulated_ms']} ms of SysTick time with the cycle (< {MIN_SIMULATED_MS})")
+    if not rep["pass2_identical"]:
+        problems.append("pass 2 sent other frames than pass 1")
+    if not cy or bad_phase_lines:
+        problems.append(f"per-phase counts missing or not adding up ({len(bad_phase_lines)} cycles)")
+    missing = [k for k in REQUIRED_KEYS if rep.get(k) is None]
+    missing += [f"instructions_per_phase.{ph}.{s}" for ph in PHASES for s in ("max", "p99", "mean")
+                if rep["instructions_per_phase"].get(ph, {}).get(s) is None]
+    if missing:
+        problems.append(f"report keys missing: {', '.join(missing)}")
+    if problems:
+        print(f"FAIL: {a.board} {a.scalar}: " + "; ".join(problems), file=sys.stderr)
         return 1
     print(f"PASS: {a.board} {a.scalar}: {rep['identical_cycles']} of {rep['cycles']} cycles bit-identical to the host")
     return 0

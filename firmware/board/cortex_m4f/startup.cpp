@@ -32,6 +32,7 @@ void UsageFault_Handler();
 void Default_Handler();
 // Weak: an image that runs on the SysTick interrupt defines its own (target_main.cpp).
 void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
+void PendSV_Handler() __attribute__((weak, alias("Default_Handler")));
 [[noreturn]] void __assert_func(const char* file, int line, const char* func, const char* expr);
 }
 
@@ -68,7 +69,7 @@ __attribute__((section(".isr_vector"), used)) const VectorTable g_vector_table =
         Default_Handler,                     // SVCall
         Default_Handler,                     // DebugMonitor
         nullptr,                             // reserved
-        Default_Handler,                     // PendSV
+        PendSV_Handler,                      // PendSV (weak: Default_Handler unless defined)
         SysTick_Handler,                     // SysTick (weak: Default_Handler unless defined)
         Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
         Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,

@@ -155,7 +155,38 @@ struct CycleReport {
   ControlOutput<S> out{};
 };
 
-template <class S>
+/// The parts of a cycle, for an observer that measures them (docs/cross.md "Instructions
+/// per phase"): the cycle tells its observer where it is; the default observer does nothing.
+enum class CycleSection : std::uint8_t {
+  kReceive,   ///< receive and decode: Master::receive (drain, decode into the node states)
+  kMonitor,   ///< fault checks: bus state, counters, heartbeats, CiA 402 states, deadlines
+  kEstimate,  ///< measurement conversion, compute_model, base-state estimator
+  kLaw,       ///< control_step
+  kTransmit,  ///< encode and transmit: SYNC (+ heartbeat), torque and controlword RPDOs
+  kEnd,       ///< the cycle's work is over (finish() returns)
+};
+inline constexpr std::size_t kCycleSections = 5;  ///< the measured ones (before kEnd)
+
+constexpr const char* section_name(CycleSection s) {
+  switch (s) {
+    case CycleSection::kReceive: return "receive";
+    case CycleSection::kMonitor: return "monitor";
+    case CycleSection::kEstimate: return "estimate";
+    case CycleSection::kLaw: return "law";
+    case CycleSection::kTransmit: return "transmit";
+    case CycleSection::kEnd: return "end";
+  }
+  return "unknown";
+}
+
+/// The default cycle observer: compiles to nothing. An observer is any type with
+/// section(CycleSection): called when the cycle enters that section (all the work up to
+/// the next call belongs to it).
+struct NoCycleObserver {
+  constexpr void section(CycleSection /*s*/) const {}
+};
+
+template <class S, class Observer = NoCycleObserver>
 class Cycle {
  public:
   static constexpr std::uint8_t kAllArrived = 0x0F;
@@ -174,6 +205,7 @@ class Cycle {
 
   [[nodiscard]] hal::canopen::Master& master() { return master_; }
   [[nodiscard]] const CycleConfig<S>& config() const { return cfg_; }
+  [[nodiscard]] Observer& observer() { return obs_; }
 
   /// Start the CiA 402 walk to operation enabled (after Startup: NMT start sent).
   void enable() {
@@ -200,6 +232,7 @@ class Cycle {
   // ---------------------------------------------------------------- one cycle
   /// Read phase start: SYNC at t_start_ns (a slot of the period grid).
   void begin(std::uint64_t t_start_ns) {
+    obs_.section(CycleSection::kTransmit);
     rep_ = CycleReport<S>{};
     rep_.cycle = cycles_;
     rep_.t_start_ns = t_start_ns;
@@ -207,13 +240,16 @@ class Cycle {
     const std::size_t n = master_.send_sync(t_start_ns);
     rep_.sync_sent = master_.sync_sent() && n == master_.last_batch_size();
     sync_ok_ = rep_.sync_sent;
+    obs_.section(CycleSection::kMonitor);
     cycle_start_ = counts();
   }
   /// Drains the port and checks for faults; true when the wait is over: all four
   /// synchronous PDOs of this SYNC are in, or a fault was detected in this cycle (a fault
   /// ends the wait at once: its quick stop goes out in this cycle's batch).
   bool poll() {
+    obs_.section(CycleSection::kReceive);
     master_.receive();
+    obs_.section(CycleSection::kMonitor);
     rep_.arrived_mask = arrived_mask();
     rep_.all_arrived = rep_.arrived_mask == kAllArrived;
     rep_.node_frames = master_.node_frames() - cycle_start_.node_frames;
@@ -234,6 +270,7 @@ class Cycle {
       case CyclePhase::kStopping: stopping(now); break;
       default: break;
     }
+    obs_.section(CycleSection::kTransmit);
     if (phase_ != CyclePhase::kRunning) {
       for (std::size_t i = 0; i < 3; ++i) master_.drive(i).set_target_torque(0);
     }
@@ -245,6 +282,7 @@ class Cycle {
         rep_.commands_sent = master_.send_commands(now);
       }
     }
+    obs_.section(CycleSection::kMonitor);
     if (phase_ == CyclePhase::kSafe) {
       ++safe_cycles_;
       if (rep_.node_frames == 0) safe_silent_ = true;
@@ -263,6 +301,7 @@ class Cycle {
     }
     if (!rep_.all_arrived) ++incomplete_cycles_;
     ++cycles_;
+    obs_.section(CycleSection::kEnd);
     return rep_;
   }
 
@@ -488,6 +527,7 @@ class Cycle {
   }
 
   void running(std::uint64_t now) {
+    obs_.section(CycleSection::kEstimate);
     if constexpr (kIsFixed<S>) fx::clear_status();  // a saturation from here on faults this cycle
     Measurement<S> m{};
     for (std::size_t i = 0; i < 3; ++i) {
@@ -512,6 +552,7 @@ class Cycle {
     m.base_velocity_m_s = est_.velocity_m_s;
     m.base_accel_m_s2 = est_.accel_m_s2;
 
+    obs_.section(CycleSection::kLaw);
     const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
     if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
@@ -520,6 +561,7 @@ class Cycle {
     rep_.t_s = t_s;
     rep_.meas = m;
     rep_.out = out;
+    obs_.section(CycleSection::kTransmit);
     qdd_prev_ = qdd_next_;
     qdd_next_ = out.qdd_ref_rad_s2;
     if (out.mode == Mode::kFault) {
@@ -533,6 +575,7 @@ class Cycle {
 
   hal::CanPort& port_;
   const hal::Clock& clock_;
+  [[no_unique_address]] Observer obs_{};
   CycleConfig<S> cfg_;
   hal::canopen::Master master_;
   BaseEstimator<S> estimator_{};

@@ -67,7 +67,9 @@ struct LockstepRunResult {
   CycleFault fault{};
 };
 
-template <class S>
+/// The run is start() (start-up), step() per cycle until it returns false, then stop();
+/// run() does all three. A board calls step() from its periodic interrupt.
+template <class S, class Observer = NoCycleObserver>
 class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
@@ -77,14 +79,23 @@ class LockstepRunner {
                  const BaseEstimator<S>& estimator, bool estimator_ok)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimator, estimator_ok), rc_(rc) {}
 
-  [[nodiscard]] Cycle<S>& cycle() { return cycle_; }
+  [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
 
   /// The whole run. on_cycle(const CycleReport<S>&) after every cycle.
   template <class Platform, class OnCycle>
   LockstepRunResult run(Platform& platform, OnCycle&& on_cycle) {
-    LockstepRunResult res;
+    if (!start(platform)) return res_;
+    while (step(platform, on_cycle)) {
+    }
+    return stop();
+  }
+
+  /// Start-up on simulated time (NMT, SDO configuration, boot-ups), then enable(): true
+  /// if the start-up succeeded.
+  template <class Platform>
+  bool start(Platform& platform) {
+    res_ = LockstepRunResult{};
     auto& master = cycle_.master();
-    // ------------------------------------------------------------ start-up
     Startup startup(master, rc_.startup);
     Startup::Status ss = Startup::Status::kBusy;
     for (;;) {
@@ -96,39 +107,49 @@ class LockstepRunner {
       clock_.advance_ns(hal::canopen::kNsPerMs);
     }
     if (ss != Startup::Status::kDone) {
-      res.startup_error = startup.error();
-      return res;
+      res_.startup_error = startup.error();
+      return false;
     }
-    res.started = true;
-    // ------------------------------------------------------------ cycles
+    res_.started = true;
     const std::uint64_t period = cycle_.config().period_ns;
-    std::uint64_t t = ((clock_.now_ns() / period) + 1) * period;
+    t_ = ((clock_.now_ns() / period) + 1) * period;
     cycle_.enable();
-    for (;;) {
-      if constexpr (requires { platform.cycle_start(t); }) platform.cycle_start(t);
-      clock_.set_ns(t);
-      const std::uint64_t w_sync = platform.wall_ns();
-      const std::uint64_t bound = cycle_.phase() == CyclePhase::kSafe ? rc_.safe_wait_ns : rc_.plant_timeout_ns;
-      const auto& rep = cycle_.run_once(t, [&](std::uint64_t) {
-        const std::uint64_t spent = platform.wall_ns() - w_sync;
-        if (spent >= bound) return false;
-        platform.wait_readable(bound - spent);
-        return true;
-      });
-      on_cycle(rep);
-      if (rep.law_ran && stop_due(rep.t_start_ns - cycle_.run_t0_ns())) cycle_.request_stop();
-      if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) break;
-      t = cycle_.next_start_ns();
-    }
-    master.nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
-    res.cycles = cycle_.cycles();
-    res.run_cycles = cycle_.run_cycles();
-    res.overruns = cycle_.overruns();
-    res.incomplete_cycles = cycle_.incomplete_cycles();
-    res.safe_cycles = cycle_.safe_cycles();
-    res.faulted = cycle_.faulted();
-    res.fault = cycle_.fault();
-    return res;
+    return true;
+  }
+
+  /// One cycle at the next slot of the grid (after start()); on_cycle(report) after it.
+  /// False once the run is over (stopped, or the safe phase complete): then stop().
+  template <class Platform, class OnCycle>
+  bool step(Platform& platform, OnCycle&& on_cycle) {
+    const std::uint64_t t = t_;
+    if constexpr (requires { platform.cycle_start(t); }) platform.cycle_start(t);
+    clock_.set_ns(t);
+    const std::uint64_t w_sync = platform.wall_ns();
+    const std::uint64_t bound = cycle_.phase() == CyclePhase::kSafe ? rc_.safe_wait_ns : rc_.plant_timeout_ns;
+    const auto& rep = cycle_.run_once(t, [&](std::uint64_t) {
+      const std::uint64_t spent = platform.wall_ns() - w_sync;
+      if (spent >= bound) return false;
+      platform.wait_readable(bound - spent);
+      return true;
+    });
+    on_cycle(rep);
+    if (rep.law_ran && stop_due(rep.t_start_ns - cycle_.run_t0_ns())) cycle_.request_stop();
+    if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) return false;
+    t_ = cycle_.next_start_ns();
+    return true;
+  }
+
+  /// After the last step(): NMT enter pre-operational; the run's result.
+  LockstepRunResult stop() {
+    cycle_.master().nmt(hal::canopen::NmtCommand::kEnterPreOperational, 0);
+    res_.cycles = cycle_.cycles();
+    res_.run_cycles = cycle_.run_cycles();
+    res_.overruns = cycle_.overruns();
+    res_.incomplete_cycles = cycle_.incomplete_cycles();
+    res_.safe_cycles = cycle_.safe_cycles();
+    res_.faulted = cycle_.faulted();
+    res_.fault = cycle_.fault();
+    return res_;
   }
 
  private:
@@ -157,8 +178,10 @@ class LockstepRunner {
 
   hal::ManualClock clock_;
   RestampPort restamp_;
-  Cycle<S> cycle_;
+  Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
+  LockstepRunResult res_{};
+  std::uint64_t t_ = 0;  ///< the next cycle's slot
 };
 
 /// The replay platform: a virtual wall clock; a frame is "readable" when the trace port
