@@ -24,22 +24,14 @@ CanopenJointDrive::CanopenJointDrive(NodeId node) : node_(node), hb_(node, kHbTi
   feedback_deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-JointDriveState CanopenJointDrive::evaluate(std::uint64_t now_ns) const {
-  JointDriveState s = st_;
-  s.usable = s.has_feedback && !feedback_deadline_.expired(now_ns) && hb_.operational(now_ns) &&
-             s.state == cia402::State::kOperationEnabled;
-  return s;
-}
-
 bool CanopenJointDrive::set_torque(std::int16_t torque_permille) {
   const bool valid = torque_permille != units::kInt16Invalid;
   target_.target_torque_permille = valid ? torque_permille : static_cast<std::int16_t>(-units::kInt16Max);
   return valid;
 }
 
-bool CanopenJointDrive::on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+bool CanopenJointDrive::on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window) {
   const CanFrame& f = rx.frame;
-  const CobInfo info = classify(f.id);
   if (info.node != node_) return false;
   DecodeStatus st = DecodeStatus::kWrongId;
   switch (info.kind) {
@@ -117,15 +109,8 @@ CanopenStrainGauge::CanopenStrainGauge(NodeId node) : node_(node), hb_(node, kHb
   deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-StrainGaugeState CanopenStrainGauge::evaluate(std::uint64_t now_ns) const {
-  StrainGaugeState s = st_;
-  s.usable = s.has_sample && !deadline_.expired(now_ns) && hb_.operational(now_ns);
-  return s;
-}
-
-bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window) {
   const CanFrame& f = rx.frame;
-  const CobInfo info = classify(f.id);
   if (info.node != node_) return false;
   DecodeStatus st = DecodeStatus::kWrongId;
   if (info.kind == CobKind::kTpdo1) {
@@ -172,13 +157,14 @@ bool Master::nmt(NmtCommand c, NodeId node) {
 bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
 
 std::size_t Master::receive() {
-  std::array<RxFrame, 16> buf{};
+  auto& buf = rx_buf_;
   std::size_t total = 0;
   for (;;) {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
       bool claimed = false;
-      const CobKind kind = classify(buf[i].frame.id).kind;
+      const CobInfo info = classify(buf[i].frame.id);
+      const CobKind kind = info.kind;
       if (kind == CobKind::kSync) {
         ++foreign_syncs_;
         continue;
@@ -196,8 +182,8 @@ std::size_t Master::receive() {
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], window_);
-      claimed = claimed || gauge_.on_frame(buf[i], window_);
+      for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], info, window_);
+      claimed = claimed || gauge_.on_frame(buf[i], info, window_);
       if (claimed) ++node_frames_;
       else count(unknown_, DecodeStatus::kWrongId);
     }
@@ -209,7 +195,7 @@ std::size_t Master::receive() {
 
 std::size_t Master::send_cycle() {
   const std::uint64_t now = clock_.now_ns();
-  std::array<CanFrame, 1 + 1 + 3 * 2> frames{};
+  auto& frames = tx_buf_;
   std::size_t n = 0;
   sync_sent_ = false;
   if (const auto s = sync_.poll(now)) {
@@ -224,7 +210,7 @@ std::size_t Master::send_cycle() {
 }
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {
-  std::array<CanFrame, 2> frames{};
+  auto& frames = tx_buf_;
   std::size_t n = 0;
   sync_sent_ = false;
   if (const auto s = sync_.poll(t_ns)) {
@@ -243,7 +229,7 @@ std::size_t Master::send_heartbeat(std::uint64_t t_ns) {
 }
 
 std::size_t Master::send_commands(std::uint64_t t_ns) {
-  std::array<CanFrame, std::size_t{3} * 2U> frames{};  // RPDO1 + RPDO2 per drive
+  auto& frames = tx_buf_;  // RPDO1 + RPDO2 per drive
   std::size_t n = 0;
   for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), t_ns);
   last_batch_ = n;

@@ -60,6 +60,11 @@ bool load(const char* path, Trace& t) {
     fr.len = get<std::uint8_t>(p);
     fr.flags = get<std::uint8_t>(p);
     for (auto& d : fr.data) d = get<std::uint8_t>(p);
+    // hal::TraceFrame: a classical frame, data past len zero (the converter pads).
+    if (fr.len > fr.data.size()) return false;
+    for (std::size_t i = fr.len; i < fr.data.size(); ++i) {
+      if (fr.data[i] != 0) return false;
+    }
   }
   return true;
 }
@@ -145,7 +150,7 @@ int main(int argc, char** argv) {
   if (trace == nullptr) return 2;
   Trace tr;
   if (!load(trace, tr)) {
-    std::fprintf(stderr, "flexarm-trace-replay: %s: not a version 1 FXTR trace\n", trace);
+    std::fprintf(stderr, "flexarm-trace-replay: %s: not a version 1 FXTR trace (or a frame with len > 8 or nonzero data past len)\n", trace);
     return 1;
   }
   std::FILE* out = out_path != nullptr ? std::fopen(out_path, "w") : stdout;

@@ -166,13 +166,21 @@ std::uint32_t stack_high_water_bytes() {
 class SemihostingSink final : public hal::TxSink {
  public:
   void transmitted(const hal::CanFrame& f) override {
-    if (n_ < pending_.size()) pending_[n_++] = f;
-    else ++lost_;
+    if (n_ >= pending_.size()) {
+      ++lost_;
+      return;
+    }
+    // Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
+    // controller's transmit mailbox would take them.
+    Sent& s = pending_[n_++];
+    s.id = static_cast<std::uint16_t>(f.id);
+    s.len = f.len;
+    for (std::size_t k = 0; k < s.data.size(); ++k) s.data[k] = f.data[k];
   }
   /// Hashes the pending frames (FNV-1a over id, len, data) and, if print, writes them.
   void flush(bool print) {
     for (std::size_t i = 0; i < n_; ++i) {
-      const hal::CanFrame& f = pending_[i];
+      const Sent& f = pending_[i];
       hash(f.id & 0xFFU);
       hash((f.id >> 8U) & 0xFFU);
       hash(f.len);
@@ -215,7 +223,12 @@ class SemihostingSink final : public hal::TxSink {
     for (int d = digits - 1; d >= 0; --d) *p++ = kDigits[(v >> (4 * d)) & 0xFU];
     return p;
   }
-  std::array<hal::CanFrame, 64> pending_{};
+  struct Sent {
+    std::uint16_t id = 0;
+    std::uint8_t len = 0;
+    std::array<std::uint8_t, 8> data{};
+  };
+  std::array<Sent, 64> pending_{};
   std::size_t n_ = 0;
   std::uint32_t lost_ = 0;
   std::uint32_t fnv_ = kFnvBasis;

@@ -47,3 +47,27 @@ TEST(FloatTrig, ExactValues) {
   EXPECT_EQ(fw::math::sin(-0.5f), -fw::math::sin(0.5f));
   EXPECT_EQ(fw::math::cos(-0.5f), fw::math::cos(0.5f));
 }
+
+TEST(FloatTrig, SincosIsBitwiseSinAndCos) {
+  // model.hpp's dir() calls math::sincos: it must give exactly math::sin and math::cos
+  // (the board replay and the host results depend on those bits). Every float step of
+  // 1/1024 rad on [-10, 10] plus the octant boundaries and signed zeros.
+  int mismatches = 0;
+  auto check = [&mismatches](float x) {
+    float s = 1.0f;
+    float c = 1.0f;
+    fw::math::sincos(x, s, c);
+    const float s_ref = fw::math::sin(x);
+    const float c_ref = fw::math::cos(x);
+    if (std::memcmp(&s, &s_ref, sizeof s) != 0 || std::memcmp(&c, &c_ref, sizeof c) != 0) ++mismatches;
+  };
+  for (int k = -10240; k <= 10240; ++k) check(static_cast<float>(k) / 1024.0f);
+  for (int k = -12; k <= 12; ++k) {
+    const float b = static_cast<float>(k) * 0.785398163f;  // near k pi/4
+    check(std::nextafter(b, -100.0f));
+    check(b);
+    check(std::nextafter(b, 100.0f));
+  }
+  check(-0.0f);
+  EXPECT_EQ(mismatches, 0);
+}

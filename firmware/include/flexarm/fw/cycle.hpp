@@ -240,21 +240,31 @@ class Cycle {
     const std::size_t n = master_.send_sync(t_start_ns);
     rep_.sync_sent = master_.sync_sent() && n == master_.last_batch_size();
     sync_ok_ = rep_.sync_sent;
+    polled_ = false;
     obs_.section(CycleSection::kMonitor);
-    cycle_start_ = counts();
+    cycle_start_ = node_counts();  // only the node counters are compared with it
   }
   /// Drains the port and checks for faults; true when the wait is over: all four
   /// synchronous PDOs of this SYNC are in, or a fault was detected in this cycle (a fault
   /// ends the wait at once: its quick stop goes out in this cycle's batch).
   bool poll() {
     obs_.section(CycleSection::kReceive);
-    master_.receive();
+    const std::size_t got = master_.receive();
     obs_.section(CycleSection::kMonitor);
+    const PollInputs in = poll_inputs();
+    // Nothing received since this cycle's last check, at the same time, with the same
+    // phase and port state: every check would give the same answer (they are functions
+    // of these inputs), so skip them. A poll that returned true ended the wait, so the
+    // answer of a repeated one is all_arrived (a fault found earlier is not new).
+    if (got == 0 && polled_ && in == last_poll_) return rep_.all_arrived;
     rep_.arrived_mask = arrived_mask();
     rep_.all_arrived = rep_.arrived_mask == kAllArrived;
     rep_.node_frames = master_.node_frames() - cycle_start_.node_frames;
     const bool was_safe = phase_ == CyclePhase::kSafe;
-    check_faults(clock_.now_ns());
+    check_faults(in);
+    polled_ = true;
+    last_poll_ = in;  // the checks read the port, they do not change it
+    last_poll_.phase = phase_;
     return rep_.all_arrived || (!was_safe && phase_ == CyclePhase::kSafe);
   }
   [[nodiscard]] std::uint64_t collect_deadline_ns() const { return t_start_ns_ + cfg_.collect_window_ns; }
@@ -380,6 +390,14 @@ class Cycle {
     std::uint64_t link_down = 0;
   };
   [[nodiscard]] Counts counts() const {
+    Counts c = node_counts();
+    const auto pc = port_.counters();
+    c.rx_overflow = pc.rx_overflow;
+    c.link_down = pc.link_down_events;
+    return c;
+  }
+  /// counts() without the port's counters.
+  [[nodiscard]] Counts node_counts() const {
     Counts c{};
     for (std::size_t i = 0; i < 4; ++i) {
       const auto& hb = i < 3 ? master_.drive(i).heartbeat() : master_.gauge().heartbeat();
@@ -390,11 +408,34 @@ class Cycle {
     c.node_frames = master_.node_frames();
     c.foreign = master_.foreign_syncs() + master_.foreign_nmt();
     c.foreign_nmt = master_.foreign_nmt();
-    const auto pc = port_.counters();
-    c.rx_overflow = pc.rx_overflow;
-    c.link_down = pc.link_down_events;
     return c;
   }
+  /// What poll()'s checks depend on besides the received frames.
+  struct PollInputs {
+    std::uint64_t now_ns = 0;
+    CyclePhase phase = CyclePhase::kIdle;
+    hal::CanBusState bus = hal::CanBusState::kErrorActive;
+    std::uint64_t rx_overflow = 0;
+    std::uint64_t link_down = 0;
+    friend bool operator==(const PollInputs&, const PollInputs&) = default;
+  };
+  /// The port is read only in the phases whose checks read it, bus state first (the
+  /// order check_faults always had: a port's bus_state() may update its counters).
+  [[nodiscard]] PollInputs poll_inputs() const {
+    PollInputs in{clock_.now_ns(), phase_};
+    if (checks_run()) {
+      in.bus = port_.bus_state();
+      const auto pc = port_.counters();
+      in.rx_overflow = pc.rx_overflow;
+      in.link_down = pc.link_down_events;
+    }
+    return in;
+  }
+  /// check_faults does something in this phase.
+  [[nodiscard]] bool checks_run() const {
+    return phase_ != CyclePhase::kIdle && phase_ != CyclePhase::kStopped && phase_ != CyclePhase::kSafe;
+  }
+
   [[nodiscard]] bool active() const {
     return phase_ == CyclePhase::kEnabling || phase_ == CyclePhase::kRunning || phase_ == CyclePhase::kStopping;
   }
@@ -421,16 +462,20 @@ class Cycle {
     }
   }
 
-  void check_faults(std::uint64_t now) {
-    if (phase_ == CyclePhase::kIdle || phase_ == CyclePhase::kStopped || phase_ == CyclePhase::kSafe) return;
-    const hal::CanBusState bs = port_.bus_state();
+  /// in: poll_inputs() of this poll (time, bus state, port counters).
+  void check_faults(const PollInputs& in) {
+    if (!checks_run()) return;
+    const std::uint64_t now = in.now_ns;
+    const hal::CanBusState bs = in.bus;
     if (bs == hal::CanBusState::kInterfaceDown) return enter_safe(FaultCause::kInterfaceDown, 0, now);
     if (bs == hal::CanBusState::kBusOff) return enter_safe(FaultCause::kBusOff, 0, now);
     if (bs == hal::CanBusState::kErrorPassive && cfg_.fault_on_error_passive) {
       return enter_safe(FaultCause::kBusErrorPassive, 0, now);
     }
     if (!sync_ok_) return enter_safe(FaultCause::kSendFailed, 0, now);
-    const Counts c = counts();
+    Counts c = node_counts();
+    c.rx_overflow = in.rx_overflow;
+    c.link_down = in.link_down;
     if (c.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
     if (c.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
     if (c.foreign != base_.foreign) {
@@ -600,6 +645,8 @@ class Cycle {
   bool phase_t0_set_ = false;
   bool disable_timed_out_ = false;
   bool sync_ok_ = false;
+  bool polled_ = false;     ///< poll() checked in this cycle (last_poll_ valid)
+  PollInputs last_poll_{};  ///< the inputs after that check
   std::uint64_t run_t0_ns_ = 0;
   std::uint64_t cycles_ = 0;
   std::uint64_t overruns_ = 0;

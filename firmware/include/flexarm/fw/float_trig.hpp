@@ -57,4 +57,21 @@ inline float cos(float x) {
   return y;
 }
 
+/// sin(x) and cos(x) with one reduction: the same bits as sin(x) and cos(x) above (same
+/// r, same octant, same polynomials), about half the work.
+inline void sincos(float x, float& s, float& c) {
+  const bool neg = x < 0.0f;
+  std::uint32_t j = 0;
+  const float r = detail::reduce(neg ? -x : x, j);
+  const std::uint32_t q = (j >> 1U) & 3U;
+  const float ps = detail::sin_poly(r);
+  const float pc = detail::cos_poly(r);
+  float ys = (q & 1U) != 0U ? pc : ps;
+  if ((q & 2U) != 0U) ys = -ys;
+  s = neg ? -ys : ys;
+  float yc = (q & 1U) != 0U ? ps : pc;
+  if (q == 1U || q == 2U) yc = -yc;
+  c = yc;
+}
+
 }  // namespace flexarm::fw::math

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <type_traits>
 
 #include "flexarm/fw/params.hpp"
 #include "flexarm/fw/quantity.hpp"
@@ -66,6 +67,11 @@ Vec2<Unit_1<S>> dir(Angle_rad<S> th) {
     fx::Trig s;
     fx::Trig c;
     fx::sincos(th, s, c);
+    return {Unit_1<S>(c), Unit_1<S>(s)};
+  } else if constexpr (std::is_same_v<S, float>) {
+    float s = 0.0f;
+    float c = 0.0f;
+    math::sincos(th, s, c);  // one reduction; the same bits as math::cos, math::sin
     return {Unit_1<S>(c), Unit_1<S>(s)};
   } else {
     return {Unit_1<S>(math::cos(th)), Unit_1<S>(math::sin(th))};

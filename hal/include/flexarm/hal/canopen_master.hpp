@@ -49,7 +49,11 @@ class CanopenJointDrive final : public JointDrive {
   void fault_reset() override { sm_.request_fault_reset(); }
 
   /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
-  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
+  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+    return on_frame(rx, classify(rx.frame.id), window);
+  }
+  /// The same with info = classify(rx.frame.id) already known (Master::receive).
+  bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
   /// Appends this cycle's frames (RPDO1 always, RPDO2 when due) to out; returns count.
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
 
@@ -63,7 +67,13 @@ class CanopenJointDrive final : public JointDrive {
   /// Feedback TPDO1s accepted so far (lock-step: exactly one per SYNC).
   [[nodiscard]] std::uint64_t feedback_count() const { return feedback_count_; }
   [[nodiscard]] std::int16_t target_torque_permille() const { return target_.target_torque_permille; }
-  [[nodiscard]] JointDriveState evaluate(std::uint64_t now_ns) const;
+  /// Inline: the cycle calls it several times per cycle, often for one field.
+  [[nodiscard]] JointDriveState evaluate(std::uint64_t now_ns) const {
+    JointDriveState s = st_;
+    s.usable = s.has_feedback && !feedback_deadline_.expired(now_ns) && hb_.operational(now_ns) &&
+               s.state == cia402::State::kOperationEnabled;
+    return s;
+  }
   bool set_torque(std::int16_t torque_permille);
 
  private:
@@ -88,8 +98,16 @@ class CanopenStrainGauge final : public StrainGauge {
   [[nodiscard]] StrainGaugeState state(std::uint64_t now_ns) const override {
     return evaluate(now_ns);  // inline: see CanopenJointDrive
   }
-  [[nodiscard]] StrainGaugeState evaluate(std::uint64_t now_ns) const;
-  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window);
+  [[nodiscard]] StrainGaugeState evaluate(std::uint64_t now_ns) const {
+    StrainGaugeState s = st_;
+    s.usable = s.has_sample && !deadline_.expired(now_ns) && hb_.operational(now_ns);
+    return s;
+  }
+  bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
+    return on_frame(rx, classify(rx.frame.id), window);
+  }
+  /// The same with info = classify(rx.frame.id) already known (Master::receive).
+  bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
@@ -181,6 +199,11 @@ class Master {
   NmtState nmt_state_ = NmtState::kOperational;
   bool sync_sent_ = false;
   std::size_t last_batch_ = 0;
+  // Frame buffers of receive() and the send_* batches, members so that a call does not
+  // zero them (a CanFrame holds 64 data bytes: zeroing 16 RxFrames per receive() was
+  // the largest single cost of the cycle on the target, docs/cross.md).
+  std::array<RxFrame, 16> rx_buf_{};
+  std::array<CanFrame, 1 + 1 + 3 * 2> tx_buf_{};
 };
 
 }  // namespace flexarm::hal::canopen

@@ -19,6 +19,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 
 #include "flexarm/hal/can.hpp"
@@ -33,6 +34,8 @@ struct TraceGroup {
   static constexpr std::uint8_t kAfterWait = 1;
 };
 
+/// A received frame of the trace: a classical frame, len <= 8, data bytes past len zero
+/// (candump_to_trace.py writes them so; flexarm-trace-replay refuses a trace without).
 struct TraceFrame {
   std::uint16_t id = 0;
   std::uint8_t len = 0;
@@ -77,12 +80,16 @@ class TraceCanPort final : public CanPort {
     std::size_t n = 0;
     while (n < out.size() && ready()) {
       const TraceFrame& t = frames_[frame_];
-      RxFrame r{};
+      // A classical frame: id, flags, len and the 8 data bytes (zero past len: a
+      // TraceFrame's precondition); the CAN FD bytes 8..63 of out[n] are not touched
+      // (len says they are not part of the frame; no decoder reads past len).
+      RxFrame& r = out[n++];
       r.frame.id = t.id;
       r.frame.len = t.len;
-      for (std::size_t i = 0; i < t.len && i < t.data.size(); ++i) r.frame.data[i] = t.data[i];
+      r.frame.fd = false;
+      r.frame.rtr = false;
+      std::memcpy(r.frame.data.data(), t.data.data(), t.data.size());
       r.t_ns = 0;  // the lock-step platform restamps with its simulated time
-      out[n++] = r;
       waited_ = false;
       ++frame_;
       ++counters_.rx_frames;
