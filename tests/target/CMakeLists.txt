@@ -1,4 +1,4 @@
-# The firmware cycle on a recorded HIL bus trace (docs/target-notes.md). Label: target.
+# The firmware cycle on a recorded HIL bus trace (docs/cross.md "The whole cycle on two boards"). Label: target.
 #   ctest -L target --output-on-failure
 set(_trace_tools ${PROJECT_SOURCE_DIR}/tools/trace)
 set(_fig7_log ${CMAKE_CURRENT_SOURCE_DIR}/data/fig7-hil-lockstep.candump.log.xz)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CTest driver (target.host_replay_double): the host replay with S = double must send
-# exactly the frames flexarm-ctl sent when it recorded the trace (docs/target-notes.md).
+# exactly the frames flexarm-ctl sent when it recorded the trace (docs/cross.md "The whole cycle on two boards").
 #   host-replay-test.sh REPLAY_BIN LOG(.xz) OUTDIR
 # Writes OUTDIR/{candump.log, trace.fxtr, hil.tx, double.tx, float.tx, fixed.tx}.
 set -euo pipefail

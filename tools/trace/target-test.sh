@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CTest driver (target.<board>_replay): run a board's trace replay image under QEMU and
 # compare it with the host replay of the same trace and scalar, cycle by cycle; write
-# OUTDIR/target-report.json (tools/trace/target_report.py; docs/target-notes.md).
+# OUTDIR/target-report.json (tools/trace/target_report.py; docs/cross.md "The whole cycle on two boards").
 #   target-test.sh BOARD SCALAR ELF HOST_OUTDIR OUTDIR
 # HOST_OUTDIR: the output of host-replay-test.sh (hil.tx, <scalar>.tx).
 set -uo pipefail

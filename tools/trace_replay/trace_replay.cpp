@@ -3,7 +3,7 @@
 // from the binary trace of tools/trace/candump_to_trace.py; writes every frame the
 // controller transmits, one "III#DATA" line each (candump's frame syntax, no timestamp).
 // With S = double it must reproduce the frames flexarm-ctl sent when it recorded the trace
-// (candump_to_trace.py --tx). docs/target-notes.md.
+// (candump_to_trace.py --tx). docs/cross.md "The whole cycle on two boards".
 //
 //   flexarm-trace-replay TRACE.fxtr --scalar double|float|fixed [--out FILE] [--hold-s 1]
 //                        [--cycles CSV]   (per cycle: phase, law ran, mode, t, torques)

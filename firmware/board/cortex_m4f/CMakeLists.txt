@@ -75,7 +75,7 @@ foreach(_probe none new matrixxf)
   flexarm_m4f_link(flexarm_m4f_heap_probe_${_probe}.elf)
 endforeach()
 
-# The trace replay image (docs/target-notes.md): fw::LockstepRunner<S> on the recorded fig7
+# The trace replay image (docs/cross.md "The whole cycle on two boards"): fw::LockstepRunner<S> on the recorded fig7
 # HIL trace, linked in as a generated header; one cycle per 1 kHz SysTick interrupt. Only in
 # the board presets (mps2-an386: float, mps2-an385: fixed), which set FLEXARM_TARGET_IMAGE.
 option(FLEXARM_TARGET_IMAGE "Build the trace replay image flexarm_target_<board>.elf" OFF)

@@ -41,20 +41,36 @@ Line& Line::str(const char* s) {
   return *this;
 }
 
-Line& Line::hex32(std::uint32_t v) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  for (int shift = 28; shift >= 0; shift -= 4) put(kDigits[(v >> shift) & 0xFU]);
-  return *this;
-}
-
-Line& Line::u32(std::uint32_t v) {
+char* u32_text(char* p, std::uint32_t v) {
   char tmp[10];
   int k = 0;
   do {
     tmp[k++] = static_cast<char>('0' + v % 10U);
     v /= 10U;
   } while (v != 0U);
-  while (k > 0) put(tmp[--k]);
+  while (k > 0) *p++ = tmp[--k];
+  return p;
+}
+
+char* hex_text(char* p, std::uint32_t v, int digits, bool upper) {
+  static constexpr char kLower[] = "0123456789abcdef";
+  static constexpr char kUpper[] = "0123456789ABCDEF";
+  const char* d = upper ? kUpper : kLower;
+  for (int k = digits - 1; k >= 0; --k) *p++ = d[(v >> (4 * k)) & 0xFU];
+  return p;
+}
+
+Line& Line::hex32(std::uint32_t v) {
+  char tmp[8];
+  const char* end = hex_text(tmp, v, 8, false);
+  for (const char* c = tmp; c != end; ++c) put(*c);
+  return *this;
+}
+
+Line& Line::u32(std::uint32_t v) {
+  char tmp[10];
+  const char* end = u32_text(tmp, v);
+  for (const char* c = tmp; c != end; ++c) put(*c);
   return *this;
 }
 

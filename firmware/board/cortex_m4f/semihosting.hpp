@@ -14,6 +14,11 @@ void sh_write0(const char* s);
 /// ADP_Stopped_ApplicationExit + subcode: QEMU's own exit status becomes `status`).
 [[noreturn]] void sh_exit(std::uint32_t status);
 
+/// The decimal digits of v at p (at most 10, no NUL); returns the end.
+char* u32_text(char* p, std::uint32_t v);
+/// The low `digits` hex digits of v at p (no NUL); returns the end.
+char* hex_text(char* p, std::uint32_t v, int digits, bool upper);
+
 /// Small line builder: append text/numbers, then flush() writes the line.
 class Line {
  public:

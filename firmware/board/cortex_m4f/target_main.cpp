@@ -37,6 +37,7 @@
 namespace fw = flexarm::fw;
 namespace hal = flexarm::hal;
 using flexarm::board::Line;
+using flexarm::board::u32_text;
 
 #if defined(FLEXARM_TARGET_FIXED)
 using Scalar = fw::FixedPoint;
@@ -190,9 +191,9 @@ class SemihostingSink final : public hal::TxSink {
       *p++ = 'T';
       *p++ = 'X';
       *p++ = ' ';
-      p = hex(p, f.id & 0x7FFU, 3);
+      p = flexarm::board::hex_text(p, f.id & 0x7FFU, 3, true);
       *p++ = '#';
-      for (std::size_t k = 0; k < f.len && k < 8; ++k) p = hex(p, f.data[k], 2);
+      for (std::size_t k = 0; k < f.len && k < 8; ++k) p = flexarm::board::hex_text(p, f.data[k], 2, true);
       *p++ = '\n';
       *p = '\0';
       put(line_);
@@ -218,11 +219,6 @@ class SemihostingSink final : public hal::TxSink {
   static constexpr std::uint32_t kFnvBasis = 2166136261U;
   static constexpr std::uint32_t kFnvPrime = 16777619U;
   void hash(std::uint32_t byte) { fnv_ = (fnv_ ^ byte) * kFnvPrime; }
-  static char* hex(char* p, std::uint32_t v, int digits) {
-    static constexpr char kDigits[] = "0123456789ABCDEF";
-    for (int d = digits - 1; d >= 0; --d) *p++ = kDigits[(v >> (4 * d)) & 0xFU];
-    return p;
-  }
   struct Sent {
     std::uint16_t id = 0;
     std::uint8_t len = 0;
@@ -236,17 +232,6 @@ class SemihostingSink final : public hal::TxSink {
   char buf_[2048]{};
   std::size_t used_ = 0;
 };
-
-char* u32_text(char* p, std::uint32_t v) {
-  char tmp[10];
-  int k = 0;
-  do {
-    tmp[k++] = static_cast<char>('0' + v % 10U);
-    v /= 10U;
-  } while (v != 0U);
-  while (k > 0) *p++ = tmp[--k];
-  return p;
-}
 
 /// The board platform: the replay's virtual wall clock for the lock-step bounds (as on the
 /// host), and the measurement of every cycle.

@@ -3,7 +3,7 @@
 // precision: x86-64 SSE, Cortex-M4F FPv4-SP). The C libraries do not: glibc's and newlib's
 // sinf/cosf differ in the last bit for some inputs, and that made a Cortex-M4F run of
 // Cycle<float> differ from the host's in the torque frames after 129 cycles of the fig7
-// trace (docs/target-notes.md). Method: Cody-Waite reduction by pi/4 in three parts (the
+// trace (docs/cross.md "The whole cycle on two boards"). Method: Cody-Waite reduction by pi/4 in three parts (the
 // first with 8 significant bits, so that k * part is exact for k < 2^16), then the minimax
 // polynomials of the Cephes sinf/cosf on [-pi/4, pi/4]. Error < 2 ulp against the true
 // value for |x| < 8192 (the joint angles are a few rad); larger |x| lose precision (not

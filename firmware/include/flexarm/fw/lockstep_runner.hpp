@@ -4,7 +4,7 @@
 // motion + hold is over (stop, disable) or a fault (safe phase), NMT enter pre-operational.
 // Used by the trace replays (host: tools/trace_replay, board: firmware/board/*/replay_main.cpp)
 // so that both run the same sequence of Cycle calls as flexarm-ctl did when it recorded
-// the trace. docs/target-notes.md.
+// the trace. docs/cross.md "The whole cycle on two boards".
 //
 // Platform (template): wall_ns() -> uint64 and wait_readable(timeout_ns) -> bool, as
 // ctl::Platform (a replay's wall clock is virtual: waiting for a frame the trace does not

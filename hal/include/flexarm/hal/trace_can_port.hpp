@@ -1,6 +1,6 @@
 // A CanPort fed from a recorded bus trace (tools/trace/candump_to_trace.py), heap-free, for
 // replaying a lock-step HIL run: on the host (tools/trace_replay) and on the board images.
-// docs/target-notes.md "Trace format".
+// docs/cross.md "The trace".
 //
 // The trace holds the frames the controller RECEIVED, in groups keyed by when it received
 // them in its own terms: (sync, tx) = SYNCs the controller had sent, frames it had sent
