@@ -156,7 +156,8 @@ struct CycleReport {
 };
 
 /// The parts of a cycle, for an observer that measures them (docs/cross.md "Instructions
-/// per phase"): the cycle tells its observer where it is; the default observer does nothing.
+/// per cycle and phase"): the cycle tells its observer where it is; the default observer
+/// does nothing.
 enum class CycleSection : std::uint8_t {
   kReceive,   ///< receive and decode: Master::receive (drain, decode into the node states)
   kMonitor,   ///< fault checks: bus state, counters, heartbeats, CiA 402 states, deadlines
