@@ -3,7 +3,7 @@
 // from the binary trace of tools/trace/candump_to_trace.py; writes every frame the
 // controller transmits, one "III#DATA" line each (candump's frame syntax, no timestamp).
 // With S = double it must reproduce the frames flexarm-ctl sent when it recorded the trace
-// (candump_to_trace.py --tx). docs/target-notes.md.
+// (candump_to_trace.py --tx). docs/cross.md "The whole cycle on two boards".
 //
 //   flexarm-trace-replay TRACE.fxtr --scalar double|float|fixed [--out FILE] [--hold-s 1]
 //                        [--cycles CSV]   (per cycle: phase, law ran, mode, t, torques)
@@ -60,6 +60,11 @@ bool load(const char* path, Trace& t) {
     fr.len = get<std::uint8_t>(p);
     fr.flags = get<std::uint8_t>(p);
     for (auto& d : fr.data) d = get<std::uint8_t>(p);
+    // hal::TraceFrame: a classical frame, data past len zero (the converter pads).
+    if (fr.len > fr.data.size()) return false;
+    for (std::size_t i = fr.len; i < fr.data.size(); ++i) {
+      if (fr.data[i] != 0) return false;
+    }
   }
   return true;
 }
@@ -145,7 +150,7 @@ int main(int argc, char** argv) {
   if (trace == nullptr) return 2;
   Trace tr;
   if (!load(trace, tr)) {
-    std::fprintf(stderr, "flexarm-trace-replay: %s: not a version 1 FXTR trace\n", trace);
+    std::fprintf(stderr, "flexarm-trace-replay: %s: not a version 1 FXTR trace (or a frame with len > 8 or nonzero data past len)\n", trace);
     return 1;
   }
   std::FILE* out = out_path != nullptr ? std::fopen(out_path, "w") : stdout;

@@ -155,7 +155,39 @@ struct CycleReport {
   ControlOutput<S> out{};
 };
 
-template <class S>
+/// The parts of a cycle, for an observer that measures them (docs/cross.md "Instructions
+/// per cycle and phase"): the cycle tells its observer where it is; the default observer
+/// does nothing.
+enum class CycleSection : std::uint8_t {
+  kReceive,   ///< receive and decode: Master::receive (drain, decode into the node states)
+  kMonitor,   ///< fault checks: bus state, counters, heartbeats, CiA 402 states, deadlines
+  kEstimate,  ///< measurement conversion, compute_model, base-state estimator
+  kLaw,       ///< control_step
+  kTransmit,  ///< encode and transmit: SYNC (+ heartbeat), torque and controlword RPDOs
+  kEnd,       ///< the cycle's work is over (finish() returns)
+};
+inline constexpr std::size_t kCycleSections = 5;  ///< the measured ones (before kEnd)
+
+constexpr const char* section_name(CycleSection s) {
+  switch (s) {
+    case CycleSection::kReceive: return "receive";
+    case CycleSection::kMonitor: return "monitor";
+    case CycleSection::kEstimate: return "estimate";
+    case CycleSection::kLaw: return "law";
+    case CycleSection::kTransmit: return "transmit";
+    case CycleSection::kEnd: return "end";
+  }
+  return "unknown";
+}
+
+/// The default cycle observer: compiles to nothing. An observer is any type with
+/// section(CycleSection): called when the cycle enters that section (all the work up to
+/// the next call belongs to it).
+struct NoCycleObserver {
+  constexpr void section(CycleSection /*s*/) const {}
+};
+
+template <class S, class Observer = NoCycleObserver>
 class Cycle {
  public:
   static constexpr std::uint8_t kAllArrived = 0x0F;
@@ -174,6 +206,7 @@ class Cycle {
 
   [[nodiscard]] hal::canopen::Master& master() { return master_; }
   [[nodiscard]] const CycleConfig<S>& config() const { return cfg_; }
+  [[nodiscard]] Observer& observer() { return obs_; }
 
   /// Start the CiA 402 walk to operation enabled (after Startup: NMT start sent).
   void enable() {
@@ -200,6 +233,7 @@ class Cycle {
   // ---------------------------------------------------------------- one cycle
   /// Read phase start: SYNC at t_start_ns (a slot of the period grid).
   void begin(std::uint64_t t_start_ns) {
+    obs_.section(CycleSection::kTransmit);
     rep_ = CycleReport<S>{};
     rep_.cycle = cycles_;
     rep_.t_start_ns = t_start_ns;
@@ -207,18 +241,31 @@ class Cycle {
     const std::size_t n = master_.send_sync(t_start_ns);
     rep_.sync_sent = master_.sync_sent() && n == master_.last_batch_size();
     sync_ok_ = rep_.sync_sent;
-    cycle_start_ = counts();
+    polled_ = false;
+    obs_.section(CycleSection::kMonitor);
+    cycle_start_ = node_counts();  // only the node counters are compared with it
   }
   /// Drains the port and checks for faults; true when the wait is over: all four
   /// synchronous PDOs of this SYNC are in, or a fault was detected in this cycle (a fault
   /// ends the wait at once: its quick stop goes out in this cycle's batch).
   bool poll() {
-    master_.receive();
+    obs_.section(CycleSection::kReceive);
+    const std::size_t got = master_.receive();
+    obs_.section(CycleSection::kMonitor);
+    const PollInputs in = poll_inputs();
+    // Nothing received since this cycle's last check, at the same time, with the same
+    // phase and port state: every check would give the same answer (they are functions
+    // of these inputs), so skip them. A poll that returned true ended the wait, so the
+    // answer of a repeated one is all_arrived (a fault found earlier is not new).
+    if (got == 0 && polled_ && in == last_poll_) return rep_.all_arrived;
     rep_.arrived_mask = arrived_mask();
     rep_.all_arrived = rep_.arrived_mask == kAllArrived;
     rep_.node_frames = master_.node_frames() - cycle_start_.node_frames;
     const bool was_safe = phase_ == CyclePhase::kSafe;
-    check_faults(clock_.now_ns());
+    check_faults(in);
+    polled_ = true;
+    last_poll_ = in;  // the checks read the port, they do not change it
+    last_poll_.phase = phase_;
     return rep_.all_arrived || (!was_safe && phase_ == CyclePhase::kSafe);
   }
   [[nodiscard]] std::uint64_t collect_deadline_ns() const { return t_start_ns_ + cfg_.collect_window_ns; }
@@ -234,6 +281,7 @@ class Cycle {
       case CyclePhase::kStopping: stopping(now); break;
       default: break;
     }
+    obs_.section(CycleSection::kTransmit);
     if (phase_ != CyclePhase::kRunning) {
       for (std::size_t i = 0; i < 3; ++i) master_.drive(i).set_target_torque(0);
     }
@@ -245,6 +293,7 @@ class Cycle {
         rep_.commands_sent = master_.send_commands(now);
       }
     }
+    obs_.section(CycleSection::kMonitor);
     if (phase_ == CyclePhase::kSafe) {
       ++safe_cycles_;
       if (rep_.node_frames == 0) safe_silent_ = true;
@@ -263,6 +312,7 @@ class Cycle {
     }
     if (!rep_.all_arrived) ++incomplete_cycles_;
     ++cycles_;
+    obs_.section(CycleSection::kEnd);
     return rep_;
   }
 
@@ -341,6 +391,14 @@ class Cycle {
     std::uint64_t link_down = 0;
   };
   [[nodiscard]] Counts counts() const {
+    Counts c = node_counts();
+    const auto pc = port_.counters();
+    c.rx_overflow = pc.rx_overflow;
+    c.link_down = pc.link_down_events;
+    return c;
+  }
+  /// counts() without the port's counters.
+  [[nodiscard]] Counts node_counts() const {
     Counts c{};
     for (std::size_t i = 0; i < 4; ++i) {
       const auto& hb = i < 3 ? master_.drive(i).heartbeat() : master_.gauge().heartbeat();
@@ -351,11 +409,34 @@ class Cycle {
     c.node_frames = master_.node_frames();
     c.foreign = master_.foreign_syncs() + master_.foreign_nmt();
     c.foreign_nmt = master_.foreign_nmt();
-    const auto pc = port_.counters();
-    c.rx_overflow = pc.rx_overflow;
-    c.link_down = pc.link_down_events;
     return c;
   }
+  /// What poll()'s checks depend on besides the received frames.
+  struct PollInputs {
+    std::uint64_t now_ns = 0;
+    CyclePhase phase = CyclePhase::kIdle;
+    hal::CanBusState bus = hal::CanBusState::kErrorActive;
+    std::uint64_t rx_overflow = 0;
+    std::uint64_t link_down = 0;
+    friend bool operator==(const PollInputs&, const PollInputs&) = default;
+  };
+  /// The port is read only in the phases whose checks read it, bus state first (the
+  /// order check_faults always had: a port's bus_state() may update its counters).
+  [[nodiscard]] PollInputs poll_inputs() const {
+    PollInputs in{clock_.now_ns(), phase_};
+    if (checks_run()) {
+      in.bus = port_.bus_state();
+      const auto pc = port_.counters();
+      in.rx_overflow = pc.rx_overflow;
+      in.link_down = pc.link_down_events;
+    }
+    return in;
+  }
+  /// check_faults does something in this phase.
+  [[nodiscard]] bool checks_run() const {
+    return phase_ != CyclePhase::kIdle && phase_ != CyclePhase::kStopped && phase_ != CyclePhase::kSafe;
+  }
+
   [[nodiscard]] bool active() const {
     return phase_ == CyclePhase::kEnabling || phase_ == CyclePhase::kRunning || phase_ == CyclePhase::kStopping;
   }
@@ -382,16 +463,20 @@ class Cycle {
     }
   }
 
-  void check_faults(std::uint64_t now) {
-    if (phase_ == CyclePhase::kIdle || phase_ == CyclePhase::kStopped || phase_ == CyclePhase::kSafe) return;
-    const hal::CanBusState bs = port_.bus_state();
+  /// in: poll_inputs() of this poll (time, bus state, port counters).
+  void check_faults(const PollInputs& in) {
+    if (!checks_run()) return;
+    const std::uint64_t now = in.now_ns;
+    const hal::CanBusState bs = in.bus;
     if (bs == hal::CanBusState::kInterfaceDown) return enter_safe(FaultCause::kInterfaceDown, 0, now);
     if (bs == hal::CanBusState::kBusOff) return enter_safe(FaultCause::kBusOff, 0, now);
     if (bs == hal::CanBusState::kErrorPassive && cfg_.fault_on_error_passive) {
       return enter_safe(FaultCause::kBusErrorPassive, 0, now);
     }
     if (!sync_ok_) return enter_safe(FaultCause::kSendFailed, 0, now);
-    const Counts c = counts();
+    Counts c = node_counts();
+    c.rx_overflow = in.rx_overflow;
+    c.link_down = in.link_down;
     if (c.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
     if (c.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
     if (c.foreign != base_.foreign) {
@@ -487,6 +572,7 @@ class Cycle {
   }
 
   void running(std::uint64_t now) {
+    obs_.section(CycleSection::kEstimate);
     if constexpr (kIsFixed<S>) fx::clear_status();  // a saturation from here on faults this cycle
     Measurement<S> m{};
     for (std::size_t i = 0; i < 3; ++i) {
@@ -511,6 +597,7 @@ class Cycle {
     m.base_velocity_m_s = est_.velocity_m_s;
     m.base_accel_m_s2 = est_.accel_m_s2;
 
+    obs_.section(CycleSection::kLaw);
     const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
     if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
@@ -519,6 +606,7 @@ class Cycle {
     rep_.t_s = t_s;
     rep_.meas = m;
     rep_.out = out;
+    obs_.section(CycleSection::kTransmit);
     qdd_prev_ = qdd_next_;
     qdd_next_ = out.qdd_ref_rad_s2;
     if (out.mode == Mode::kFault) {
@@ -532,6 +620,7 @@ class Cycle {
 
   hal::CanPort& port_;
   const hal::Clock& clock_;
+  [[no_unique_address]] Observer obs_{};
   CycleConfig<S> cfg_;
   hal::canopen::Master master_;
   BaseEstimator<S> estimator_{};
@@ -555,6 +644,8 @@ class Cycle {
   std::uint64_t phase_t0_ns_ = 0;
   bool phase_t0_set_ = false;
   bool sync_ok_ = false;
+  bool polled_ = false;     ///< poll() checked in this cycle (last_poll_ valid)
+  PollInputs last_poll_{};  ///< the inputs after that check
   std::uint64_t run_t0_ns_ = 0;
   std::uint64_t cycles_ = 0;
   std::uint64_t overruns_ = 0;

@@ -3,7 +3,7 @@
 // precision: x86-64 SSE, Cortex-M4F FPv4-SP). The C libraries do not: glibc's and newlib's
 // sinf/cosf differ in the last bit for some inputs, and that made a Cortex-M4F run of
 // Cycle<float> differ from the host's in the torque frames after 129 cycles of the fig7
-// trace (docs/target-notes.md). Method: Cody-Waite reduction by pi/4 in three parts (the
+// trace (docs/cross.md "The whole cycle on two boards"). Method: Cody-Waite reduction by pi/4 in three parts (the
 // first with 8 significant bits, so that k * part is exact for k < 2^16), then the minimax
 // polynomials of the Cephes sinf/cosf on [-pi/4, pi/4]. Error < 2 ulp against the true
 // value for |x| < 8192 (the joint angles are a few rad); larger |x| lose precision (not
@@ -55,6 +55,23 @@ inline float cos(float x) {
   float y = (q & 1U) != 0U ? detail::sin_poly(r) : detail::cos_poly(r);
   if (q == 1U || q == 2U) y = -y;
   return y;
+}
+
+/// sin(x) and cos(x) with one reduction: the same bits as sin(x) and cos(x) above (same
+/// r, same octant, same polynomials), about half the work.
+inline void sincos(float x, float& s, float& c) {
+  const bool neg = x < 0.0f;
+  std::uint32_t j = 0;
+  const float r = detail::reduce(neg ? -x : x, j);
+  const std::uint32_t q = (j >> 1U) & 3U;
+  const float ps = detail::sin_poly(r);
+  const float pc = detail::cos_poly(r);
+  float ys = (q & 1U) != 0U ? pc : ps;
+  if ((q & 2U) != 0U) ys = -ys;
+  s = neg ? -ys : ys;
+  float yc = (q & 1U) != 0U ? ps : pc;
+  if (q == 1U || q == 2U) yc = -yc;
+  c = yc;
 }
 
 }  // namespace flexarm::fw::math
