@@ -20,10 +20,12 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+/// Shortest form that reads back as v: a value just outside a range is shown as it is
+/// (1.0000004, not 1).
 std::string fmt_num(double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
 }
 
 std::string range_text(double lo, double hi, std::string_view unit) {
@@ -75,7 +77,22 @@ double number_in_range(const toml::node& n, std::string_view name, double lo, do
     fail(origin, "parameter '" + std::string(name) + "' = " + fmt_num(v) + " is out of range " +
                      range_text(lo, hi, unit));
   }
+  if (unit == "count" && v != std::floor(v)) {
+    fail(origin, "parameter '" + std::string(name) + "' = " + fmt_num(v) + " is a count: it must be an integer in " +
+                     range_text(lo, hi, ""));
+  }
   return v;
+}
+
+/// scenario.name names the default output directory (out/<name>-<profile>): one path
+/// component, so it cannot point outside out/.
+std::string checked_scenario_name(const std::string& name, const std::string& origin) {
+  if (name.empty() || name.find_first_of("/\\") != std::string::npos || name.find("..") != std::string::npos ||
+      name.find('\0') != std::string::npos) {
+    fail(origin, "scenario name '" + name + "' must be non-empty and contain no '/', '\\' or '..' "
+                 "(it names the output directory)");
+  }
+  return name;
 }
 
 std::string string_value(const toml::node& n, std::string_view name, std::string_view allowed,
@@ -236,7 +253,7 @@ void set_q0(SimConfig& cfg, const toml::node& n, const std::string& origin) {
 void set_scenario(SimConfig& cfg, std::string_view key, const toml::node& n, const std::string& origin) {
   const std::string full = "scenario." + std::string(key);
   if (key == "name") {
-    cfg.scenario_name = string_value(n, full, "any text", origin);
+    cfg.scenario_name = checked_scenario_name(string_value(n, full, "text without '/', '\\' or '..'", origin), origin);
   } else if (key == "strategy") {
     const std::string s = string_value(n, full, "vs_on, vs_off or momentum", origin);
     try {
@@ -410,8 +427,8 @@ void apply_toml_file(SimConfig& cfg, const std::string& path) {
     throw ConfigError(os.str());
   }
   const std::string before = cfg.scenario_name;
-  cfg.scenario_name = std::filesystem::path(path).stem().string();
   try {
+    cfg.scenario_name = checked_scenario_name(std::filesystem::path(path).stem().string(), path);
     apply_table(cfg, root, path);
   } catch (...) {
     cfg.scenario_name = before;
@@ -451,6 +468,10 @@ void apply_set(SimConfig& cfg, std::string_view assignment) {
   } else {
     set_by_name(cfg, name, toml::value<std::string>(value), origin);
   }
+}
+
+void apply_number(SimConfig& cfg, std::string_view name, double value, const std::string& origin) {
+  set_by_name(cfg, name, toml::value<double>(value), origin);
 }
 
 std::string shipped_scenario_dir() { return FLEXARM_SIM_SCENARIO_DIR; }

@@ -73,6 +73,9 @@ void apply_toml_text(SimConfig& cfg, std::string_view text, const std::string& o
 /// (optionally prefixed "control."), "scenario.<key>", "sim.<key>". The value is read
 /// as a TOML value (200, 2e4, "text", [0, 20, 20]); an unquoted word is taken as a string.
 void apply_set(SimConfig& cfg, std::string_view assignment);
+/// Sets one number parameter to exactly this double (no text round trip), with the range
+/// check of apply_set; origin names the option in messages ("--torque-step").
+void apply_number(SimConfig& cfg, std::string_view name, double value, const std::string& origin);
 /// --scalar fixed: every parameter must fit its quantity's fixed-point format (a
 /// saturated gain or duration would change the controller silently). Throws ConfigError
 /// naming the first that does not; no-op for double and float.

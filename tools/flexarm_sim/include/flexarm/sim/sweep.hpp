@@ -2,6 +2,7 @@
 // matching vs_off run, two worker threads, progress on stderr, Markdown + CSV table.
 #pragma once
 
+#include <cstddef>
 #include <iosfwd>
 #include <string>
 #include <string_view>
@@ -23,6 +24,10 @@ struct SweepRow {
 /// "a,b,c" or "start:step:stop" (inclusive, to 1e-9 relative) or a mix "a,b:s:c".
 /// Throws ConfigError naming the option.
 std::vector<double> parse_value_list(std::string_view text, std::string_view option);
+
+/// Largest sweep grid (lengths x durations) accepted: two runs per point, so 10000 points
+/// are already hours of simulation; a larger grid is refused before anything is allocated.
+inline constexpr std::size_t kMaxSweepPoints = 10000;
 
 struct SweepOptions {
   std::vector<double> lengths_m;
