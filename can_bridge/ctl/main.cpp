@@ -34,6 +34,7 @@
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 #include "flexarm/sim/config.hpp"
+#include "flexarm/sim/output_file.hpp"
 #include "flexarm/sim/recorder.hpp"
 
 namespace {
@@ -53,16 +54,17 @@ std::uint64_t mono_ns() {
 class LoggingPort final : public hal::CanPort {
  public:
   LoggingPort(hal::CanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
-  bool open_log(const std::string& path) {
-    log_.open(path);
-    return static_cast<bool>(log_);
-  }
+  /// Empty on success, else the error (output_file.hpp: candump.log.incomplete until
+  /// close_log()).
+  std::string open_log(const std::string& path) { return log_.open(path); }
+  /// Renames the complete log onto candump.log; the first write error otherwise.
+  std::string close_log() { return log_.is_open() ? log_.commit() : std::string(); }
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
     for (std::size_t i = 0; i < n; ++i) write(frames[i]);
     // Flushed at every send (SYNC, commands: twice a cycle), so a killed or crashed
     // controller leaves a log complete up to its last frame on the bus.
-    log_.flush();
+    (void)log_.flush();  // an error stays in the stream: close_log() reports it
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
@@ -72,11 +74,11 @@ class LoggingPort final : public hal::CanPort {
   }
   [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-  void flush() { log_.flush(); }
+  void flush() { (void)log_.flush(); }
 
  private:
   void write(const hal::CanFrame& f) {
-    if (!log_) return;
+    if (!log_.is_open()) return;
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);
     char buf[256];
@@ -92,11 +94,11 @@ class LoggingPort final : public hal::CanPort {
         line += buf;
       }
     }
-    log_ << line << '\n';
+    log_.stream() << line << '\n';
   }
   hal::CanPort& inner_;
   std::string ifname_;
-  std::ofstream log_;
+  sim::OutputFile log_;
 };
 
 /// flexarm-ctl's platform: ppoll on the socket, clock_nanosleep, CLOCK_MONOTONIC, signals.
@@ -224,8 +226,8 @@ int main(int argc, char** argv) {
   }
   can_bridge::SocketCanPort& sock = *opened.port;
   LoggingPort port(sock, ifname);
-  if (!port.open_log(out_dir + "/candump.log")) {
-    std::fprintf(stderr, "flexarm-ctl: error: cannot write %s/candump.log\n", out_dir.c_str());
+  if (const std::string e = port.open_log(out_dir + "/candump.log"); !e.empty()) {
+    std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());
     return 1;
   }
 
@@ -244,7 +246,8 @@ int main(int argc, char** argv) {
   lc.ifname = ifname;
   if (!quiet) std::fprintf(stderr, "flexarm-ctl: %s, %s, scenario %s: waiting for nodes 1-4\n", ifname.c_str(), mode.c_str(), cfg.scenario_name.c_str());
   ctl::LoopResult loop = ctl::run_controller(port, platform, cfg, lc);
-  port.flush();
+  const std::string log_error = port.close_log();
+  if (!log_error.empty()) std::fprintf(stderr, "flexarm-ctl: error: %s\n", log_error.c_str());
   if (!loop.started) {
     if (g_signal != 0) return 128 + g_signal;
     std::fprintf(stderr, "flexarm-ctl: start-up failed: %s\n", ctl::startup_text(loop.startup_error).c_str());
@@ -254,7 +257,7 @@ int main(int argc, char** argv) {
   // ---------------------------------------------------------------- outputs
   const sim::RunResult& res = loop.run;
   const std::vector<std::uint64_t>& latency = loop.latency_ns;
-  int rc = 0;
+  int rc = log_error.empty() ? 0 : 1;
   try {
     sim::write_outputs(out_dir, res);
   } catch (const std::exception& e) {
@@ -283,8 +286,10 @@ int main(int argc, char** argv) {
     j["rx_rejected_frames"] = loop.rx_rejected;
     j["rx_unknown_frames"] = loop.rx_unknown;
     j["rt_warning"] = rt_warn;
-    std::ofstream f(out_dir + "/ctl.json");
-    f << j.dump(2) << '\n';
+    if (const std::string e = sim::write_file(out_dir + "/ctl.json", j.dump(2) + "\n"); !e.empty()) {
+      std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());
+      rc = 1;
+    }
   }
   if (!quiet) sim::print_summary(std::cout, res.summary);
   std::printf("flexarm-ctl: %" PRIu64 " cycles (%" PRIu64 " running), %" PRIu64 " overruns, %" PRIu64

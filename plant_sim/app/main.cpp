@@ -235,7 +235,7 @@ int main(int argc, char** argv) {
     bus.service(now);
     if (max_ns != 0 && now - t0 >= max_ns) break;
   }
-  bus.close_truth();
+  const std::string truth_error = bus.close_truth();
   const auto st = bus.stats();
   const auto& x = bus.last_sample();
   std::string drives;
@@ -255,5 +255,9 @@ int main(int argc, char** argv) {
               st.tx_dropped, st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));
+  if (!truth_error.empty()) {
+    std::fprintf(stderr, "flexarm-plant: error: %s\n", truth_error.c_str());
+    return 1;
+  }
   return 0;
 }

@@ -8,4 +8,4 @@ add_library(flexarm_plant_nodes STATIC
 target_include_directories(flexarm_plant_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_plant_nodes
   PUBLIC flexarm_plant flexarm_hal
-  PRIVATE flexarm_warnings)
+  PRIVATE flexarm_output_file flexarm_warnings)

@@ -6,6 +6,13 @@
 # See docs/simulator.md.
 find_package(Threads REQUIRED)
 
+# flexarm_output_file: output files written under a temporary name and renamed when
+# complete, never through a symbolic link (also used by flexarm_plant_nodes' truth log and
+# flexarm-ctl; output_file.hpp).
+add_library(flexarm_output_file STATIC src/output_file.cpp)
+target_include_directories(flexarm_output_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(flexarm_output_file PRIVATE flexarm_warnings)
+
 add_library(flexarm_simlib STATIC
   src/config.cpp
   src/model_plant.cpp
@@ -18,7 +25,7 @@ add_library(flexarm_simlib STATIC
   src/sweep.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_simlib
-  PUBLIC flexarm_firmware Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC flexarm_firmware flexarm_output_file Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus flexarm_warnings)
 target_compile_definitions(flexarm_simlib PUBLIC
   FLEXARM_SIM_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"

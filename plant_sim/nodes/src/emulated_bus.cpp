@@ -1,9 +1,12 @@
 #include "flexarm/plant/nodes/emulated_bus.hpp"
 
+#include <cerrno>
 #include <cinttypes>
 #include <cmath>
+#include <cstring>
 
 #include "flexarm/hal/units_si.hpp"
+#include "flexarm/sim/output_file.hpp"
 
 namespace flexarm::plant::nodes {
 
@@ -46,11 +49,12 @@ EmulatedBus::CreateResult EmulatedBus::create(hal::CanPort& port, const BusConfi
   }
   std::unique_ptr<EmulatedBus> bus(new EmulatedBus(port, config, std::move(loaded.plant)));
   if (!config.truth_csv.empty()) {
-    bus->truth_ = std::fopen(config.truth_csv.c_str(), "w");
-    if (bus->truth_ == nullptr) {
-      r.error = "cannot write truth log '" + config.truth_csv + "'";
+    bus->truth_file_ = std::make_unique<sim::OutputFile>();
+    if (const std::string e = bus->truth_file_->open(config.truth_csv); !e.empty()) {
+      r.error = "truth log: " + e;
       return r;
     }
+    bus->truth_ = bus->truth_file_->file();
     std::fputs("k,t_s,base_x_m,base_v_m_s,base_a_m_s2,q1_rad,q2_rad,q3_rad,qd1_rad_s,"
                "qd2_rad_s,qd3_rad_s,tau1_Nm,tau2_Nm,tau3_Nm\n",
                bus->truth_);
@@ -74,13 +78,17 @@ EmulatedBus::EmulatedBus(hal::CanPort& port, const BusConfig& config,
   sample_into(last_);
 }
 
-EmulatedBus::~EmulatedBus() { close_truth(); }
+EmulatedBus::~EmulatedBus() { (void)close_truth(); }
 
-void EmulatedBus::close_truth() {
-  if (truth_ != nullptr) {
-    std::fclose(truth_);
-    truth_ = nullptr;
+std::string EmulatedBus::close_truth() {
+  if (truth_file_ == nullptr || !truth_file_->is_open()) return truth_error_;
+  truth_ = nullptr;
+  if (truth_error_.empty()) {
+    truth_error_ = truth_file_->commit();
+  } else {
+    truth_file_.reset();  // removes the incomplete log
   }
+  return truth_error_;
 }
 
 BusStats EmulatedBus::stats() const {
@@ -102,12 +110,15 @@ void EmulatedBus::sample_into(TruthSample& s) const {
 void EmulatedBus::write_truth(const TruthSample& s) {
   if (truth_ == nullptr) return;
   const auto& x = s.state;
-  std::fprintf(truth_,
+  const int n = std::fprintf(truth_,
                "%" PRIu64 ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
                "%.17g,%.17g,%.17g\n",
                s.index, s.t_s, x.base_x_m, x.base_v_m_s, s.base_a_m_s2, x.q_rad[0], x.q_rad[1],
                x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], s.tau_Nm[0], s.tau_Nm[1],
                s.tau_Nm[2]);
+  if (n < 0 && truth_error_.empty()) {
+    truth_error_ = "cannot write truth log '" + cfg_.truth_csv + "': " + std::strerror(errno);
+  }
   ++truth_rows_;
 }
 

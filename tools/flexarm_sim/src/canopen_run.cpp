@@ -104,7 +104,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
                                                r.qd_rad_s = ts.state.qd_rad_s;
                                                res.truth.push_back(r);
                                              });
-  bus.close_truth();
+  const std::string truth_error = bus.close_truth();
   res.cycles = loop.cycles;
   res.run_cycles = loop.run_cycles;
   res.incomplete_cycles = loop.incomplete_cycles;
@@ -116,6 +116,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
     return res;
   }
   res.run = std::move(loop.run);
+  if (!truth_error.empty()) res.run.error = truth_error;
   // summary wall_s: the real time this took (the loop measured the virtual wall clock).
   res.run.summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;

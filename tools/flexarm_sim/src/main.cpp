@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "flexarm/sim/config.hpp"
+#include "flexarm/sim/output_file.hpp"
 #include "flexarm/sim/recorder.hpp"
 #include "flexarm/sim/run.hpp"
 #include "flexarm/sim/sweep.hpp"
@@ -37,7 +38,7 @@ SimConfig build_config(const CommonOptions& o, const std::string& scenario_arg) 
   SimConfig cfg = make_config(parse_profile(o.profile));
   if (!scenario_arg.empty()) apply_toml_file(cfg, resolve_scenario_path(scenario_arg));
   if (!o.transport.empty()) cfg.transport.kind = parse_transport(o.transport);
-  if (o.torque_step >= 0.0) apply_set(cfg, "sim.torque_step_Nm=" + std::to_string(o.torque_step));
+  if (o.torque_step >= 0.0) apply_number(cfg, "sim.torque_step_Nm", o.torque_step, "--torque-step");
   if (!o.plant.empty()) cfg.plant = parse_plant(o.plant);
   if (!o.scalar.empty()) cfg.scalar = parse_scalar(o.scalar);
   for (const std::string& s : o.sets) apply_set(cfg, s);
@@ -45,11 +46,8 @@ SimConfig build_config(const CommonOptions& o, const std::string& scenario_arg) 
 }
 
 int write_text(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  f.close();
-  if (!f) {
-    std::cerr << "flexarm-sim: error: cannot write " << path << '\n';
+  if (const std::string e = write_file(path, text); !e.empty()) {
+    std::cerr << "flexarm-sim: error: " << e << '\n';
     return 1;
   }
   return 0;
@@ -125,8 +123,13 @@ int main(int argc, char** argv) {
       base = build_config(common, sweep_scenario);
       opt.lengths_m = parse_value_list(lengths, "--lengths");
       opt.durations_s = parse_value_list(durations, "--durations");
-      for (double l : opt.lengths_m) apply_set(base, "scenario.path_length_m=" + std::to_string(l));
-      for (double d : opt.durations_s) apply_set(base, "scenario.duration_s=" + std::to_string(d));
+      if (opt.lengths_m.size() > kMaxSweepPoints / opt.durations_s.size()) {
+        throw ConfigError("sweep: " + std::to_string(opt.lengths_m.size()) + " lengths x " +
+                          std::to_string(opt.durations_s.size()) + " durations is more than " +
+                          std::to_string(kMaxSweepPoints) + " points");
+      }
+      for (double l : opt.lengths_m) apply_number(base, "scenario.path_length_m", l, "--lengths");
+      for (double d : opt.durations_s) apply_number(base, "scenario.duration_s", d, "--durations");
       for (double l : opt.lengths_m) {
         for (double d : opt.durations_s) {
           SimConfig one = base;

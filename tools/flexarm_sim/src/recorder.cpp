@@ -5,14 +5,17 @@
 #include <unistd.h>
 
 #include <charconv>
+#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <stdexcept>
+#include <utility>
 
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/sim/output_file.hpp"
 
 namespace flexarm::sim {
 namespace {
@@ -29,6 +32,22 @@ void put(std::string& line, long long v) {
 }
 
 nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+/// One printf-formatted line; the attribute lets the compiler check every caller's
+/// literal format (a clang -Wformat-nonliteral build rejects a format passed on as a
+/// plain pointer).
+[[gnu::format(printf, 2, 3)]] void print_line(std::ostream& os, const char* fmt, ...) {
+  char buf[512];
+  std::va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  os << buf << '\n';
+}
+
+bool is_figure(const std::filesystem::path& p) {
+  return p.filename().string().rfind("fig_", 0) == 0 && p.extension() == ".png";
+}
 
 std::string shell_quote(const std::string& s) {
   std::string q = "'";
@@ -117,51 +136,46 @@ nlohmann::json summary_json(const Summary& s) {
 }
 
 void print_summary(std::ostream& os, const Summary& s) {
-  char buf[512];
-  auto line = [&](const char* fmt, auto... args) {
-    std::snprintf(buf, sizeof buf, fmt, args...);
-    os << buf << '\n';
-  };
-  line("flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s  scalar %s", s.scenario.c_str(),
+  print_line(os, "flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s  scalar %s", s.scenario.c_str(),
        s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str(), s.scalar.c_str());
-  line("  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
+  print_line(os, "  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
        s.path_length_m, s.duration_s, s.hold_s, s.simulated_s, static_cast<long long>(s.cycles), s.wall_s,
        s.wall_s > 0.0 ? s.simulated_s / s.wall_s : 0.0);
-  line("  base deflection   peak %.4e m   rms %.4e m", s.peak_base_deflection_m, s.rms_base_deflection_m);
-  line("  base accel        peak %.4e m/s^2", s.peak_base_accel_m_s2);
+  print_line(os, "  base deflection   peak %.4e m   rms %.4e m", s.peak_base_deflection_m, s.rms_base_deflection_m);
+  print_line(os, "  base accel        peak %.4e m/s^2", s.peak_base_accel_m_s2);
   if (s.t_in_s) {
-    if (s.t_out_s) line("  neighbourhood     t_in %.3f s  t_out %.3f s  (%zu interval(s))", *s.t_in_s, *s.t_out_s, s.neighbourhood.size());
-    else line("  neighbourhood     t_in %.3f s  never left  (%zu interval(s))", *s.t_in_s, s.neighbourhood.size());
+    if (s.t_out_s) print_line(os, "  neighbourhood     t_in %.3f s  t_out %.3f s  (%zu interval(s))", *s.t_in_s, *s.t_out_s, s.neighbourhood.size());
+    else print_line(os, "  neighbourhood     t_in %.3f s  never left  (%zu interval(s))", *s.t_in_s, s.neighbourhood.size());
   } else {
-    line("  neighbourhood     never entered");
+    print_line(os, "  neighbourhood     never entered");
   }
-  line("  det A sign changes %d  -> %s", s.det_a_sign_changes,
+  print_line(os, "  det A sign changes %d  -> %s", s.det_a_sign_changes,
        s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
-  line("  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m, s.final_tip_error_m);
-  line("  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]);
-  line("  peak torque rate  %.3f %.3f %.3f Nm/s", s.peak_torque_rate_Nm_s[0], s.peak_torque_rate_Nm_s[1],
+  print_line(os, "  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m, s.final_tip_error_m);
+  print_line(os, "  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]);
+  print_line(os, "  peak torque rate  %.3f %.3f %.3f Nm/s", s.peak_torque_rate_Nm_s[0], s.peak_torque_rate_Nm_s[1],
        s.peak_torque_rate_Nm_s[2]);
-  line("  motion time       %.3f s   final CoM speed %.3e m/s", s.motion_time_s, s.final_com_speed_m_s);
-  if (s.fault) line("  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
-  else line("  fault             none");
+  print_line(os, "  motion time       %.3f s   final CoM speed %.3e m/s", s.motion_time_s, s.final_com_speed_m_s);
+  if (s.fault) print_line(os, "  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
+  else print_line(os, "  fault             none");
 }
 
 void write_outputs(const std::string& dir, const RunResult& r) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
-  const std::string csv_path = (std::filesystem::path(dir) / "timeseries.csv").string();
-  std::ofstream csv(csv_path, std::ios::binary);
-  if (!csv) throw std::runtime_error("cannot write '" + csv_path + "'");
-  write_csv(csv, r.samples);
-  csv.close();
-  if (!csv) throw std::runtime_error("error writing '" + csv_path + "'");
-  const std::string json_path = (std::filesystem::path(dir) / "summary.json").string();
-  std::ofstream js(json_path);
-  if (!js) throw std::runtime_error("cannot write '" + json_path + "'");
-  js << std::setw(2) << summary_json(r.summary) << '\n';
-  js.close();
-  if (!js) throw std::runtime_error("error writing '" + json_path + "'");
+  // Both under temporary names first, renamed at the end, summary.json last: a
+  // summary.json always belongs to the timeseries.csv beside it (output_file.hpp).
+  OutputFile csv;
+  OutputFile js;
+  for (auto& [f, name] : {std::pair<OutputFile*, const char*>{&csv, "timeseries.csv"}, {&js, "summary.json"}}) {
+    if (std::string e = f->open((std::filesystem::path(dir) / name).string()); !e.empty()) throw std::runtime_error(e);
+  }
+  write_csv(csv.stream(), r.samples);
+  js.stream() << std::setw(2) << summary_json(r.summary) << '\n';
+  for (OutputFile* f : {&csv, &js}) {
+    if (std::string e = f->commit(); !e.empty()) throw std::runtime_error(e);
+  }
 }
 
 std::string run_plot_script(const std::string& dir) {
@@ -172,12 +186,25 @@ std::string run_plot_script(const std::string& dir) {
   }
   std::error_code ec;
   if (!std::filesystem::is_regular_file(script, ec)) return "plot skipped: " + script + " not found";
-  const std::string cmd = shell_quote(python) + " " + shell_quote(script) + " " + shell_quote(dir);
+  // Figures of an earlier run in dir are stale now (timeseries.csv was replaced): removed,
+  // so that only figures this run wrote are counted below.
+  std::vector<std::filesystem::path> stale;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    if (is_figure(e.path())) stale.push_back(e.path());
+  }
+  for (const auto& p : stale) std::filesystem::remove(p, ec);
+  // "--": a directory named like an option (--out=--help) is still the run directory.
+  const std::string cmd = shell_quote(python) + " " + shell_quote(script) + " -- " + shell_quote(dir);
   const int rc = std::system(cmd.c_str());
   if (rc == -1) return "plot skipped: could not start " + python;
   if (WIFEXITED(rc)) {
     const int code = WEXITSTATUS(rc);
-    if (code == 0) return {};
+    if (code == 0) {
+      for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+        if (is_figure(e.path())) return {};
+      }
+      return "plot failed: plot_run.py wrote no fig_*.png into " + dir;
+    }
     if (code == 3) return "plot skipped: python3-matplotlib is not installed (apt-get install python3-matplotlib)";
     return "plot failed: plot_run.py exited with status " + std::to_string(code);
   }

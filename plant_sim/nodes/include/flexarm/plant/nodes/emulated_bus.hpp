@@ -39,6 +39,10 @@
 #include "flexarm/plant/nodes/sensor_model.hpp"
 #include "flexarm/plant/nodes/tx_batch.hpp"
 
+namespace flexarm::sim {
+class OutputFile;  // flexarm/sim/output_file.hpp
+}
+
 namespace flexarm::plant::nodes {
 
 enum class StepMode : std::uint8_t { kLockStep, kRealTime };
@@ -122,8 +126,11 @@ class EmulatedBus {
   [[nodiscard]] std::uint64_t node_now(std::uint64_t now_ns);
   /// Sample taken at the last SYNC (lock-step) / step.
   [[nodiscard]] const TruthSample& last_sample() const { return last_; }
-  /// Flushes and closes the truth CSV (also done by the destructor).
-  void close_truth();
+  /// Flushes and closes the truth CSV (also done by the destructor): written as
+  /// truth_csv.incomplete and renamed onto truth_csv here (flexarm/sim/output_file.hpp).
+  /// Returns the first write error of the whole log ("cannot write '...': No space left
+  /// on device"), empty if every row was written; the log is then not renamed.
+  std::string close_truth();
 
  private:
   EmulatedBus(hal::CanPort& port, const BusConfig& config, std::unique_ptr<MujocoPlant> plant);
@@ -155,7 +162,9 @@ class EmulatedBus {
   std::uint64_t master_node_ns_ = 0;     ///< node time then
   std::uint64_t overflow_seen_ = 0;
   std::uint64_t truth_rows_ = 0;
-  std::FILE* truth_ = nullptr;
+  std::FILE* truth_ = nullptr;  ///< truth_file_'s stream, nullptr when off or closed
+  std::unique_ptr<sim::OutputFile> truth_file_;
+  std::string truth_error_;  ///< first write error
 };
 
 }  // namespace flexarm::plant::nodes
