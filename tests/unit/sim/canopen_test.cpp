@@ -126,5 +126,19 @@ TEST(CanopenTransport, ParsedAndRefusedByTheModelLoop) {
   EXPECT_NE(r.error.find("canopen"), std::string::npos);
 }
 
+TEST(CanopenTransport, ATruthLogWriteErrorFailsTheRun) {
+  if (!mujoco_available()) GTEST_SKIP() << "MuJoCo plant not built in";
+  SimConfig c = fig7_short();
+  c.scenario.duration_s = 0.3;
+  c.scenario.path_length_m = 0.002;
+  c.hold_s = 0.0;
+  CanopenOptions opt;
+  opt.truth_csv = "/dev/full";  // every write fails with ENOSPC, as on a full disk
+  const CanopenResult r = run_canopen(c, opt);
+  EXPECT_FALSE(r.run.ok());
+  EXPECT_NE(r.run.error.find("cannot write truth log '/dev/full'"), std::string::npos) << r.run.error;
+  EXPECT_NE(r.run.error.find("No space left on device"), std::string::npos) << r.run.error;
+}
+
 }  // namespace
 }  // namespace flexarm::sim

@@ -1,6 +1,10 @@
 // flexarm-sim's command line: configuration errors exit with status 2 and run nothing.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
 
 #include <cstdlib>
 #include <filesystem>
@@ -13,20 +17,31 @@ namespace {
 struct Outcome {
   int status = -1;
   std::string err;
+  std::string out;
 };
 
-Outcome run_cli(const std::string& args, const std::string& dir) {
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// Runs flexarm-sim ARGS; prefix is put before the command (e.g. "cd DIR &&").
+Outcome run_cli(const std::string& args, const std::string& dir, const std::string& prefix = "") {
   const std::string err_path = dir + "/stderr.txt";
-  const std::string cmd = std::string(FLEXARM_SIM_EXE) + " " + args + " >/dev/null 2>" + err_path;
+  const std::string out_path = dir + "/stdout.txt";
+  const std::string cmd = prefix + " " + std::string(FLEXARM_SIM_EXE) + " " + args + " >" + out_path + " 2>" + err_path;
   const int rc = std::system(cmd.c_str());
   Outcome o;
   o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(err_path);
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  o.err = ss.str();
+  o.err = slurp(err_path);
+  o.out = slurp(out_path);
   return o;
 }
+
+const std::string kShort =
+    " --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 ";
 
 class SimCli : public ::testing::Test {
  protected:
@@ -115,6 +130,134 @@ TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
   EXPECT_FALSE(std::filesystem::exists(out()));
   EXPECT_EQ(run_cli("sweep --lengths 0.02 --durations 3.5 --transport canopen --no-progress --out " + out(),
                     dir_.string()).status, 2);
+}
+
+// ---- issue 11: bad input and safe file output ------------------------------------------
+
+TEST_F(SimCli, TorqueStepKeepsItsExactValue) {
+  // Formerly passed through std::to_string: 1e-7 became "0.000000", i.e. no quantisation.
+  const Outcome o = run_cli("fig7 --torque-step 1e-7 --list", dir_.string());
+  EXPECT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("sim.torque_step_Nm           1e-07 "), std::string::npos) << o.out;
+}
+
+TEST_F(SimCli, SweepValuesAreRangeCheckedUnrounded) {
+  // 1.0000004 m rounded to 6 decimals is 1 m, inside [0.0001, 1] m: it must still fail,
+  // and the message must show the value given.
+  const Outcome o = run_cli("sweep --lengths 1.0000004 --durations 3.5 --no-progress --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("= 1.0000004 is out of range [0.0001, 1] m"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+  const Outcome d = run_cli("sweep --lengths 0.02 --durations 1000.0000001 --no-progress --out " + out(), dir_.string());
+  EXPECT_EQ(d.status, 2);
+  EXPECT_NE(d.err.find("1000.0000001"), std::string::npos) << d.err;
+}
+
+TEST_F(SimCli, SweepGridIsBounded) {
+  // 9991 x 9991 points: refused before anything is allocated (was std::bad_alloc).
+  const Outcome o = run_cli("sweep --lengths 0:0.0001:0.999 --durations 1:0.1:1000 --no-progress --out " + out(),
+                            dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("9991 lengths x 9991 durations is more than 10000 points"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+}
+
+TEST_F(SimCli, CountsMustBeIntegers) {
+  Outcome o = run_cli("fig7 --set max_entries=1.5 --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("'max_entries' = 1.5 is a count: it must be an integer"), std::string::npos) << o.err;
+  const std::string toml = (dir_ / "c.toml").string();
+  std::ofstream(toml) << "[control]\nmax_entries = 2.5\n";
+  o = run_cli(toml + " --out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("'max_entries' = 2.5 is a count"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out()));
+  EXPECT_EQ(run_cli("fig7 --set max_entries=2 --list", dir_.string()).status, 0);
+}
+
+TEST_F(SimCli, ScenarioNamesCannotLeaveTheOutputDirectory) {
+  // The default output directory is out/<scenario.name>-<profile>, relative to the cwd.
+  const std::string cwd = "cd " + dir_.string() + " &&";
+  for (const char* name : {"../escape", "a/b", "..", "a\\\\b"}) {
+    const Outcome o = run_cli(std::string("fig7 --set 'scenario.name=\"") + name + "\"'" + kShort, dir_.string(), cwd);
+    EXPECT_EQ(o.status, 2) << name;
+    EXPECT_NE(o.err.find("must be non-empty and contain no '/', '\\' or '..'"), std::string::npos) << o.err;
+  }
+  const std::string toml = (dir_ / "n.toml").string();
+  std::ofstream(toml) << "[scenario]\nname = \"../../escape\"\n";
+  const Outcome o = run_cli(toml + kShort, dir_.string(), cwd);
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("'../../escape'"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "escape-robust"));
+  EXPECT_FALSE(std::filesystem::exists(dir_.parent_path() / "escape-robust"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
+}
+
+TEST_F(SimCli, OutputsAreNotWrittenThroughSymlinks) {
+  std::filesystem::create_directories(out());
+  const std::string victim = (dir_ / "victim.txt").string();
+  std::ofstream(victim) << "keep me\n";
+  std::filesystem::create_symlink(victim, out() + "/timeseries.csv");
+  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out " + out(), dir_.string());
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.err.find("symbolic link"), std::string::npos) << o.err;
+  EXPECT_EQ(slurp(victim), "keep me\n");
+  EXPECT_FALSE(std::filesystem::exists(out() + "/summary.json"));  // no half-written run
+  EXPECT_FALSE(std::filesystem::exists(out() + "/timeseries.csv.incomplete"));
+}
+
+TEST_F(SimCli, AWriteErrorExits1AndLeavesNoOutput) {
+  // A file size limit of 64 KiB (ulimit -f, 512-byte blocks; SIGXFSZ ignored so that the
+  // write fails with EFBIG) stands for a full disk: timeseries.csv is about 150 KB here.
+  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out " + out(), dir_.string(),
+                            "trap '' XFSZ; ulimit -f 128;");
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.err.find("cannot write '" + out() + "/timeseries.csv'"), std::string::npos) << o.err;
+  EXPECT_FALSE(std::filesystem::exists(out() + "/timeseries.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out() + "/timeseries.csv.incomplete"));
+  EXPECT_FALSE(std::filesystem::exists(out() + "/summary.json"));
+}
+
+TEST_F(SimCli, PlotOfADirectoryNamedLikeAnOption) {
+  // --out=--help: the plot script must get the directory, not an option; and "plots" is
+  // printed only when figures were written.
+  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out=--help --plot", dir_.string(),
+                            "cd " + dir_.string() + " &&");
+  EXPECT_EQ(o.status, 0) << o.err;
+  EXPECT_EQ(o.err.find("usage:"), std::string::npos) << o.err;
+  bool figures = false;
+  for (const auto& e : std::filesystem::directory_iterator(dir_ / "--help")) {
+    figures = figures || e.path().extension() == ".png";
+  }
+  EXPECT_EQ(o.out.find("plots ") != std::string::npos, figures) << o.out << o.err;
+}
+
+TEST_F(SimCli, AnInterruptedCanopenRunLeavesThePreviousOutputsIntact) {
+  const std::string first = "fig7 --transport canopen -q" + kShort + "--out " + out();
+  const Outcome a = run_cli(first, dir_.string());
+  if (a.err.find("not built in") != std::string::npos) GTEST_SKIP() << a.err;
+  ASSERT_EQ(a.status, 0) << a.err;
+  const std::string names[] = {"truth.csv", "timeseries.csv", "summary.json"};
+  std::string before[3];
+  for (int i = 0; i < 3; ++i) before[i] = slurp(out() + "/" + names[i]);
+  // A long run into the same directory, stopped by SIGINT once its truth log exists.
+  const std::string o = out();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7", "--transport", "canopen", "-q", "--set", "scenario.hold_s=600",
+            "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  for (int i = 0; i < 3000 && !std::filesystem::exists(o + "/truth.csv.incomplete"); ++i) ::usleep(10000);
+  EXPECT_TRUE(std::filesystem::exists(o + "/truth.csv.incomplete"));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status) || WIFEXITED(status));
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(slurp(out() + "/" + names[i]), before[i]) << names[i];
 }
 
 }  // namespace
