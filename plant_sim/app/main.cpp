@@ -5,7 +5,9 @@
 #include <CLI/CLI.hpp>
 #include <array>
 #include <cerrno>
+#include <cctype>
 #include <cinttypes>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -68,6 +70,38 @@ class GaugeStallPort final : public flexarm::hal::CanPort {
   std::uint64_t stalled_ = 0;
 };
 
+/// A number option that must be finite and in [lo, hi]: CLI11's Range and
+/// NonNegativeNumber let NaN through (every comparison with it is false), and a NaN or
+/// huge value cast to an integer (--reaction-ms, --max-time) is undefined behaviour.
+CLI::Validator finite_in(double lo, double hi) {
+  char range[96];
+  std::snprintf(range, sizeof range, "[%.10g, %.10g]", lo, hi);
+  const std::string text = range;
+  return {[lo, hi, text](std::string& in) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(in.c_str(), &end);
+            if (in.empty() || end == in.c_str() || *end != '\0' || !std::isfinite(v) || v < lo || hi < v) {
+              return "needs a finite number in " + text + ", got '" + in + "'";
+            }
+            return {};
+          },
+          "NUMBER in " + text};
+}
+
+/// Linux interface names (dev_valid_name): 1-15 bytes, no '/', ':' or white space, not
+/// "." or "..". Returns the problem, empty if the name is valid.
+std::string interface_name_problem(const std::string& n) {
+  if (n.empty()) return "is empty";
+  if (n.size() > 15) return "is longer than 15 characters (IFNAMSIZ)";
+  if (n == "." || n == "..") return "is not an interface name";
+  for (const char c : n) {
+    if (c == '/' || c == ':' || std::isspace(static_cast<unsigned char>(c)) != 0) {
+      return "contains '/', ':' or white space";
+    }
+  }
+  return {};
+}
+
 const char* nmt_name(flexarm::hal::canopen::NmtState s) {
   using S = flexarm::hal::canopen::NmtState;
   switch (s) {
@@ -89,7 +123,7 @@ int main(int argc, char** argv) {
   CLI::App app{"flexarm-plant: three emulated CiA 402 drives and the strain gauge of the "
                "flexarm around a MuJoCo plant, on a SocketCAN interface"};
   const char* env_if = std::getenv("FLEXARM_CAN_IF");
-  std::string ifname = env_if != nullptr ? env_if : "";
+  std::vector<std::string> ifnames;  // a vector: two names get a message about the interface
   std::string mode = "lockstep";
   std::string q0_text = "0,20,20";
   std::string truth;
@@ -103,29 +137,32 @@ int main(int argc, char** argv) {
   bool quiet = false;
   BusConfig cfg;
   auto& s = cfg.sensors;
-  app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
+  app.add_option("--if", ifnames, "CAN interface, one (default $FLEXARM_CAN_IF)");
   app.add_option("--mode", mode, "lockstep: one control period per SYNC; realtime: physics "
                                  "follows the wall clock")
       ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
   app.add_option("--q0-deg", q0_text, "Initial joint angles q1,q2,q3 [deg]")->capture_default_str();
-  app.add_option("--base-x0", cfg.base_x0_m, "Initial base deflection [m]")->capture_default_str();
+  // The gauge's range (INT32 nm, hal/units.hpp): a start outside it cannot be reported.
+  app.add_option("--base-x0", cfg.base_x0_m, "Initial base deflection [m]")
+      ->check(finite_in(-2.147483647, 2.147483647))->capture_default_str();
   app.add_option("--truth", truth, "Write the true state per period to this CSV file");
+  // 1e7 s (116 days) keeps max_time_s * 1e9 well inside the uint64 nanosecond count.
   app.add_option("--max-time", max_time_s, "Stop after this many wall-clock seconds (0: "
                                            "until SIGTERM/SIGINT)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1e7))->capture_default_str();
   app.add_option("--encoder-cpr", s.encoder_counts_per_rev,
                  "Emulated encoder resolution [counts/rev] (protocol: 1048576 = 2^20)")
       ->check(CLI::Range(1U, 16777216U))->capture_default_str();
   app.add_option("--gauge-resolution", s.gauge_resolution_m, "Gauge quantisation step [m]")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1.0))->capture_default_str();
   app.add_option("--pos-noise", s.position_noise_rad, "Encoder noise sigma [rad]")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1e3))->capture_default_str();
   app.add_option("--vel-noise", s.velocity_noise_rad_s, "Velocity noise sigma [rad/s]")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1e3))->capture_default_str();
   app.add_option("--torque-noise", s.torque_noise_Nm, "Torque actual noise sigma [Nm]")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1e3))->capture_default_str();
   app.add_option("--deflection-noise", s.deflection_noise_m, "Gauge noise sigma [m]")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(finite_in(0.0, 1.0))->capture_default_str();
   app.add_option("--delay-periods", s.delay_periods, "Extra measurement delay [periods]")
       ->check(CLI::Range(0U, plant::nodes::SensorConfig::kMaxDelayPeriods))->capture_default_str();
   app.add_option("--seed", s.seed, "Noise RNG seed")->capture_default_str();
@@ -133,16 +170,16 @@ int main(int argc, char** argv) {
                                                "on|off|auto (auto: off in lockstep)")
       ->check(CLI::IsMember({"on", "off", "auto"}))->capture_default_str();
   app.add_option("--reaction-ms", reaction_ms, "Quick stop / fault reaction time [ms]")
-      ->check(CLI::Range(0.0, 10000.0))->capture_default_str();
+      ->check(finite_in(0.0, 10000.0))->capture_default_str();
   app.add_option("--gauge-stall-after", gauge_stall_s,
                  "Fault test: stop sending the gauge TPDO1 (0x184) once the plant's simulated "
                  "time exceeds SECONDS (heartbeats go on); default: never")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite_in(0.0, 1e7));
   app.add_option("--master-silence-ms", master_silence_ms,
                  "Lock-step: wall time without a frame from the master after which the nodes' "
                  "time follows the wall clock, so that their CiA deadlines (RPDO 3 ms, heartbeat "
                  "250 ms) detect a dead master (docs/hil.md \"Lock-step rule\")")
-      ->check(CLI::Range(1.0, 600000.0))->capture_default_str();
+      ->check(finite_in(1.0, 600000.0))->capture_default_str();
   app.add_option("--model", cfg.model_path, "MJCF model")->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No start-up line");
   try {
@@ -161,19 +198,34 @@ int main(int argc, char** argv) {
     while (std::getline(ss, item, ',')) {
       char* end = nullptr;
       const double v = std::strtod(item.c_str(), &end);
-      if (item.empty() || end == item.c_str() || *end != '\0' || !(v == v)) ok = false;
+      // The range of flexarm-sim's scenario.q0_deg.
+      if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(v) || v < -360.0 || v > 360.0) {
+        ok = false;
+      }
       q.push_back(v);
     }
     if (!ok || q.size() != 3) {
-      std::fprintf(stderr, "flexarm-plant: --q0-deg needs three numbers q1,q2,q3 in degrees, "
-                           "got '%s'\n", q0_text.c_str());
+      std::fprintf(stderr, "flexarm-plant: --q0-deg needs three finite numbers q1,q2,q3 in degrees, "
+                           "each in [-360, 360], got '%s'\n", q0_text.c_str());
       return 2;
     }
     for (std::size_t i = 0; i < 3; ++i) cfg.q0_rad[i] = q[i] * hal::units::kPi / 180.0;
   }
+  if (ifnames.size() > 1) {
+    std::string all;
+    for (const auto& n : ifnames) all += (all.empty() ? "'" : ", '") + n + "'";
+    std::fprintf(stderr, "flexarm-plant: --if takes one CAN interface, got %zu: %s\n", ifnames.size(),
+                 all.c_str());
+    return 2;
+  }
+  const std::string ifname = !ifnames.empty() ? ifnames[0] : env_if != nullptr ? env_if : "";
   if (ifname.empty()) {
     std::fprintf(stderr, "flexarm-plant: no CAN interface: pass --if NAME or set "
                          "FLEXARM_CAN_IF\n");
+    return 2;
+  }
+  if (const std::string p = interface_name_problem(ifname); !p.empty()) {
+    std::fprintf(stderr, "flexarm-plant: CAN interface name '%s' %s\n", ifname.c_str(), p.c_str());
     return 2;
   }
   cfg.mode = mode == "realtime" ? StepMode::kRealTime : StepMode::kLockStep;
