@@ -212,7 +212,7 @@ std::string fault_text(const fw::CycleFault& f, const std::string& ifname) {
   if (bus && !ifname.empty()) s += " on " + ifname;
   if (f.node != 0) s = "node " + std::to_string(f.node) + ": " + s;
   if (f.cause == fw::FaultCause::kControlLaw) s += std::string(" (") + fw::fault_message(f.law) + ")";
-  if (f.cause == fw::FaultCause::kEmcy) {
+  if (f.cause == fw::FaultCause::kEmcy || (f.cause == fw::FaultCause::kGaugeSensorFault && f.emcy_code != 0)) {
     char b[32];
     std::snprintf(b, sizeof b, " code 0x%04X", f.emcy_code);
     s += b;

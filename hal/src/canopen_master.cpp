@@ -119,7 +119,7 @@ CanopenStrainGauge::CanopenStrainGauge(NodeId node) : node_(node), hb_(node, kHb
 
 StrainGaugeState CanopenStrainGauge::evaluate(std::uint64_t now_ns) const {
   StrainGaugeState s = st_;
-  s.usable = s.has_sample && !deadline_.expired(now_ns) && hb_.operational(now_ns);
+  s.usable = s.has_sample && !s.sensor_fault && !deadline_.expired(now_ns) && hb_.operational(now_ns);
   return s;
 }
 
@@ -135,10 +135,15 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& 
       ++stats_.late;
       return true;
     }
+    if (st == DecodeStatus::kOutOfRange) {
+      st_.sensor_fault = true;  // the gauge says it has no valid reading
+      ++sensor_faults_;
+    }
     if (st == DecodeStatus::kOk) {
       st_.deflection_lsb = d.deflection_lsb;
       st_.t_ns = rx.t_ns;
       st_.has_sample = true;
+      st_.sensor_fault = false;
       deadline_.feed(rx.t_ns);
       ++sample_count_;
     }
@@ -149,6 +154,10 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const monitor::SyncWindow& 
   } else if (info.kind == CobKind::kEmcy) {
     Emcy e{};
     st = decode_emcy(f, e);
+    if (st == DecodeStatus::kOk) {
+      last_emcy_ = e;
+      ++emcy_count_;
+    }
   } else if (info.kind == CobKind::kSdoTx) {
     return false;
   }

@@ -78,7 +78,8 @@ DecodeStatus decode(const CanFrame& f, NodeId node, Status& out) {
 DecodeStatus decode(const CanFrame& f, NodeId node, Deflection& out) {
   if (const auto st = check(f, kGaugeTpdo1, node); st != DecodeStatus::kOk) return st;
   out.deflection_lsb = le::get_i32(f.data.data());
-  return DecodeStatus::kOk;
+  // The gauge's "sensor fault" value (units::kInt32Invalid): not a deflection.
+  return out.deflection_lsb == units::kInt32Invalid ? DecodeStatus::kOutOfRange : DecodeStatus::kOk;
 }
 
 }  // namespace flexarm::hal::pdo

@@ -26,6 +26,8 @@ Quantized<std::int16_t> rad_s_to_velocity_lsb(double velocity_rad_s) {
   return quantize<std::int16_t>(velocity_rad_s, kRadPerSecPerLsb, -32767.0, 32767.0);
 }
 Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m) {
+  // NaN or +-inf (x - x is NaN for both): no reading, not a plausible value such as 0.
+  if (!(deflection_m - deflection_m == 0.0)) return {kInt32Invalid, true};
   return quantize<std::int32_t>(deflection_m, kDeflectionMPerLsb, -2147483647.0, 2147483647.0);
 }
 

@@ -387,6 +387,12 @@ void EmulatedGauge::on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns)
   if (!core_.booted()) return;
   ++core_.counters().syncs;
   core_.dict().set(0x2100, 0, d.deflection_lsb);
+  const bool fault = d.deflection_lsb == hal::units::kInt32Invalid;
+  if (fault != sensor_fault_) {
+    sensor_fault_ = fault;
+    // Error register 0x1001 bit 0 (generic error) while the reading is invalid.
+    core_.send_emcy(fault ? co::emcy_code::kSensor : co::emcy_code::kNoError, fault ? 0x01 : 0x00);
+  }
   if (core_.operational()) {
     core_.send(hal::pdo::encode(node(), d));
     ++core_.counters().tpdo_sent;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <limits>
 
 #include "rig.hpp"
 
@@ -206,5 +207,34 @@ TEST(Fault, BusErrorPassive) {
   Rig r;
   const auto d = run_fault(r, [&](std::uint64_t&) { r.port.set_bus_state(hal::CanBusState::kErrorPassive); });
   EXPECT_EQ(d.fault.cause, fw::FaultCause::kBusErrorPassive);
+  EXPECT_EQ(d.cycles, 0);
+}
+
+TEST(Fault, GaugeSensorFaultValueIsAFaultNotAZeroDeflection) {
+  // A NaN deflection is sent as the gauge's sensor-fault value (INT32 min, 0x2100), not as
+  // 0 m: the cycle that receives it goes to the safe state.
+  Rig r;
+  const auto d = run_fault(r, [&](std::uint64_t&) { r.bus.deflection_m = std::numeric_limits<double>::quiet_NaN(); });
+  EXPECT_EQ(d.fault.cause, fw::FaultCause::kGaugeSensorFault);
+  EXPECT_EQ(d.fault.node, 4);
+  EXPECT_EQ(d.cycles, 0);
+  EXPECT_FALSE(r.cycle.master().gauge().evaluate(r.t).usable);
+  EXPECT_GE(r.cycle.master().gauge().sensor_faults(), 1u);
+}
+
+TEST(Fault, GaugeSensorFaultInfiniteDeflection) {
+  Rig r;
+  const auto d = run_fault(r, [&](std::uint64_t&) { r.bus.deflection_m = std::numeric_limits<double>::infinity(); });
+  EXPECT_EQ(d.fault.cause, fw::FaultCause::kGaugeSensorFault);
+  EXPECT_EQ(d.fault.node, 4);
+}
+
+TEST(Fault, EmcyFromGauge) {
+  // Gauge EMCYs were decoded and dropped; 0x7300 (sensor) is the gauge's sensor fault.
+  Rig r;
+  const auto d = run_fault(r, [&](std::uint64_t&) { r.bus.send(co::encode_emcy({4, 0x7300, 0x01, {}})); });
+  EXPECT_EQ(d.fault.cause, fw::FaultCause::kGaugeSensorFault);
+  EXPECT_EQ(d.fault.node, 4);
+  EXPECT_EQ(d.fault.emcy_code, 0x7300);
   EXPECT_EQ(d.cycles, 0);
 }

@@ -7,6 +7,7 @@
 
 #include "golden_frame.hpp"
 #include "flexarm/hal/canopen.hpp"
+#include "flexarm/hal/canopen_master.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/units_si.hpp"
 
@@ -198,6 +199,33 @@ TEST(Pdo, DeflectionGolden) {
   ASSERT_EQ(pdo::decode(frame(0x184, {0x30, 0xF8, 0xFF, 0xFF}), 4, d), DecodeStatus::kOk);
   EXPECT_NEAR(units::deflection_lsb_to_m(d.deflection_lsb), -2e-6, 1e-18);
   EXPECT_EQ(pdo::decode(frame(0x184, {0x30, 0xF8, 0xFF}), 4, d), DecodeStatus::kWrongLen);
+}
+
+TEST(Pdo, DeflectionSensorFaultValue) {
+  // A NaN or infinite deflection is no reading: INT32 min (00 00 00 80), never 0 m.
+  for (const double x : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity()}) {
+    const auto q = units::m_to_deflection_lsb(x);
+    EXPECT_EQ(q.raw, units::kInt32Invalid) << x;
+    EXPECT_TRUE(q.saturated);
+  }
+  EXPECT_EQ(units::m_to_deflection_lsb(-3.0).raw, -2147483647);  // saturation stays off the reserved value
+  EXPECT_EQ(pdo::encode(4, pdo::Deflection{units::kInt32Invalid}), frame(0x184, {0x00, 0x00, 0x00, 0x80}));
+  pdo::Deflection d{};
+  EXPECT_EQ(pdo::decode(frame(0x184, {0x00, 0x00, 0x00, 0x80}), 4, d), DecodeStatus::kOutOfRange);
+  // The master's gauge: flagged, not usable, no sample taken.
+  co::CanopenStrainGauge g;
+  flexarm::hal::monitor::SyncWindow always{};
+  always.on_sync(1, 0);  // both frames below are inside its window
+  ASSERT_TRUE(g.on_frame({frame(0x184, {0x10, 0, 0, 0}), 1000}, always));
+  EXPECT_FALSE(g.evaluate(1000).sensor_fault);
+  ASSERT_TRUE(g.on_frame({frame(0x184, {0x00, 0x00, 0x00, 0x80}), 2000}, always));
+  const auto st = g.evaluate(2000);
+  EXPECT_TRUE(st.sensor_fault);
+  EXPECT_FALSE(st.usable);
+  EXPECT_EQ(st.deflection_lsb, 0x10);  // the last valid reading is kept, not replaced
+  EXPECT_EQ(g.sensor_faults(), 1u);
+  EXPECT_EQ(g.sample_count(), 1u);
 }
 
 TEST(Pdo, RoundTripSweep) {

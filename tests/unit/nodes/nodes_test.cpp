@@ -1,5 +1,6 @@
 // Emulated drives / gauge / EmulatedBus over MemoryCanPort with explicit time.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -614,6 +615,100 @@ TEST(Bus, TruthLogOneRowPerPeriod) {
   EXPECT_EQ(lines[1].rfind("0,0,", 0), 0u);
   EXPECT_EQ(lines[3].rfind("2,0.002", 0), 0u);
   std::remove(path.c_str());
+}
+
+TEST(Gauge, NanDeflectionIsASensorFaultNotZero) {
+  // A NaN deflection (e.g. a diverging model) goes out as the sensor-fault value INT32 min
+  // in TPDO1, after an EMCY 0x7300 (sensor), once; a valid sample clears it (EMCY 0x0000).
+  Rig r;
+  r.boot_and_start();
+  auto& g = r.bus->gauge();
+  plant::nodes::Gaussian rng(1);
+  const plant::nodes::SensorConfig sc{};
+  const auto emcy_id = co::cob_id(co::cob::kEmcy, co::kGaugeNodeId);
+  g.on_sync(plant::nodes::encode_deflection(sc, rng, std::nan("")), 0);
+  auto out = r.run();  // the bus sends what its nodes queued
+  ASSERT_EQ(with_id(out, emcy_id).size(), 1u);
+  const auto e = emcy_of(out, co::kGaugeNodeId);
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->error_code, co::emcy_code::kSensor);
+  EXPECT_EQ(e->error_register, 0x01);
+  const auto tpdo = with_id(out, 0x184);
+  ASSERT_EQ(tpdo.size(), 1u);
+  std::size_t i_emcy = 0;
+  std::size_t i_tpdo = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (out[i].id == emcy_id) i_emcy = i;
+    if (out[i].id == 0x184) i_tpdo = i;
+  }
+  EXPECT_LT(i_emcy, i_tpdo);  // the EMCY first
+  pdo::Deflection d{};
+  EXPECT_EQ(pdo::decode(tpdo[0], co::kGaugeNodeId, d), co::DecodeStatus::kOutOfRange);
+  EXPECT_EQ(std::memcmp(tpdo[0].data.data(), "\x00\x00\x00\x80", 4), 0);
+  EXPECT_TRUE(g.sensor_fault());
+  // Still invalid: no second EMCY.
+  g.on_sync(plant::nodes::encode_deflection(sc, rng, std::nan("")), kMs);
+  out = r.run();
+  EXPECT_TRUE(with_id(out, emcy_id).empty());
+  // Valid again: error reset, then the value.
+  g.on_sync(plant::nodes::encode_deflection(sc, rng, 1e-6), 2 * kMs);
+  out = r.run();
+  const auto reset = emcy_of(out, co::kGaugeNodeId);
+  ASSERT_TRUE(reset.has_value());
+  EXPECT_EQ(reset->error_code, co::emcy_code::kNoError);
+  ASSERT_EQ(with_id(out, 0x184).size(), 1u);
+  EXPECT_EQ(pdo::decode(with_id(out, 0x184)[0], co::kGaugeNodeId, d), co::DecodeStatus::kOk);
+  EXPECT_EQ(d.deflection_lsb, 1000);
+  EXPECT_FALSE(g.sensor_fault());
+}
+
+TEST(Bus, TruthLogWriteErrorIsReported) {
+  // /dev/full: every write fails with ENOSPC, as on a full disk. Formerly ignored.
+  BusConfig cfg = caller_time();
+  cfg.truth_csv = "/dev/full";
+  Rig r(cfg);
+  r.boot_and_start();
+  r.enable_all();
+  for (int k = 0; k < 50; ++k) r.sync();
+  const std::string e = r.bus->close_truth();
+  EXPECT_NE(e.find("/dev/full"), std::string::npos) << e;
+  EXPECT_NE(e.find("No space left on device"), std::string::npos) << e;
+  EXPECT_EQ(r.bus->close_truth(), e);  // stays reported
+}
+
+TEST(Bus, TruthLogIsWrittenUnderATemporaryNameAndNotThroughSymlinks) {
+  const std::string path = testing::TempDir() + "flexarm_nodes_truth_tmp.csv";
+  const std::string victim = testing::TempDir() + "flexarm_nodes_truth_victim.txt";
+  std::remove(path.c_str());
+  {
+    BusConfig cfg = caller_time();
+    cfg.truth_csv = path;
+    Rig r(cfg);
+    r.boot_and_start();
+    r.sync();
+    std::ifstream incomplete(path + ".incomplete");
+    EXPECT_TRUE(incomplete.good());   // written here while running
+    EXPECT_FALSE(std::ifstream(path).good());  // not under its name before it is complete
+    EXPECT_EQ(r.bus->close_truth(), "");
+  }
+  EXPECT_TRUE(std::ifstream(path).good());
+  EXPECT_FALSE(std::ifstream(path + ".incomplete").good());
+  std::remove(path.c_str());
+  { std::ofstream(victim) << "keep\n"; }
+  ASSERT_EQ(::symlink(victim.c_str(), path.c_str()), 0);
+  hal::ManualClock clock;
+  hal::MemoryCanPort<16> port{clock};
+  BusConfig cfg = caller_time();
+  cfg.truth_csv = path;
+  const auto created = EmulatedBus::create(port, cfg);
+  EXPECT_FALSE(created);
+  EXPECT_NE(created.error.find("symbolic link"), std::string::npos) << created.error;
+  std::ifstream v(victim);
+  std::string line;
+  std::getline(v, line);
+  EXPECT_EQ(line, "keep");
+  std::remove(path.c_str());
+  std::remove(victim.c_str());
 }
 
 TEST(Bus, CreateRejectsBadConfiguration) {

@@ -71,6 +71,7 @@ enum class FaultCause : std::uint8_t {
   kForeignMaster,      ///< a SYNC or NMT frame from another master on the bus
   kFramesLost,         ///< the port's receive queue overflowed (rx_overflow)
   kDuplicateNode,      ///< lock-step: two TPDO1 of one node for one SYNC (node id twice)
+  kGaugeSensorFault,   ///< the gauge sent its sensor-fault value (no valid reading) or an EMCY
 };
 
 constexpr const char* fault_cause_message(FaultCause c) {
@@ -95,6 +96,7 @@ constexpr const char* fault_cause_message(FaultCause c) {
     case FaultCause::kForeignMaster: return "SYNC or NMT from another master on the bus";
     case FaultCause::kFramesLost: return "received frames lost (receive queue overflow)";
     case FaultCause::kDuplicateNode: return "two feedback PDOs for one SYNC (node id used twice)";
+    case FaultCause::kGaugeSensorFault: return "strain gauge sensor fault (no valid reading)";
   }
   return "unknown";
 }
@@ -437,6 +439,20 @@ class Cycle {
         }
       }
     }
+    {
+      // The gauge's own report that it has no valid reading: the 0x2100 sensor-fault value
+      // or an EMCY (0x7300 sensor); never replaced by a plausible deflection.
+      const auto& gauge = master_.gauge();
+      const bool emcy = gauge.emcy_count() != gauge_emcy_seen_;
+      const bool invalid = gauge.sensor_faults() != gauge_faults_seen_;
+      gauge_emcy_seen_ = gauge.emcy_count();
+      gauge_faults_seen_ = gauge.sensor_faults();
+      if (invalid ||
+          (emcy && gauge.last_emcy().error_code != hal::canopen::emcy_code::kNoError)) {
+        return enter_safe(FaultCause::kGaugeSensorFault, hal::canopen::kGaugeNodeId, now, Fault::kNone,
+                          emcy ? gauge.last_emcy().error_code : 0);
+      }
+    }
     if (phase_ == CyclePhase::kRunning) {
       const auto g = master_.gauge().evaluate(now);
       if (!g.has_sample || hal::age_ns(g.t_ns, now) > cfg_.feedback_deadline_ns) {
@@ -551,6 +567,8 @@ class Cycle {
   std::uint64_t safe_cycles_ = 0;
   bool safe_silent_ = false;
   std::array<std::uint64_t, 3> emcy_seen_{};
+  std::uint64_t gauge_emcy_seen_ = 0;
+  std::uint64_t gauge_faults_seen_ = 0;
   std::uint64_t t_start_ns_ = 0;
   std::uint64_t next_start_ns_ = 0;
   std::uint64_t phase_t0_ns_ = 0;

@@ -95,10 +95,17 @@ class CanopenStrainGauge final : public StrainGauge {
   void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
   /// Deflection TPDO1s accepted so far (lock-step: exactly one per SYNC).
   [[nodiscard]] std::uint64_t sample_count() const { return sample_count_; }
+  /// TPDO1s carrying the sensor-fault value (units::kInt32Invalid).
+  [[nodiscard]] std::uint64_t sensor_faults() const { return sensor_faults_; }
+  [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
+  [[nodiscard]] const Emcy& last_emcy() const { return last_emcy_; }
 
  private:
   NodeId node_;
   std::uint64_t sample_count_ = 0;
+  std::uint64_t sensor_faults_ = 0;
+  std::uint64_t emcy_count_ = 0;
+  Emcy last_emcy_{};
   StrainGaugeState st_{};
   monitor::Deadline deadline_{};
   monitor::HeartbeatConsumer hb_;

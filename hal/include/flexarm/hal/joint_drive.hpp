@@ -56,7 +56,10 @@ struct StrainGaugeState {
   std::int32_t deflection_lsb = 0;  ///< base deflection, units::kDeflectionNmPerLsb nm (gauge 0x2100)
   std::uint64_t t_ns = 0;     ///< reception time of the last accepted sample
   bool has_sample = false;
-  bool usable = false;        ///< fresh, heartbeat alive, node operational
+  /// The last TPDO1 carried the gauge's sensor-fault value (units::kInt32Invalid): no
+  /// valid reading until the next valid sample.
+  bool sensor_fault = false;
+  bool usable = false;        ///< fresh, heartbeat alive, node operational, no sensor fault
 };
 
 class StrainGauge {

@@ -47,6 +47,9 @@ inline constexpr double kRadPerSecPerLsb =
 // ---- deflection: gauge manufacturer object 0x2100 INT32, 1 nm per LSB (0x2101).
 /// Range +-2.147 m (base deflection limit 0.05 m), resolution far below the sensor noise.
 inline constexpr std::uint32_t kDeflectionNmPerLsb = 1;
+/// INT32 min in 0x2100 is reserved as "sensor fault, no valid reading" (a NaN or infinite
+/// deflection; docs/can-protocol.md "Gauge sensor fault"), so the range is symmetric.
+inline constexpr std::int32_t kInt32Invalid = -2147483647 - 1;
 inline constexpr double kDeflectionMPerLsb = static_cast<double>(kDeflectionNmPerLsb) * 1e-9;
 
 }  // namespace flexarm::hal::units

@@ -28,7 +28,7 @@ Quantized<std::int16_t> rad_s_to_velocity_lsb(double velocity_rad_s);
 constexpr double velocity_lsb_to_rad_s(std::int16_t v) {
   return static_cast<double>(v) * kRadPerSecPerLsb;
 }
-Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m);
+Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m);  ///< NaN, +-inf: kInt32Invalid
 constexpr double deflection_lsb_to_m(std::int32_t d) {
   return static_cast<double>(d) * kDeflectionMPerLsb;
 }

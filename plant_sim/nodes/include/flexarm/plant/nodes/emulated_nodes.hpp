@@ -184,14 +184,20 @@ class EmulatedGauge {
  public:
   EmulatedGauge(hal::CanPort& port, NodeId node = hal::canopen::kGaugeNodeId);
   void on_frame(const hal::RxFrame& rx, std::uint64_t now_ns);
+  /// d.deflection_lsb == units::kInt32Invalid (no valid reading, e.g. a NaN deflection):
+  /// the TPDO1 carries it, and an EMCY 0x7300 (sensor) goes out once, before it; the
+  /// next valid sample clears it with EMCY 0x0000 (docs/can-protocol.md "Gauge sensor
+  /// fault").
   void on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns);
   void poll(std::uint64_t now_ns);
   [[nodiscard]] const NodeCore& core() const { return core_; }
   NodeCore& core() { return core_; }
   [[nodiscard]] NodeId node() const { return core_.node(); }
+  [[nodiscard]] bool sensor_fault() const { return sensor_fault_; }
 
  private:
   NodeCore core_;
+  bool sensor_fault_ = false;
 };
 
 }  // namespace flexarm::plant::nodes
