@@ -8,12 +8,19 @@
 // output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
 // kept); 128+N after signal N (safe state first).
 #include <CLI/CLI.hpp>
+#include <grp.h>
+#include <linux/capability.h>
 #include <poll.h>
+#include <pwd.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -135,6 +142,53 @@ std::string realtime_setup() {
   return warn;
 }
 
+/// Capabilities real time needs (docs/hil.md "Privileges"): SCHED_FIFO (CAP_SYS_NICE) and
+/// mlockall beyond RLIMIT_MEMLOCK, also for the pages MCL_FUTURE locks later
+/// (CAP_IPC_LOCK).
+constexpr std::array<int, 2> kRealtimeCaps{CAP_SYS_NICE, CAP_IPC_LOCK};
+
+/// After the real-time set-up and before any file or socket is opened: with --user, run
+/// as that user (its gid, its supplementary groups); in any case keep no capability but
+/// kRealtimeCaps (permitted, effective; the bounding set and the others dropped), and no
+/// new privileges (PR_SET_NO_NEW_PRIVS). Returns an error message, empty on success; a
+/// process without privileges and without --user has nothing to drop.
+std::string drop_privileges(const std::string& user) {
+  const passwd* pw = nullptr;
+  if (!user.empty()) {
+    pw = ::getpwnam(user.c_str());
+    if (pw == nullptr) return "--user " + user + ": no such user";
+  }
+  // The bounding set first (needs CAP_SETPCAP effective, gone after setuid).
+  for (int c = 0; c <= CAP_LAST_CAP; ++c) {
+    if (std::find(kRealtimeCaps.begin(), kRealtimeCaps.end(), c) == kRealtimeCaps.end()) {
+      (void)::prctl(PR_CAPBSET_DROP, static_cast<unsigned long>(c), 0L, 0L, 0L);  // EPERM: unprivileged
+    }
+  }
+  __user_cap_header_struct hdr{_LINUX_CAPABILITY_VERSION_3, 0};
+  std::array<__user_cap_data_struct, _LINUX_CAPABILITY_U32S_3> have{};
+  if (::syscall(SYS_capget, &hdr, have.data()) != 0) return std::string("capget: ") + std::strerror(errno);
+  const bool switch_user = pw != nullptr && (pw->pw_uid != ::getuid() || pw->pw_gid != ::getgid());
+  if (switch_user) {
+    if (::prctl(PR_SET_KEEPCAPS, 1L, 0L, 0L, 0L) != 0 || ::initgroups(pw->pw_name, pw->pw_gid) != 0 ||
+        ::setgid(pw->pw_gid) != 0 || ::setuid(pw->pw_uid) != 0) {
+      return "--user " + user + ": cannot switch to it (" + std::strerror(errno) + "; only root can)";
+    }
+  }
+  std::array<__user_cap_data_struct, _LINUX_CAPABILITY_U32S_3> keep{};
+  for (const int c : kRealtimeCaps) {
+    const auto word = static_cast<std::size_t>(c / 32);
+    const std::uint32_t bit = 1U << (c % 32);
+    if ((have[word].permitted & bit) != 0) {
+      keep[word].permitted |= bit;
+      keep[word].effective |= bit;
+    }
+  }
+  if (::syscall(SYS_capset, &hdr, keep.data()) != 0) return std::string("capset: ") + std::strerror(errno);
+  if (::prctl(PR_SET_NO_NEW_PRIVS, 1L, 0L, 0L, 0L) != 0) return std::string("no_new_privs: ") + std::strerror(errno);
+  if (switch_user && ::setuid(0) == 0) return "--user " + user + ": uid 0 could be regained";
+  return {};
+}
+
 std::uint64_t percentile(std::vector<std::uint64_t> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -155,6 +209,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::string scalar;
   int timeout_ms = 5000;
+  std::string user;
   bool quiet = false;
   app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
@@ -173,6 +228,8 @@ int main(int argc, char** argv) {
                                              "node's 'PDO missing'); only a dead plant reaches it")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
+  app.add_option("--user", user, "Run as this user after the real-time set-up (started as root); without it, "
+                                 "root keeps only CAP_SYS_NICE and CAP_IPC_LOCK (docs/hil.md \"Privileges\")");
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
   try {
     app.parse(argc, argv);
@@ -199,17 +256,22 @@ int main(int argc, char** argv) {
   }
   const bool lockstep = mode == "lockstep";
   if (out_dir.empty()) out_dir = "out/ctl-" + cfg.scenario_name + "-" + profile;
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "flexarm-ctl: error: cannot create %s: %s\n", out_dir.c_str(), ec.message().c_str());
-    return 1;
-  }
 
   const std::string rt_warn = realtime_setup();
   if (!rt_warn.empty()) {
     std::fprintf(stderr, "flexarm-ctl: warning: %s; running without real-time guarantees%s\n", rt_warn.c_str(),
                  lockstep ? " (harmless in lock-step)" : "");
+  }
+  // Everything after this (output files, the socket, the run) without root's rights.
+  if (const std::string e = drop_privileges(user); !e.empty()) {
+    std::fprintf(stderr, "flexarm-ctl: error: dropping privileges: %s\n", e.c_str());
+    return user.empty() ? 1 : 2;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "flexarm-ctl: error: cannot create %s: %s\n", out_dir.c_str(), ec.message().c_str());
+    return 1;
   }
 
   // Kernel filters: only what the nodes 1-4 send, and SYNC / NMT (which only another
