@@ -1,5 +1,6 @@
 // flexarm-sim's command line: configuration errors exit with status 2 and run nothing.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include "flexarm/sim/run.hpp"
 
 namespace {
 
@@ -258,6 +261,45 @@ TEST_F(SimCli, AnInterruptedCanopenRunLeavesThePreviousOutputsIntact) {
   ::waitpid(pid, &status, 0);
   EXPECT_TRUE(WIFSIGNALED(status) || WIFEXITED(status));
   for (int i = 0; i < 3; ++i) EXPECT_EQ(slurp(out() + "/" + names[i]), before[i]) << names[i];
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+#define FLEXARM_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FLEXARM_TEST_ASAN 1
+#endif
+#endif
+
+TEST_F(SimCli, ALongRunStreamsItsCsvInsteadOfKeepingTheSamples) {
+#ifdef FLEXARM_TEST_ASAN
+  GTEST_SKIP() << "peak RSS is not the program's under ASan (shadow memory, quarantine)";
+#endif
+  // 300 s of hold: 3e5 samples. Kept in RAM they alone are 3e5 * sizeof(Sample) bytes;
+  // streamed, the peak RSS stays below half of that (a bound, not a time).
+  const std::string o = out();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7", "--plant", "model", "-q", "--set", "scenario.hold_s=300", "--out",
+            o.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  rusage ru{};
+  ASSERT_EQ(::wait4(pid, &status, 0, &ru), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0);
+  std::ifstream csv(o + "/timeseries.csv");
+  std::size_t rows = 0;
+  std::string line;
+  while (std::getline(csv, line)) ++rows;
+  ASSERT_GT(rows, 300000u);
+  const double samples_bytes = static_cast<double>(rows - 1) * static_cast<double>(sizeof(flexarm::sim::Sample));
+  const double peak_bytes = static_cast<double>(ru.ru_maxrss) * 1024.0;
+  RecordProperty("peak_rss_kib", std::to_string(ru.ru_maxrss));
+  EXPECT_LT(peak_bytes, 0.5 * samples_bytes) << "peak RSS " << ru.ru_maxrss << " KiB, samples " << samples_bytes / 1024 << " KiB";
 }
 
 }  // namespace

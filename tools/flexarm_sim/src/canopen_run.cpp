@@ -95,6 +95,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
                                                  res.run_start_sync = ts.index;
                                                  first = false;
                                                }
+                                               if (!opt.keep_truth) return;
                                                TruthRow r;
                                                r.t_s = x.t_s;
                                                r.base_x_m = ts.state.base_x_m;

@@ -176,17 +176,22 @@ int main(int argc, char** argv) {
   }
   if (out_dir.empty()) out_dir = "out/" + cfg.scenario_name + "-" + common.profile;
 
+  // timeseries.csv is streamed as the run records it (a 2000 s run does not hold its
+  // 2e6 samples in RAM), under its temporary name until the run is complete.
+  OutputFile csv;
+  try {
+    open_timeseries(out_dir, csv);
+  } catch (const std::exception& e) {
+    std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+    return 1;
+  }
+  cfg.timeseries_csv = &csv.stream();
   RunResult r;
   if (cfg.transport.kind == TransportKind::kCanopen) {
 #ifdef FLEXARM_SIM_HAVE_CANOPEN
-    std::error_code ec;
-    std::filesystem::create_directories(out_dir, ec);
-    if (ec) {
-      std::cerr << "flexarm-sim: error: cannot create " << out_dir << ": " << ec.message() << '\n';
-      return 1;
-    }
     CanopenOptions copt;
     copt.truth_csv = out_dir + "/truth.csv";
+    copt.keep_truth = false;
     CanopenResult cr = run_canopen(cfg, copt);
     r = std::move(cr.run);
     if (r.ok() && !quiet) {
@@ -206,7 +211,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   try {
-    write_outputs(out_dir, r);
+    write_outputs(out_dir, r, &csv);
   } catch (const std::exception& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << '\n';
     return 1;

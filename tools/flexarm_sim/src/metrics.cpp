@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "flexarm/fw/model.hpp"
+#include "flexarm/sim/recorder.hpp"
 
 namespace flexarm::sim {
 namespace {
@@ -30,7 +31,8 @@ RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string tr
   fw::visit_enum_params(cp, [&](const char* name, int& v, int, int, const char*) {
     s.parameters.emplace_back(name, static_cast<double>(v));
   });
-  if (cfg.record_timeseries && cfg.control_period_s > 0.0) {
+  if (cfg.timeseries_csv != nullptr) write_csv_header(*cfg.timeseries_csv);
+  if (cfg.record_timeseries && cfg.timeseries_csv == nullptr && cfg.control_period_s > 0.0) {
     r_.samples.reserve(static_cast<std::size_t>((cfg.scenario.duration_s + cfg.hold_s) / cfg.control_period_s) + 2);
   }
 }
@@ -101,7 +103,11 @@ const Sample& RunRecorder::record_double(double t_s, const fw::Measurement<doubl
   }
   ++s.cycles;
   last_ = x;
-  if (cfg_.record_timeseries) r_.samples.push_back(x);
+  if (cfg_.timeseries_csv != nullptr) {
+    write_csv_row(*cfg_.timeseries_csv, x);
+  } else if (cfg_.record_timeseries) {
+    r_.samples.push_back(x);
+  }
   return last_;
 }
 

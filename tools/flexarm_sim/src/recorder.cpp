@@ -15,7 +15,6 @@
 #include <utility>
 
 #include "flexarm/fw/control_law.hpp"
-#include "flexarm/sim/output_file.hpp"
 
 namespace flexarm::sim {
 namespace {
@@ -70,7 +69,7 @@ const std::vector<std::string>& csv_columns() {
   return cols;
 }
 
-void write_csv(std::ostream& os, const std::vector<Sample>& samples) {
+void write_csv_header(std::ostream& os) {
   std::string line;
   for (std::size_t i = 0; i < csv_columns().size(); ++i) {
     if (i > 0) line += ',';
@@ -78,21 +77,28 @@ void write_csv(std::ostream& os, const std::vector<Sample>& samples) {
   }
   line += '\n';
   os << line;
-  for (const Sample& x : samples) {
-    line.clear();
-    for (double v : {x.t_s, x.com_vx_m_s, x.com_vx_abs_m_s, x.base_x_m, x.base_v_m_s, x.base_a_m_s2, x.det_a, x.beta,
-                     x.q_rad[0], x.q_rad[1], x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], x.tau_Nm[0],
-                     x.tau_Nm[1], x.tau_Nm[2], x.tau_applied_Nm[0], x.tau_applied_Nm[1], x.tau_applied_Nm[2],
-                     x.tip_x_m, x.tip_y_m, x.tip_y_error_m, x.tip_vx_m_s, x.s}) {
-      put(line, v);
-      line += ',';
-    }
-    put(line, static_cast<long long>(x.mode));
+}
+
+void write_csv_row(std::ostream& os, const Sample& x) {
+  std::string line;
+  line.reserve(512);
+  for (double v : {x.t_s, x.com_vx_m_s, x.com_vx_abs_m_s, x.base_x_m, x.base_v_m_s, x.base_a_m_s2, x.det_a, x.beta,
+                   x.q_rad[0], x.q_rad[1], x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], x.tau_Nm[0],
+                   x.tau_Nm[1], x.tau_Nm[2], x.tau_applied_Nm[0], x.tau_applied_Nm[1], x.tau_applied_Nm[2],
+                   x.tip_x_m, x.tip_y_m, x.tip_y_error_m, x.tip_vx_m_s, x.s}) {
+    put(line, v);
     line += ',';
-    put(line, static_cast<long long>(x.flags));
-    line += '\n';
-    os << line;
   }
+  put(line, static_cast<long long>(x.mode));
+  line += ',';
+  put(line, static_cast<long long>(x.flags));
+  line += '\n';
+  os << line;
+}
+
+void write_csv(std::ostream& os, const std::vector<Sample>& samples) {
+  write_csv_header(os);
+  for (const Sample& x : samples) write_csv_row(os, x);
 }
 
 nlohmann::json summary_json(const Summary& s) {
@@ -160,20 +166,31 @@ void print_summary(std::ostream& os, const Summary& s) {
   else print_line(os, "  fault             none");
 }
 
-void write_outputs(const std::string& dir, const RunResult& r) {
+void open_timeseries(const std::string& dir, OutputFile& f) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
+  if (std::string e = f.open((std::filesystem::path(dir) / "timeseries.csv").string()); !e.empty()) {
+    throw std::runtime_error(e);
+  }
+}
+
+void write_outputs(const std::string& dir, const RunResult& r, OutputFile* streamed) {
   // Both under temporary names first, renamed at the end, summary.json last: a
   // summary.json always belongs to the timeseries.csv beside it (output_file.hpp).
-  OutputFile csv;
-  OutputFile js;
-  for (auto& [f, name] : {std::pair<OutputFile*, const char*>{&csv, "timeseries.csv"}, {&js, "summary.json"}}) {
-    if (std::string e = f->open((std::filesystem::path(dir) / name).string()); !e.empty()) throw std::runtime_error(e);
+  OutputFile own_csv;
+  OutputFile* csv = streamed;
+  if (csv == nullptr) {
+    open_timeseries(dir, own_csv);
+    csv = &own_csv;
+    write_csv(csv->stream(), r.samples);
   }
-  write_csv(csv.stream(), r.samples);
+  OutputFile js;
+  if (std::string e = js.open((std::filesystem::path(dir) / "summary.json").string()); !e.empty()) {
+    throw std::runtime_error(e);
+  }
   js.stream() << std::setw(2) << summary_json(r.summary) << '\n';
-  for (OutputFile* f : {&csv, &js}) {
+  for (OutputFile* f : {csv, &js}) {
     if (std::string e = f->commit(); !e.empty()) throw std::runtime_error(e);
   }
 }

@@ -26,6 +26,8 @@ namespace flexarm::sim {
 struct CanopenOptions {
   /// Write the plant's truth CSV here (flexarm-plant --truth format; empty: off).
   std::string truth_csv;
+  /// Keep CanopenResult::truth (one row per sample, in RAM); flexarm-sim does not.
+  bool keep_truth = true;
   /// Virtual wall time one answered wait takes (1 ms: the plant's heartbeat, TPDO2
   /// inhibit and watchdog timers see about the simulated time, as in real time).
   std::uint64_t response_ns = 1'000'000;

@@ -5,6 +5,7 @@
 // parameter and, for numbers, the allowed range.
 #pragma once
 
+#include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -43,8 +44,13 @@ struct SimConfig {
   PlantKind plant = default_plant();
   /// The controller's scalar (--scalar, sim.scalar).
   ScalarKind scalar = ScalarKind::kDouble;
-  /// Keep the per-cycle time series in RunResult::samples (always needed for the CSV).
+  /// Keep the per-cycle time series in RunResult::samples (needed for the CSV unless it
+  /// is streamed to timeseries_csv).
   bool record_timeseries = true;
+  /// When set: the recorder writes timeseries.csv's header and every row here as it
+  /// records them (write_csv's bytes), and keeps no samples in RAM (a 2000 s run holds
+  /// 2e6 samples). Not owned.
+  std::ostream* timeseries_csv = nullptr;
 
   static PlantKind default_plant();
 };
