@@ -2,5 +2,6 @@
 add_library(flexarm_warnings INTERFACE)
 target_compile_options(flexarm_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wno-sign-conversion
-  -Wdouble-promotion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference)
+  -Wdouble-promotion -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+  -Wformat=2)  # -Wformat-security and -Wformat-nonliteral: every printf format a literal
 # Eigen headers are system headers (-isystem), so their internals do not trip -Werror.

@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   # toolchain and build
   build-essential g++ cmake ninja-build pkg-config git
+  clang  # the clang build of the test command (preset clang)
   # libraries (all header-only or Debian-packaged; nothing is downloaded at build time)
   libeigen3-dev libmujoco-dev libqhull-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
