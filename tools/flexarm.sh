@@ -17,6 +17,11 @@ build() {  # build <preset>
   cmake --build --preset "$1" -j "$jobs"
 }
 
+build_clang() {  # the libraries only, with clang++
+  cmake --preset clang >/dev/null
+  cmake --build --preset clang -j "$jobs" --target flexarm_firmware flexarm_hal flexarm_socketcan flexarm_simlib
+}
+
 case "$verb" in
   demo)
     log "installing dependencies (tools/setup.sh)"
@@ -53,6 +58,11 @@ case "$verb" in
     stage "release build" build release
     log "running every test (release)"
     stage "release tests" tests release
+    # clang: the same -Werror warning set with a second compiler, on the libraries only
+    # (firmware, hal, SocketCAN, simlib with its recorder): the whole tree with clang costs
+    # more than the CI budget leaves (README "test", measured there).
+    log "building the libraries with clang (preset clang, warnings as errors)"
+    stage "clang build" build_clang
     log "building host ASan+UBSan"
     stage "asan build" build asan
     log "running the unit tests under ASan+UBSan (HIL and cross tests run in the release tree only)"
