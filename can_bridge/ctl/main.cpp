@@ -61,10 +61,10 @@ std::uint64_t mono_ns() {
 class LoggingPort final : public hal::CanPort {
  public:
   LoggingPort(hal::CanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
-  /// Empty on success, else the error (output_file.hpp: candump.log.incomplete until
-  /// close_log()).
-  std::string open_log(const std::string& path) { return log_.open(path); }
-  /// Renames the complete log onto candump.log; the first write error otherwise.
+  /// Empty on success, else the error. A live log (output_file.hpp kLog): under its own
+  /// name while it grows, never through a symbolic link.
+  std::string open_log(const std::string& path) { return log_.open(path, sim::OutputFile::Kind::kLog); }
+  /// Closes the log; the first write error, if any.
   std::string close_log() { return log_.is_open() ? log_.commit() : std::string(); }
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);

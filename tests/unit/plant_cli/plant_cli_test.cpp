@@ -4,6 +4,7 @@
 // parsing that let it through would go on to open the interface (exit 1, not 2).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -19,7 +20,8 @@ struct Outcome {
 };
 
 Outcome run_plant(const std::string& args) {
-  const std::string err_path = ::testing::TempDir() + "flexarm_plant_cli_stderr.txt";
+  // One file per test process: ctest runs the tests of this binary in parallel.
+  const std::string err_path = ::testing::TempDir() + "flexarm_plant_cli_stderr_" + std::to_string(::getpid()) + ".txt";
   const std::string cmd = std::string(FLEXARM_PLANT_EXE) + " -q " + args + " >/dev/null 2>" + err_path;
   const int rc = std::system(cmd.c_str());
   Outcome o;

@@ -7,7 +7,8 @@ add_executable(flexarm_sim_tests
   config_test.cpp
   transport_test.cpp
   run_test.cpp
-  cli_test.cpp)
+  cli_test.cpp
+  output_file_test.cpp)
 if(TARGET flexarm_sim_canopen)
   target_sources(flexarm_sim_tests PRIVATE canopen_test.cpp)
   target_link_libraries(flexarm_sim_tests PRIVATE flexarm_sim_canopen)

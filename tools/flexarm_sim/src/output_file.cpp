@@ -16,13 +16,25 @@ struct OutputFile::Buf final : std::streambuf {
   explicit Buf(std::FILE* f) : f_(f) {}
   int_type overflow(int_type c) override {
     if (traits_type::eq_int_type(c, traits_type::eof())) return traits_type::not_eof(c);
-    return std::fputc(c, f_) == EOF ? traits_type::eof() : c;
+    if (std::fputc(c, f_) != EOF) return c;
+    note();
+    return traits_type::eof();
   }
   std::streamsize xsputn(const char* s, std::streamsize n) override {
-    return static_cast<std::streamsize>(std::fwrite(s, 1, static_cast<std::size_t>(n), f_));
+    const std::size_t done = std::fwrite(s, 1, static_cast<std::size_t>(n), f_);
+    if (done != static_cast<std::size_t>(n)) note();
+    return static_cast<std::streamsize>(done);
   }
-  int sync() override { return std::fflush(f_) == 0 ? 0 : -1; }
+  int sync() override {
+    if (std::fflush(f_) == 0) return 0;
+    note();
+    return -1;
+  }
+  void note() {
+    if (first_errno == 0) first_errno = errno;
+  }
   std::FILE* f_;
+  int first_errno = 0;  ///< errno of the first failed write (ENOSPC, EFBIG, ...)
 };
 
 namespace {
@@ -34,7 +46,7 @@ std::string errno_text(const std::string& what, const std::string& path) {
 OutputFile::OutputFile() = default;
 OutputFile::~OutputFile() { discard(); }
 
-std::string OutputFile::open(const std::string& path) {
+std::string OutputFile::open(const std::string& path, Kind kind) {
   discard();
   path_ = path;
   struct stat st{};
@@ -54,6 +66,10 @@ std::string OutputFile::open(const std::string& path) {
   if (in_place_) {
     temp_ = path;
     fd = ::open(path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
+  } else if (kind == Kind::kLog) {
+    in_place_ = true;
+    temp_ = path;
+    fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
   } else {
     temp_ = path + ".incomplete";
     if (::unlink(temp_.c_str()) != 0 && errno != ENOENT) return errno_text("cannot remove " + temp_, path);
@@ -81,7 +97,7 @@ std::string OutputFile::commit() {
   if (file_ == nullptr) return "cannot write '" + path_ + "': not open";
   errno = 0;
   const bool wrote = std::fflush(file_) == 0 && std::ferror(file_) == 0 && os_->good();
-  const int saved = errno;
+  const int saved = buf_->first_errno != 0 ? buf_->first_errno : errno;
   const bool closed = std::fclose(file_) == 0;
   file_ = nullptr;
   os_.reset();

@@ -9,8 +9,12 @@
 //   with the same error checks.
 // Not committed (error, exception): the destructor removes NAME.incomplete. Killed by a
 // signal: NAME.incomplete stays, and NAME is still the previous run's file.
+// A live log (kLog: flexarm-ctl's candump.log, followed while it grows and complete up
+// to the last frame when the program is killed) is written under NAME itself
+// (O_TRUNC | O_NOFOLLOW: still never through a symbolic link).
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <ostream>
@@ -27,9 +31,10 @@ class OutputFile {
   OutputFile(OutputFile&&) = delete;
   OutputFile& operator=(OutputFile&&) = delete;
 
+  enum class Kind : std::uint8_t { kRenamed, kLog };
   /// Opens path for writing as above. Returns an error message ("cannot write 'x': ..."),
   /// empty on success.
-  std::string open(const std::string& path);
+  std::string open(const std::string& path, Kind kind = Kind::kRenamed);
   [[nodiscard]] bool is_open() const { return file_ != nullptr; }
   /// The open file (stdio, fully buffered); write errors are kept by the stream and
   /// reported by commit().
