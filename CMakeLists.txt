@@ -41,6 +41,7 @@ if(NOT FLEXARM_FIRMWARE_ONLY)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json 3 REQUIRED)
   # Bottom-up: every library is defined before the folders that use it.
+  add_subdirectory(tools/output_file)
   add_subdirectory(plant_sim)
   add_subdirectory(tools/simlib)
   add_subdirectory(can_bridge)

@@ -9,12 +9,19 @@
 // drive, logs kept); 4 fault, safe state NOT confirmed by every drive (ctl.json
 // "safe_state" says which); 128+N after signal N (safe state first).
 #include <CLI/CLI.hpp>
+#include <grp.h>
+#include <linux/capability.h>
 #include <poll.h>
+#include <pwd.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -38,6 +45,7 @@
 #include "flexarm/ctl/ctl_loop.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/sim/config.hpp"
+#include "flexarm/sim/output_file.hpp"
 #include "flexarm/sim/recorder.hpp"
 
 namespace {
@@ -57,16 +65,17 @@ std::uint64_t mono_ns() {
 class LoggingPort final : public hal::CanPort {
  public:
   LoggingPort(hal::CanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
-  bool open_log(const std::string& path) {
-    log_.open(path);
-    return static_cast<bool>(log_);
-  }
+  /// Empty on success, else the error. A live log (output_file.hpp kLog): under its own
+  /// name while it grows, never through a symbolic link.
+  std::string open_log(const std::string& path) { return log_.open(path, sim::OutputFile::Kind::kLog); }
+  /// Closes the log; the first write error, if any.
+  std::string close_log() { return log_.is_open() ? log_.commit() : std::string(); }
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
     for (std::size_t i = 0; i < n; ++i) write(frames[i]);
     // Flushed at every send (SYNC, commands: twice a cycle), so a killed or crashed
     // controller leaves a log complete up to its last frame on the bus.
-    log_.flush();
+    (void)log_.flush();  // an error stays in the stream: close_log() reports it
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
@@ -76,11 +85,11 @@ class LoggingPort final : public hal::CanPort {
   }
   [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-  void flush() { log_.flush(); }
+  void flush() { (void)log_.flush(); }
 
  private:
   void write(const hal::CanFrame& f) {
-    if (!log_) return;
+    if (!log_.is_open()) return;
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);
     char buf[256];
@@ -96,11 +105,11 @@ class LoggingPort final : public hal::CanPort {
         line += buf;
       }
     }
-    log_ << line << '\n';
+    log_.stream() << line << '\n';
   }
   hal::CanPort& inner_;
   std::string ifname_;
-  std::ofstream log_;
+  sim::OutputFile log_;
 };
 
 /// flexarm-ctl's platform: ppoll on the socket, clock_nanosleep, CLOCK_MONOTONIC, signals.
@@ -137,6 +146,53 @@ std::string realtime_setup() {
   return warn;
 }
 
+/// Capabilities real time needs (docs/hil.md "Privileges"): SCHED_FIFO (CAP_SYS_NICE) and
+/// mlockall beyond RLIMIT_MEMLOCK, also for the pages MCL_FUTURE locks later
+/// (CAP_IPC_LOCK).
+constexpr std::array<int, 2> kRealtimeCaps{CAP_SYS_NICE, CAP_IPC_LOCK};
+
+/// After the real-time set-up and before any file or socket is opened: with --user, run
+/// as that user (its gid, its supplementary groups); in any case keep no capability but
+/// kRealtimeCaps (permitted, effective; the bounding set and the others dropped), and no
+/// new privileges (PR_SET_NO_NEW_PRIVS). Returns an error message, empty on success; a
+/// process without privileges and without --user has nothing to drop.
+std::string drop_privileges(const std::string& user) {
+  const passwd* pw = nullptr;
+  if (!user.empty()) {
+    pw = ::getpwnam(user.c_str());
+    if (pw == nullptr) return "--user " + user + ": no such user";
+  }
+  // The bounding set first (needs CAP_SETPCAP effective, gone after setuid).
+  for (int c = 0; c <= CAP_LAST_CAP; ++c) {
+    if (std::find(kRealtimeCaps.begin(), kRealtimeCaps.end(), c) == kRealtimeCaps.end()) {
+      (void)::prctl(PR_CAPBSET_DROP, static_cast<unsigned long>(c), 0L, 0L, 0L);  // EPERM: unprivileged
+    }
+  }
+  __user_cap_header_struct hdr{_LINUX_CAPABILITY_VERSION_3, 0};
+  std::array<__user_cap_data_struct, _LINUX_CAPABILITY_U32S_3> have{};
+  if (::syscall(SYS_capget, &hdr, have.data()) != 0) return std::string("capget: ") + std::strerror(errno);
+  const bool switch_user = pw != nullptr && (pw->pw_uid != ::getuid() || pw->pw_gid != ::getgid());
+  if (switch_user) {
+    if (::prctl(PR_SET_KEEPCAPS, 1L, 0L, 0L, 0L) != 0 || ::initgroups(pw->pw_name, pw->pw_gid) != 0 ||
+        ::setgid(pw->pw_gid) != 0 || ::setuid(pw->pw_uid) != 0) {
+      return "--user " + user + ": cannot switch to it (" + std::strerror(errno) + "; only root can)";
+    }
+  }
+  std::array<__user_cap_data_struct, _LINUX_CAPABILITY_U32S_3> keep{};
+  for (const int c : kRealtimeCaps) {
+    const auto word = static_cast<std::size_t>(c / 32);
+    const std::uint32_t bit = 1U << (c % 32);
+    if ((have[word].permitted & bit) != 0) {
+      keep[word].permitted |= bit;
+      keep[word].effective |= bit;
+    }
+  }
+  if (::syscall(SYS_capset, &hdr, keep.data()) != 0) return std::string("capset: ") + std::strerror(errno);
+  if (::prctl(PR_SET_NO_NEW_PRIVS, 1L, 0L, 0L, 0L) != 0) return std::string("no_new_privs: ") + std::strerror(errno);
+  if (switch_user && ::setuid(0) == 0) return "--user " + user + ": uid 0 could be regained";
+  return {};
+}
+
 std::uint64_t percentile(std::vector<std::uint64_t> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -157,6 +213,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::string scalar;
   int timeout_ms = 5000;
+  std::string user;
   bool quiet = false;
   app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
@@ -175,6 +232,8 @@ int main(int argc, char** argv) {
                                              "node's 'PDO missing'); only a dead plant reaches it")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
+  app.add_option("--user", user, "Run as this user after the real-time set-up (started as root); without it, "
+                                 "root keeps only CAP_SYS_NICE and CAP_IPC_LOCK (docs/hil.md \"Privileges\")");
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
   try {
     app.parse(argc, argv);
@@ -201,17 +260,22 @@ int main(int argc, char** argv) {
   }
   const bool lockstep = mode == "lockstep";
   if (out_dir.empty()) out_dir = "out/ctl-" + cfg.scenario_name + "-" + profile;
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "flexarm-ctl: error: cannot create %s: %s\n", out_dir.c_str(), ec.message().c_str());
-    return 1;
-  }
 
   const std::string rt_warn = realtime_setup();
   if (!rt_warn.empty()) {
     std::fprintf(stderr, "flexarm-ctl: warning: %s; running without real-time guarantees%s\n", rt_warn.c_str(),
                  lockstep ? " (harmless in lock-step)" : "");
+  }
+  // Everything after this (output files, the socket, the run) without root's rights.
+  if (const std::string e = drop_privileges(user); !e.empty()) {
+    std::fprintf(stderr, "flexarm-ctl: error: dropping privileges: %s\n", e.c_str());
+    return user.empty() ? 1 : 2;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "flexarm-ctl: error: cannot create %s: %s\n", out_dir.c_str(), ec.message().c_str());
+    return 1;
   }
 
   // Kernel filters: only what the nodes 1-4 send, and SYNC / NMT (which only another
@@ -243,8 +307,8 @@ int main(int argc, char** argv) {
                  drop_error.c_str());
   }
   LoggingPort port(sock, ifname);
-  if (!port.open_log(out_dir + "/candump.log")) {
-    std::fprintf(stderr, "flexarm-ctl: error: cannot write %s/candump.log\n", out_dir.c_str());
+  if (const std::string e = port.open_log(out_dir + "/candump.log"); !e.empty()) {
+    std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());
     return 1;
   }
 
@@ -263,7 +327,8 @@ int main(int argc, char** argv) {
   lc.ifname = ifname;
   if (!quiet) std::fprintf(stderr, "flexarm-ctl: %s, %s, scenario %s: waiting for nodes 1-4\n", ifname.c_str(), mode.c_str(), cfg.scenario_name.c_str());
   ctl::LoopResult loop = ctl::run_controller(port, platform, cfg, lc);
-  port.flush();
+  const std::string log_error = port.close_log();
+  if (!log_error.empty()) std::fprintf(stderr, "flexarm-ctl: error: %s\n", log_error.c_str());
   if (!loop.started) {
     if (g_signal != 0) return 128 + g_signal;
     std::fprintf(stderr, "flexarm-ctl: start-up failed: %s\n", ctl::startup_text(loop.startup_error).c_str());
@@ -273,7 +338,7 @@ int main(int argc, char** argv) {
   // ---------------------------------------------------------------- outputs
   const sim::RunResult& res = loop.run;
   const std::vector<std::uint64_t>& latency = loop.latency_ns;
-  int rc = 0;
+  int rc = log_error.empty() ? 0 : 1;
   try {
     sim::write_outputs(out_dir, res);
   } catch (const std::exception& e) {
@@ -321,8 +386,10 @@ int main(int argc, char** argv) {
     j["rx_rejected_frames"] = loop.rx_rejected;
     j["rx_unknown_frames"] = loop.rx_unknown;
     j["rt_warning"] = rt_warn;
-    std::ofstream f(out_dir + "/ctl.json");
-    f << j.dump(2) << '\n';
+    if (const std::string e = sim::write_file(out_dir + "/ctl.json", j.dump(2) + "\n"); !e.empty()) {
+      std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());
+      rc = 1;
+    }
   }
   if (!quiet) sim::print_summary(std::cout, res.summary);
   std::printf("flexarm-ctl: %" PRIu64 " cycles (%" PRIu64 " running), %" PRIu64 " overruns, %" PRIu64

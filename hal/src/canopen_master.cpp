@@ -120,10 +120,15 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const 
       ++stats_.late;
       return true;
     }
+    if (st == DecodeStatus::kOutOfRange) {
+      st_.sensor_fault = true;  // the gauge says it has no valid reading
+      ++sensor_faults_;
+    }
     if (st == DecodeStatus::kOk) {
       st_.deflection_lsb = d.deflection_lsb;
       st_.t_ns = rx.t_ns;
       st_.has_sample = true;
+      st_.sensor_fault = false;
       deadline_.feed(rx.t_ns);
       ++sample_count_;
     }
@@ -134,6 +139,10 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const 
   } else if (info.kind == CobKind::kEmcy) {
     Emcy e{};
     st = decode_emcy(f, e);
+    if (st == DecodeStatus::kOk) {
+      last_emcy_ = e;
+      ++emcy_count_;
+    }
   } else if (info.kind == CobKind::kSdoTx) {
     return false;
   }

@@ -19,7 +19,7 @@ add_library(flexarm_simlib STATIC
   src/sweep.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_simlib
-  PUBLIC flexarm_firmware Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC flexarm_firmware flexarm_output_file Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus flexarm_warnings)
 target_compile_definitions(flexarm_simlib PUBLIC
   FLEXARM_SIM_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"

@@ -95,6 +95,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
                                                  res.run_start_sync = ts.index;
                                                  first = false;
                                                }
+                                               if (!opt.keep_truth) return;
                                                TruthRow r;
                                                r.t_s = x.t_s;
                                                r.base_x_m = ts.state.base_x_m;
@@ -104,7 +105,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
                                                r.qd_rad_s = ts.state.qd_rad_s;
                                                res.truth.push_back(r);
                                              });
-  bus.close_truth();
+  const std::string truth_error = bus.close_truth();
   res.cycles = loop.cycles;
   res.run_cycles = loop.run_cycles;
   res.incomplete_cycles = loop.incomplete_cycles;
@@ -116,6 +117,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
     return res;
   }
   res.run = std::move(loop.run);
+  if (!truth_error.empty()) res.run.error = truth_error;
   // summary wall_s: the real time this took (the loop measured the virtual wall clock).
   res.run.summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;

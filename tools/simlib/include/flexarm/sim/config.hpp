@@ -5,6 +5,7 @@
 // parameter and, for numbers, the allowed range.
 #pragma once
 
+#include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -43,8 +44,13 @@ struct SimConfig {
   PlantKind plant = default_plant();
   /// The controller's scalar (--scalar, sim.scalar).
   ScalarKind scalar = ScalarKind::kDouble;
-  /// Keep the per-cycle time series in RunResult::samples (always needed for the CSV).
+  /// Keep the per-cycle time series in RunResult::samples (needed for the CSV unless it
+  /// is streamed to timeseries_csv).
   bool record_timeseries = true;
+  /// When set: the recorder writes timeseries.csv's header and every row here as it
+  /// records them (write_csv's bytes), and keeps no samples in RAM (a 2000 s run holds
+  /// 2e6 samples). Not owned.
+  std::ostream* timeseries_csv = nullptr;
 
   static PlantKind default_plant();
 };
@@ -73,6 +79,9 @@ void apply_toml_text(SimConfig& cfg, std::string_view text, const std::string& o
 /// (optionally prefixed "control."), "scenario.<key>", "sim.<key>". The value is read
 /// as a TOML value (200, 2e4, "text", [0, 20, 20]); an unquoted word is taken as a string.
 void apply_set(SimConfig& cfg, std::string_view assignment);
+/// Sets one number parameter to exactly this double (no text round trip), with the range
+/// check of apply_set; origin names the option in messages ("--torque-step").
+void apply_number(SimConfig& cfg, std::string_view name, double value, const std::string& origin);
 /// --scalar fixed: every parameter must fit its quantity's fixed-point format (a
 /// saturated gain or duration would change the controller silently). Throws ConfigError
 /// naming the first that does not; no-op for double and float.
