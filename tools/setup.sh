@@ -20,6 +20,8 @@ packages=(
   user-mode-linux kmod iproute2 can-utils tshark python3-can util-linux procps
   # load beside the HIL tests (docs/hil.md "Under load")
   stress-ng
+  # the system-call budget test (strace) and the jitter benchmark (cyclictest), docs/hil.md "Timing"
+  strace rt-tests
   # Cortex-M4F cross build and its emulator
   gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi
   libstdc++-arm-none-eabi-newlib qemu-system-arm

@@ -28,6 +28,8 @@ using hal::RxFrame;
 constexpr std::size_t kBatch = 32;         // frames per sendmmsg / recvmmsg
 constexpr int kMaxRecvCallsPerReceive = 16;  // bound the work of one receive()
 constexpr std::uint64_t kIfCheckPeriodNs = 100'000'000;  // SIOCGIFFLAGS poll while up
+// ... or after this many bus_state() calls without a newer receive stamp (no traffic).
+constexpr std::uint32_t kIfCheckCalls = 1000;
 
 std::uint64_t mono_ns() {
   timespec ts{};
@@ -145,7 +147,9 @@ std::string SocketCanPort::setup_socket(int* error_code) {
     fd_ = -1;
   }
 
-  fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  // Blocking descriptor: every call passes MSG_DONTWAIT except fetch()'s wait, which
+  // blocks in recvmmsg itself (SO_RCVTIMEO) instead of a separate poll.
+  fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
   if (fd_ < 0) {
     const int e = errno;
     switch (e) {
@@ -274,7 +278,18 @@ std::string SocketCanPort::setup_socket(int* error_code) {
                                                 : CanBusState::kErrorActive;
   controller_state_ = CanBusState::kErrorActive;
   need_reopen_ = false;
+  rcvtimeo_ns_ = 0;
+  refresh_clock_offset();
   return {};
+}
+
+void SocketCanPort::refresh_clock_offset() const {
+  timespec mono{}, real{};
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  clock_gettime(CLOCK_REALTIME, &real);
+  kernel_calls_ += 2;
+  real_to_mono_ns_ = ts_to_ns(mono) - ts_to_ns(real);
+  newest_rx_ns_ = std::max<std::uint64_t>(newest_rx_ns_, static_cast<std::uint64_t>(ts_to_ns(mono)));
 }
 
 bool SocketCanPort::accepted(std::uint32_t id) const {
@@ -294,6 +309,7 @@ void SocketCanPort::note_os_error(int err, const char* what) const {
 void SocketCanPort::try_recover() const {
   if (fd_ < 0) return;
   const int flags = if_flags(fd_, ifname_);
+  ++kernel_calls_;
   if (flags < 0) {
     if (-flags == ENODEV) need_reopen_ = true;
     return;
@@ -310,9 +326,14 @@ void SocketCanPort::try_recover() const {
 }
 
 CanBusState SocketCanPort::bus_state() const {
-  const std::uint64_t now = mono_ns();
-  if (state_ == CanBusState::kInterfaceDown || now - last_if_check_ns_ >= kIfCheckPeriodNs) {
-    last_if_check_ns_ = now;
+  // No clock read per call: time is the newest receive stamp; without traffic, a call
+  // count bounds the interval. Each check also refreshes the REALTIME -> MONOTONIC offset.
+  ++calls_since_check_;
+  if (state_ == CanBusState::kInterfaceDown || newest_rx_ns_ - last_if_check_ns_ >= kIfCheckPeriodNs ||
+      calls_since_check_ >= kIfCheckCalls) {
+    calls_since_check_ = 0;
+    refresh_clock_offset();
+    last_if_check_ns_ = newest_rx_ns_;
     try_recover();
   }
   return state_;
@@ -333,6 +354,7 @@ hal::CanPortCounters SocketCanPort::counters() const {
 bool SocketCanPort::wait_readable(int timeout_ms) const {
   if (fd_ < 0) return false;
   pollfd p{fd_, POLLIN, 0};
+  ++kernel_calls_;
   return ::poll(&p, 1, timeout_ms) > 0 && (p.revents & (POLLIN | POLLERR)) != 0;
 }
 
@@ -402,6 +424,7 @@ std::size_t SocketCanPort::send(std::span<const CanFrame> frames) {
     while (done < n) {
       const int r = ::sendmmsg(fd_, msgs.data() + done, static_cast<unsigned>(n - done),
                                MSG_DONTWAIT);
+      ++kernel_calls_;
       if (r > 0) {
         done += static_cast<std::size_t>(r);
         continue;
@@ -421,7 +444,7 @@ std::size_t SocketCanPort::send(std::span<const CanFrame> frames) {
   return accepted;
 }
 
-int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored) {
+int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored, int flags) {
   // Storage for one recvmmsg call.
   struct Slot {
     canfd_frame frame;
@@ -440,22 +463,27 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored) {
     msgs[k].msg_hdr.msg_control = slots[k].ctrl.data();
     msgs[k].msg_hdr.msg_controllen = slots[k].ctrl.size();
   }
+  const bool blocking = (flags & MSG_WAITFORONE) != 0;
   int r = -1;
   do {
-    r = ::recvmmsg(fd_, msgs.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
-  } while (r < 0 && errno == EINTR);
+    r = ::recvmmsg(fd_, msgs.data(), static_cast<unsigned>(want), flags, nullptr);
+    ++kernel_calls_;
+  } while (r < 0 && errno == EINTR && !blocking);  // a signal ends a wait (the caller looks)
   if (r < 0) {
     const int e = errno;
-    if (e != EAGAIN && e != EWOULDBLOCK) note_os_error(e, "receive");
+    if (e != EAGAIN && e != EWOULDBLOCK && e != EINTR) note_os_error(e, "receive");
     return -1;  // nothing more now
   }
 
-  // Kernel stamps are CLOCK_REALTIME: map them onto CLOCK_MONOTONIC.
-  timespec mono{}, real{};
-  clock_gettime(CLOCK_MONOTONIC, &mono);
-  clock_gettime(CLOCK_REALTIME, &real);
-  const std::int64_t mono_now = ts_to_ns(mono);
-  const std::int64_t offset = mono_now - ts_to_ns(real);
+  // Kernel stamps are CLOCK_REALTIME: mapped onto CLOCK_MONOTONIC with the offset read at
+  // open and at every interface check (bus_state()), so a batch costs no clock read.
+  // Without kernel stamps: CLOCK_MONOTONIC read once after the call.
+  const std::int64_t offset = real_to_mono_ns_;
+  std::int64_t mono_now = static_cast<std::int64_t>(newest_rx_ns_);
+  if (ts_source_ == RxTimestampSource::kUserSpace) {
+    mono_now = static_cast<std::int64_t>(mono_ns());
+    ++kernel_calls_;
+  }
 
   std::size_t n = 0;
   for (int k = 0; k < r; ++k) {
@@ -469,7 +497,7 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored) {
       if (cm->cmsg_type == SCM_TIMESTAMPNS && cm->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
         timespec ts{};
         std::memcpy(&ts, CMSG_DATA(cm), sizeof ts);
-        if (ts.tv_sec != 0 || ts.tv_nsec != 0) t = std::min(ts_to_ns(ts) + offset, mono_now);
+        if (ts.tv_sec != 0 || ts.tv_nsec != 0) t = ts_to_ns(ts) + offset;
       } else if (cm->cmsg_type == SO_RXQ_OVFL && cm->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
         std::uint32_t drops = 0;
         std::memcpy(&drops, CMSG_DATA(cm), sizeof drops);
@@ -503,6 +531,7 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored) {
     o.frame.len = std::min(c.len, max_len);
     if (!o.frame.rtr) std::memcpy(o.frame.data.data(), c.data, o.frame.len);
     o.t_ns = static_cast<std::uint64_t>(t);
+    newest_rx_ns_ = std::max(newest_rx_ns_, o.t_ns);
     ++counters_.rx_frames;
   }
   *stored = n;
@@ -519,15 +548,48 @@ std::size_t SocketCanPort::receive(std::span<RxFrame> out) {
   if (state_ == CanBusState::kInterfaceDown) try_recover();
   if (fd_ < 0) return 0;
   std::size_t got = 0;
+  // Frames fetch() took in first; when its batch was short the queue was drained then,
+  // and no further call is made until the next fetch().
+  while (pending_pos_ < pending_n_ && got < out.size()) out[got++] = pending_[pending_pos_++];
+  if (got == out.size() || (fetch_mode_ && fetch_drained_)) return got;
   for (int call = 0; call < kMaxRecvCallsPerReceive && got < out.size(); ++call) {
     const std::size_t want = std::min(out.size() - got, kBatch);
     std::size_t stored = 0;
-    const int r = recv_batch(out.subspan(got), &stored);
-    if (r < 0) break;
+    const int r = recv_batch(out.subspan(got), &stored, MSG_DONTWAIT);
     got += stored;
-    if (static_cast<std::size_t>(r) < want) break;  // queue drained
+    if (r < 0 || static_cast<std::size_t>(r) < want) {  // queue drained
+      fetch_drained_ = true;
+      break;
+    }
   }
   return got;
+}
+
+std::size_t SocketCanPort::fetch(std::uint64_t timeout_ns) {
+  fetch_mode_ = true;
+  if (pending_pos_ < pending_n_) return pending_n_ - pending_pos_;  // not yet taken
+  pending_pos_ = pending_n_ = 0;
+  if (need_reopen_) {
+    int err = 0;
+    if (::if_nametoindex(ifname_.c_str()) != 0) (void)setup_socket(&err);
+  }
+  if (state_ == CanBusState::kInterfaceDown) try_recover();
+  if (fd_ < 0) return 0;
+  int flags = MSG_DONTWAIT;
+  if (timeout_ns > 0) {
+    if (timeout_ns != rcvtimeo_ns_) {
+      timeval tv{static_cast<time_t>(timeout_ns / 1'000'000'000ULL),
+                 static_cast<suseconds_t>((timeout_ns % 1'000'000'000ULL + 999) / 1000)};
+      ++kernel_calls_;
+      if (set_opt(fd_, SOL_SOCKET, SO_RCVTIMEO, tv) == 0) rcvtimeo_ns_ = timeout_ns;
+    }
+    if (rcvtimeo_ns_ == timeout_ns) flags = MSG_WAITFORONE;
+  }
+  std::size_t stored = 0;
+  const int r = recv_batch(pending_, &stored, flags);
+  fetch_drained_ = r < static_cast<int>(kBatch);
+  pending_n_ = stored;
+  return stored;
 }
 
 }  // namespace flexarm::can_bridge

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -80,6 +81,23 @@ class SocketCanPort final : public hal::CanPort {
   /// Block until a frame (or an error) is readable, at most timeout_ms (-1: forever).
   /// Returns true when readable. For test harnesses and host tools; firmware loops poll.
   bool wait_readable(int timeout_ms) const;
+  /// Takes in one batch (up to 32 frames) with one recvmmsg: timeout_ns = 0 does not
+  /// wait; otherwise the call blocks until the first frame or the timeout (SO_RCVTIMEO,
+  /// which the kernel rounds up to whole jiffies, so use it for coarse waits) and then
+  /// takes what is queued (MSG_WAITFORONE): waiting and receiving in one system call.
+  /// receive() returns these frames first. Once fetch() was used, receive() makes a
+  /// system call only to continue a full batch: new frames come in through fetch().
+  /// Returns the frames taken in (0 on timeout or signal).
+  std::size_t fetch(std::uint64_t timeout_ns);
+  /// System calls this port made so far (sendmmsg, recvmmsg, ioctl, poll, setsockopt,
+  /// and clock reads, which are system calls where there is no vDSO, e.g. UML). The
+  /// 1 kHz path's budget is counted with it (docs/hil.md "System-call budget").
+  [[nodiscard]] std::uint64_t kernel_calls() const noexcept { return kernel_calls_; }
+  /// Newest receive stamp (CLOCK_MONOTONIC, ns) or, before any frame, the last clock
+  /// read: a lower bound of the current time that costs no clock read.
+  [[nodiscard]] std::uint64_t newest_rx_ns() const noexcept { return newest_rx_ns_; }
+  /// CLOCK_MONOTONIC - CLOCK_REALTIME as last read (open, every interface check).
+  [[nodiscard]] std::int64_t realtime_to_monotonic_ns() const noexcept { return real_to_mono_ns_; }
 
   [[nodiscard]] const std::string& ifname() const noexcept { return ifname_; }
   [[nodiscard]] int native_handle() const noexcept { return fd_; }
@@ -115,7 +133,9 @@ class SocketCanPort final : public hal::CanPort {
   /// While the interface is down: look at IFF_UP, re-create the socket if needed.
   void try_recover() const;
   /// One recvmmsg: returns messages read (-1: none / error), *stored = frames put in out.
-  int recv_batch(std::span<hal::RxFrame> out, std::size_t* stored);
+  int recv_batch(std::span<hal::RxFrame> out, std::size_t* stored, int flags);
+  /// Reads CLOCK_MONOTONIC and CLOCK_REALTIME once: the kernel stamps' offset.
+  void refresh_clock_offset() const;
 
   std::string ifname_;
   SocketCanOptions options_;
@@ -139,6 +159,14 @@ class SocketCanPort final : public hal::CanPort {
   std::uint32_t last_ovfl_raw_ = 0;
   bool have_ovfl_raw_ = false;
   std::uint64_t rx_extended_ = 0;
+  mutable std::uint64_t kernel_calls_ = 0;
+  mutable std::int64_t real_to_mono_ns_ = 0;
+  mutable std::uint64_t newest_rx_ns_ = 0;
+  mutable std::uint32_t calls_since_check_ = 0;
+  std::uint64_t rcvtimeo_ns_ = 0;  ///< SO_RCVTIMEO as set (0: none)
+  std::array<hal::RxFrame, 32> pending_{};  ///< fetch()'s batch
+  std::size_t pending_pos_ = 0, pending_n_ = 0;
+  bool fetch_mode_ = false, fetch_drained_ = false;
 };
 
 /// Text for a bus state ("error-active", "bus-off", "interface-down", ...).
