@@ -3,12 +3,14 @@
 #include "flexarm/ctl/ctl_loop.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 
 #include "flexarm/fw/params_convert.hpp"
 #include "flexarm/fw/raw_units.hpp"
 #include "flexarm/fw/scalar.hpp"
+#include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/clock.hpp"
 #include "flexarm/sim/metrics.hpp"
 
@@ -20,14 +22,59 @@ namespace {
 /// With fw::kSafeMaxCycles it bounds the safe phase: <= 50 x 20 ms of waiting.
 constexpr std::uint64_t kSafeWait_ns = 20 * hal::canopen::kNsPerMs;
 
-/// The platform's wall clock as a hal::Clock (real-time mode).
-class WallClock final : public hal::Clock {
+/// Real time: the platform's wall clock as a hal::Clock, read once per cycle (docs/hil.md
+/// "System-call budget"). Between reads it returns a lower bound of the time: the slot
+/// the cycle woke for, or the newest kernel receive stamp. The one read is the first
+/// now_ns() after the command batch went out (CycleCommandPort::send), which is the end
+/// time Cycle::finish() checks for an overrun. Start-up refreshes it at every step.
+class CycleClock final : public hal::Clock {
  public:
-  explicit WallClock(const Platform& p) : p_(p) {}
-  [[nodiscard]] std::uint64_t now_ns() const override { return p_.wall_ns(); }
+  explicit CycleClock(const Platform& p) : p_(p) {}
+  [[nodiscard]] std::uint64_t now_ns() const override {
+    if (stale_) {
+      t_ = std::max(t_, p_.wall_ns());
+      stale_ = false;
+    }
+    return t_;
+  }
+  void refresh() { stale_ = true; }
+  void at_least(std::uint64_t t_ns) { t_ = std::max(t_, t_ns); }
 
  private:
   const Platform& p_;
+  mutable std::uint64_t t_ = 0;
+  mutable bool stale_ = true;
+};
+
+/// Real time: advances the CycleClock from receive stamps, refreshes it after a command
+/// batch (RPDO1/RPDO2), and keeps the newest receive stamp of the cycle (compute time).
+class CycleCommandPort final : public hal::CanPort {
+ public:
+  CycleCommandPort(hal::CanPort& inner, CycleClock& clock) : inner_(inner), clock_(clock) {}
+  std::size_t send(std::span<const hal::CanFrame> frames) override {
+    const std::size_t n = inner_.send(frames);
+    for (const hal::CanFrame& f : frames) {
+      if (f.id > hal::canopen::cob::kRpdo1 && f.id < hal::canopen::cob::kRpdo2 + 0x80) {
+        clock_.refresh();
+        break;
+      }
+    }
+    return n;
+  }
+  std::size_t receive(std::span<hal::RxFrame> out) override {
+    const std::size_t n = inner_.receive(out);
+    for (std::size_t i = 0; i < n; ++i) newest_rx_ns_ = std::max(newest_rx_ns_, out[i].t_ns);
+    clock_.at_least(newest_rx_ns_);
+    return n;
+  }
+  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
+  [[nodiscard]] std::uint64_t newest_rx_ns() const { return newest_rx_ns_; }
+
+ private:
+  hal::CanPort& inner_;
+  CycleClock& clock_;
+  std::uint64_t newest_rx_ns_ = 0;
 };
 
 /// Lock-step: received frames get the simulated time, so every monitor runs on one time base.
@@ -93,11 +140,12 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
                              const LoopConfig& lc, const SampleHook& hook) {
   LoopResult res;
   const bool lockstep = lc.lockstep;
-  WallClock wall(platform);
+  CycleClock wall(platform);
   hal::ManualClock simclock;
   const hal::Clock& clock = lockstep ? static_cast<const hal::Clock&>(simclock) : wall;
   RestampPort restamp(port_in, simclock);
-  hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : port_in;
+  CycleCommandPort rtport(port_in, wall);
+  hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : rtport;
 
   const fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
   const fw::StartupParams sp = startup_params();
@@ -122,6 +170,7 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       simclock.advance_ns(hal::canopen::kNsPerMs);
     } else {
       platform.wait_readable(hal::canopen::kNsPerMs);
+      wall.refresh();
     }
   }
   if (ss != fw::Startup::Status::kDone) {
@@ -139,16 +188,23 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
 
   for (;;) {
     if (platform.stop_requested() && !cycle->faulted()) cycle->external_fault(fw::FaultCause::kStopRequested);
-    if (!lockstep) platform.sleep_until(t);
-    else simclock.set_ns(t);
-    const std::uint64_t w_sync = platform.wall_ns();
+    const std::uint64_t calls0 = platform.kernel_calls();
+    const std::uint64_t rx0 = rtport.newest_rx_ns();
+    if (!lockstep) {
+      platform.sleep_until(t);
+      wall.at_least(t);
+    } else {
+      simclock.set_ns(t);
+    }
+    // Real time: latency from the slot (no clock read at the wake-up).
+    const std::uint64_t w_sync = lockstep ? platform.wall_ns() : t;
     // Lock-step: the whole cycle waits for the plant at most plant_timeout_ns of wall
     // clock (a bound only a dead plant reaches); the cycle itself decides what an
     // incomplete cycle means (fw::CycleConfig::lockstep). In the safe phase nothing is
     // recorded any more: each cycle waits at most kSafeWait for the drives' answer.
     const std::uint64_t bound = cycle->phase() == fw::CyclePhase::kSafe ? kSafeWait_ns : lc.plant_timeout_ns;
     const auto& rep = cycle->run_once(t, [&](std::uint64_t deadline) {
-      const std::uint64_t now = platform.wall_ns();
+      const std::uint64_t now = lockstep ? platform.wall_ns() : wall.now_ns();
       if (platform.stop_requested()) {
         if (!cycle->faulted()) cycle->external_fault(fw::FaultCause::kStopRequested);
         return false;
@@ -160,11 +216,18 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
         return true;
       }
       if (now >= deadline) return false;
-      platform.wait_readable(deadline - now);
+      // A wait that timed out ended at the deadline or later: that is the time now.
+      if (!platform.wait_readable(deadline - now)) wall.at_least(deadline);
       return true;
     });
-    res.latency_ns.push_back(platform.wall_ns() - w_sync);
+    const std::uint64_t w_end = lockstep ? platform.wall_ns() : wall.now_ns();
+    res.latency_ns.push_back(w_end - w_sync);
     if (rep.law_ran) {
+      const std::uint64_t calls = platform.kernel_calls() - calls0;
+      res.syscalls_per_cycle.push_back(static_cast<std::uint32_t>(std::min<std::uint64_t>(calls, UINT32_MAX)));
+      if (!lockstep && rtport.newest_rx_ns() > rx0 && w_end >= rtport.newest_rx_ns()) {
+        res.compute_ns.push_back(w_end - rtport.newest_rx_ns());
+      }
       const auto& st = cycle->controller();
       if (cycle->run_cycles() == 1) rec.begin(st);
       // The drives apply the previous cycle's command during this period.

@@ -8,10 +8,12 @@
 // output files); 2 bad command line / configuration; 3 fault (safe state reached, logs
 // kept); 128+N after signal N (safe state first).
 #include <CLI/CLI.hpp>
+#include <fcntl.h>
 #include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -50,39 +52,79 @@ std::uint64_t mono_ns() {
 }
 
 /// Records every frame sent and received in candump -l format (CLOCK_REALTIME stamps).
+/// No system call per frame: received frames carry their kernel stamp, sent ones the
+/// newest time the platform knows (the slot it woke for, a receive stamp, its clock
+/// read), mapped to CLOCK_REALTIME with the port's offset. The lines are written with one
+/// write() per command batch (and at exit): once per cycle, so a killed controller's log
+/// lacks at most the SYNC of the cycle it was killed in.
 class LoggingPort final : public hal::CanPort {
  public:
-  LoggingPort(hal::CanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
+  LoggingPort(can_bridge::SocketCanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
+  ~LoggingPort() override {
+    flush();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  LoggingPort(const LoggingPort&) = delete;
+  LoggingPort& operator=(const LoggingPort&) = delete;
+  LoggingPort(LoggingPort&&) = delete;
+  LoggingPort& operator=(LoggingPort&&) = delete;
   bool open_log(const std::string& path) {
-    log_.open(path);
-    return static_cast<bool>(log_);
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    buf_.reserve(kFlushBytes * 2);
+    return fd_ >= 0;
   }
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
-    for (std::size_t i = 0; i < n; ++i) write(frames[i]);
-    // Flushed at every send (SYNC, commands: twice a cycle), so a killed or crashed
-    // controller leaves a log complete up to its last frame on the bus.
-    log_.flush();
+    bool commands = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      write(frames[i], now_ns_);
+      commands = commands || (frames[i].id != hal::canopen::cob::kSync && frames[i].id != 0x77F);
+    }
+    // Everything but SYNC + heartbeat (commands, NMT, SDO): the cycle's frames are out.
+    if (commands || buf_.size() >= kFlushBytes) flush();
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
     const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) write(out[i].frame);
+    for (std::size_t i = 0; i < n; ++i) {
+      write(out[i].frame, out[i].t_ns);
+      now_ns_ = std::max(now_ns_, out[i].t_ns);
+    }
     return n;
   }
   [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-  void flush() { log_.flush(); }
+  /// The platform's newest known time (CLOCK_MONOTONIC): stamps the frames sent next.
+  void at_least(std::uint64_t mono_ns) { now_ns_ = std::max(now_ns_, mono_ns); }
+  void flush() {
+    std::size_t off = 0;
+    while (fd_ >= 0 && off < buf_.size()) {
+      ++writes_;
+      const ssize_t w = ::write(fd_, buf_.data() + off, buf_.size() - off);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        if (!write_error_) std::fprintf(stderr, "flexarm-ctl: error: writing candump.log: %s\n", std::strerror(errno));
+        write_error_ = true;
+        break;
+      }
+      off += static_cast<std::size_t>(w);
+    }
+    buf_.clear();
+  }
+  [[nodiscard]] std::uint64_t writes() const { return writes_; }
+  [[nodiscard]] bool write_error() const { return write_error_; }
 
  private:
-  void write(const hal::CanFrame& f) {
-    if (!log_) return;
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
+  static constexpr std::size_t kFlushBytes = 16384;
+  void write(const hal::CanFrame& f, std::uint64_t mono_ns) {
+    if (fd_ < 0) return;
+    const std::int64_t real = static_cast<std::int64_t>(mono_ns) - inner_.realtime_to_monotonic_ns();
+    const long long sec = real / 1000000000LL;
+    const long usec = static_cast<long>((real % 1000000000LL) / 1000);
     char buf[256];
-    int n = std::snprintf(buf, sizeof buf, "(%010lld.%06ld) %s %03X#", static_cast<long long>(ts.tv_sec),
-                          ts.tv_nsec / 1000, ifname_.c_str(), f.id & 0x7FFu);
-    std::string line(buf, static_cast<std::size_t>(n));
+    int n = std::snprintf(buf, sizeof buf, "(%010lld.%06ld) %s %03X#", sec, usec, ifname_.c_str(), f.id & 0x7FFu);
+    std::string& line = buf_;
+    line.append(buf, static_cast<std::size_t>(n));
     if (f.rtr) {
       line += 'R';
     } else {
@@ -92,33 +134,55 @@ class LoggingPort final : public hal::CanPort {
         line += buf;
       }
     }
-    log_ << line << '\n';
+    line += '\n';
   }
-  hal::CanPort& inner_;
+  can_bridge::SocketCanPort& inner_;
   std::string ifname_;
-  std::ofstream log_;
+  int fd_ = -1;
+  std::string buf_;
+  std::uint64_t now_ns_ = 0;
+  std::uint64_t writes_ = 0;
+  bool write_error_ = false;
 };
 
-/// flexarm-ctl's platform: ppoll on the socket, clock_nanosleep, CLOCK_MONOTONIC, signals.
+/// flexarm-ctl's platform: ppoll on the socket, then one recvmmsg (SocketCanPort::fetch)
+/// when it is readable; clock_nanosleep, CLOCK_MONOTONIC, signals. Counts its system calls
+/// and the port's and the log's (kernel_calls()).
 class SocketCanPlatform final : public ctl::Platform {
  public:
-  explicit SocketCanPlatform(int fd) : fd_(fd) {}
-  [[nodiscard]] std::uint64_t wall_ns() const override { return mono_ns(); }
+  SocketCanPlatform(can_bridge::SocketCanPort& sock, LoggingPort& log) : sock_(sock), log_(log) {}
+  [[nodiscard]] std::uint64_t wall_ns() const override {
+    ++calls_;
+    const std::uint64_t t = mono_ns();
+    log_.at_least(t);
+    return t;
+  }
   bool wait_readable(std::uint64_t rel_ns) override {
-    pollfd p{fd_, POLLIN, 0};
+    pollfd p{sock_.native_handle(), POLLIN, 0};
     timespec ts{static_cast<time_t>(rel_ns / 1000000000ULL), static_cast<long>(rel_ns % 1000000000ULL)};
-    return ppoll(&p, 1, &ts, nullptr) > 0;
+    ++calls_;
+    if (ppoll(&p, 1, &ts, nullptr) <= 0) return false;
+    sock_.fetch(0);
+    return true;
   }
   void sleep_until(std::uint64_t abs_ns) override {
     timespec ts{static_cast<time_t>(abs_ns / 1000000000ULL), static_cast<long>(abs_ns % 1000000000ULL)};
+    ++calls_;
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      ++calls_;
       if (g_signal != 0) return;
     }
+    log_.at_least(abs_ns);
   }
   [[nodiscard]] bool stop_requested() const override { return g_signal != 0; }
+  [[nodiscard]] std::uint64_t kernel_calls() const override {
+    return calls_ + sock_.kernel_calls() + log_.writes();
+  }
 
  private:
-  int fd_;
+  can_bridge::SocketCanPort& sock_;
+  LoggingPort& log_;
+  mutable std::uint64_t calls_ = 0;
 };
 
 std::string realtime_setup() {
@@ -133,7 +197,8 @@ std::string realtime_setup() {
   return warn;
 }
 
-std::uint64_t percentile(std::vector<std::uint64_t> v, double p) {
+template <class T>
+T percentile(std::vector<T> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
@@ -235,7 +300,7 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  SocketCanPlatform platform(sock.native_handle());
+  SocketCanPlatform platform(sock, port);
   ctl::LoopConfig lc;
   lc.lockstep = lockstep;
   lc.plant_timeout_ns = static_cast<std::uint64_t>(timeout_ms) * 1000000ULL;
@@ -263,6 +328,17 @@ int main(int argc, char** argv) {
   }
   const std::uint64_t p50 = percentile(latency, 0.5), p99 = percentile(latency, 0.99),
                       pmax = latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end());
+  auto us_stats = [](const std::vector<std::uint64_t>& v) {
+    return nlohmann::json{{"p50", static_cast<double>(percentile(v, 0.5)) * 1e-3},
+                          {"p99", static_cast<double>(percentile(v, 0.99)) * 1e-3},
+                          {"p999", static_cast<double>(percentile(v, 0.999)) * 1e-3},
+                          {"max", v.empty() ? 0.0 : static_cast<double>(*std::max_element(v.begin(), v.end())) * 1e-3},
+                          {"n", v.size()}};
+  };
+  const std::vector<std::uint32_t>& calls = loop.syscalls_per_cycle;
+  double calls_mean = 0.0;
+  for (std::uint32_t c : calls) calls_mean += c;
+  if (!calls.empty()) calls_mean /= static_cast<double>(calls.size());
   {
     nlohmann::json j;
     j["interface"] = ifname;
@@ -275,9 +351,15 @@ int main(int argc, char** argv) {
     j["safe_cycles"] = loop.safe_cycles;
     j["rx_overflow_frames"] = sock.counters().rx_overflow;
     j["link_down_events"] = sock.counters().link_down_events;
-    j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
-                               {"p99", static_cast<double>(p99) * 1e-3},
-                               {"max", static_cast<double>(pmax) * 1e-3}};
+    j["sync_to_command_us"] = us_stats(latency);
+    j["compute_us"] = us_stats(loop.compute_ns);
+    j["syscalls_per_cycle"] = {{"mean", calls_mean},
+                               {"p50", percentile(calls, 0.5)},
+                               {"p99", percentile(calls, 0.99)},
+                               {"max", calls.empty() ? 0U : *std::max_element(calls.begin(), calls.end())},
+                               {"cycles", calls.size()},
+                               {"counted", "running cycles, wake-up to commands sent: clock_nanosleep, ppoll, "
+                                           "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
     j["rx_rejected_frames"] = loop.rx_rejected;
@@ -288,9 +370,11 @@ int main(int argc, char** argv) {
   }
   if (!quiet) sim::print_summary(std::cout, res.summary);
   std::printf("flexarm-ctl: %" PRIu64 " cycles (%" PRIu64 " running), %" PRIu64 " overruns, %" PRIu64
-              " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC)\n",
+              " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC); "
+              "%.2f system calls per cycle\n",
               loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles,
-              static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3);
+              static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3,
+              calls_mean);
   if (g_signal != 0) {
     std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop)\n", static_cast<int>(g_signal));
     return 128 + g_signal;

@@ -41,6 +41,9 @@ class Platform {
   virtual void sleep_until(std::uint64_t abs_ns) = 0;
   /// A stop was requested (SIGINT / SIGTERM): the loop goes to the safe state.
   [[nodiscard]] virtual bool stop_requested() const = 0;
+  /// System calls made so far by the platform and its port, clock reads included
+  /// (flexarm-ctl counts them; 0 where not counted). Sampled per cycle.
+  [[nodiscard]] virtual std::uint64_t kernel_calls() const { return 0; }
 };
 
 struct LoopConfig {
@@ -70,7 +73,14 @@ struct LoopResult {
   bool interrupted = false;   ///< stop requested during start-up
   fw::StartupError startup_error{};  ///< !started && !interrupted
   sim::RunResult run;         ///< samples + summary (base state = the estimate)
-  std::vector<std::uint64_t> latency_ns;  ///< per cycle: before the SYNC send to after the commands
+  /// Per cycle: lock-step: wall clock before the SYNC send to after the commands; real
+  /// time: from the cycle's slot (its SYNC's planned time) to after the commands.
+  std::vector<std::uint64_t> latency_ns;
+  /// Per running cycle: Platform::kernel_calls() made in it (wake-up to commands sent).
+  std::vector<std::uint32_t> syscalls_per_cycle;
+  /// Real time, per running cycle with feedback: newest kernel receive stamp of the cycle
+  /// to after the commands (waking up, receiving, estimator, control law, sending).
+  std::vector<std::uint64_t> compute_ns;
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
   std::uint64_t safe_cycles = 0;  ///< cycles in the safe phase (fault cycle included)
   bool faulted = false;
