@@ -3,12 +3,16 @@
 // Exit status: 0 after SIGTERM/SIGINT or --max-time, 1 on a run-time error (interface,
 // model, truth file), 2 on bad flags.
 #include <CLI/CLI.hpp>
+#include <sched.h>
+
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cinttypes>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <sstream>
 #include <string>
@@ -67,6 +71,23 @@ class GaugeStallPort final : public flexarm::hal::CanPort {
   flexarm::plant::nodes::EmulatedBus* bus_ = nullptr;
   std::uint64_t stalled_ = 0;
 };
+
+/// The loop's wait for frames (real time: SYNCs come every period; idle: a jiffy).
+constexpr std::uint64_t kWaitNs = 1'000'000;
+
+/// The drives run at SCHED_FIFO 80, as flexarm-ctl does (both modes): with equal
+/// priorities neither preempts the other in the middle of a batch on one CPU, so the four
+/// TPDO1 and the three commands each arrive as one batch (docs/hil.md "System-call
+/// budget"). No mlockall: MuJoCo's mappings are large and the qemu guest has 512 MB.
+/// Returns a warning or "".
+std::string realtime_setup() {
+  sched_param sp{};
+  sp.sched_priority = 80;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+    return std::string("SCHED_FIFO priority 80 refused (") + std::strerror(errno) + ")";
+  }
+  return {};
+}
 
 const char* nmt_name(flexarm::hal::canopen::NmtState s) {
   using S = flexarm::hal::canopen::NmtState;
@@ -228,13 +249,29 @@ int main(int argc, char** argv) {
     while (port.receive(before) > 0) {}
   }
   bus.poll(t0);  // boot-up messages
-  // Wake at least every millisecond: heartbeats, watchdogs, real-time physics.
+  const std::string rt_warn = realtime_setup();
+  if (!rt_warn.empty() && !quiet) std::fprintf(stderr, "flexarm-plant: warning: %s\n", rt_warn.c_str());
+  // One system call per wake-up waits for frames and takes them in (recvmmsg with
+  // MSG_WAITFORONE and SO_RCVTIMEO 1 ms, which the kernel rounds up to one jiffy: 4 ms at
+  // HZ=250 when the bus is idle; SYNCs wake it every period). The time is the newest
+  // kernel receive stamp of the batch; the clock is read only when the wait timed out.
+  // Per SYNC: the SYNC's batch, the TPDO1 batch (one sendmmsg), the commands' batch.
+  const std::uint64_t calls0 = port.kernel_calls();
+  const std::uint64_t syncs0 = bus.stats().syncs;
+  std::uint64_t clock_reads = 0;
+  std::uint64_t now = t0;
   while (g_stop == 0) {
-    port.wait_readable(1);
-    const std::uint64_t now = monotonic_ns();
+    if (port.fetch(kWaitNs) > 0) {
+      now = std::max(now, port.newest_rx_ns());
+    } else {
+      now = std::max(now, monotonic_ns());
+      ++clock_reads;
+    }
     bus.service(now);
     if (max_ns != 0 && now - t0 >= max_ns) break;
   }
+  const std::uint64_t loop_calls = port.kernel_calls() - calls0 + clock_reads;
+  const std::uint64_t loop_syncs = bus.stats().syncs - syncs0;
   bus.close_truth();
   const auto st = bus.stats();
   const auto& x = bus.last_sample();
@@ -255,5 +292,7 @@ int main(int argc, char** argv) {
               st.tx_dropped, st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));
+  std::printf("flexarm-plant: %" PRIu64 " system calls in the loop (clock reads included), %.2f per SYNC\n",
+              loop_calls, loop_syncs == 0 ? 0.0 : static_cast<double>(loop_calls) / static_cast<double>(loop_syncs));
   return 0;
 }
