@@ -147,10 +147,16 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
   CycleCommandPort rtport(port_in, wall);
   hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : rtport;
 
-  const fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
-  const fw::StartupParams sp = startup_params();
+  fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
+  fw::StartupParams sp = startup_params();
+  cc.feedback_deadline_ns = lc.deadlines.feedback_deadline_ns;
+  sp.heartbeat_consumer_ms = lc.deadlines.heartbeat_consumer_ms;
+  sp.rpdo_deadline_ms = lc.deadlines.rpdo_deadline_ms;
   auto cycle = std::make_unique<fw::Cycle<S>>(port, clock, cc);
   auto& master = cycle->master();
+  if (lc.deadlines.heartbeat_consumer_ms != hal::canopen::kHeartbeatConsumer_ms) {
+    master.set_heartbeat_timeout_ns(std::uint64_t{lc.deadlines.heartbeat_consumer_ms} * hal::canopen::kNsPerMs);
+  }
   const std::uint64_t wall0 = platform.wall_ns();
 
   // ---------------------------------------------------------------- start-up

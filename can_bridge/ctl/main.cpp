@@ -218,6 +218,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::string scalar;
   int timeout_ms = 5000;
+  std::string deadlines = "cia";
   bool quiet = false;
   app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
@@ -235,6 +236,11 @@ int main(int argc, char** argv) {
                                              "feedback (nothing at all: 'plant not answering', some: the silent "
                                              "node's 'PDO missing'); only a dead plant reaches it")
       ->check(CLI::Range(1, 600000))
+      ->capture_default_str();
+  app.add_option("--deadlines", deadlines, "Deadline profile: cia (docs/can-protocol.md: heartbeat 250 ms, RPDO1 and "
+                                           "feedback 3 ms) or slow-host (2000 ms, 100 ms, 100 ms: only for a "
+                                           "host that cannot keep 1 kHz, with flexarm-plant --sync-window off)")
+      ->check(CLI::IsMember({"cia", "slow-host"}))
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
   try {
@@ -304,6 +310,7 @@ int main(int argc, char** argv) {
   ctl::LoopConfig lc;
   lc.lockstep = lockstep;
   lc.plant_timeout_ns = static_cast<std::uint64_t>(timeout_ms) * 1000000ULL;
+  lc.deadlines = deadlines == "slow-host" ? ctl::kSlowHostDeadlines : ctl::kCiaDeadlines;
   lc.plant_name = "CAN " + ifname + " (flexarm-ctl " + mode + ")";
   lc.transport_name = "can";
   lc.ifname = ifname;
@@ -343,6 +350,7 @@ int main(int argc, char** argv) {
     nlohmann::json j;
     j["interface"] = ifname;
     j["mode"] = mode;
+    j["deadlines"] = deadlines;
     j["cycles"] = loop.cycles;
     j["run_cycles"] = loop.run_cycles;
     j["overruns"] = loop.overruns;

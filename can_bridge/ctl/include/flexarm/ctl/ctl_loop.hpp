@@ -46,6 +46,20 @@ class Platform {
   [[nodiscard]] virtual std::uint64_t kernel_calls() const { return 0; }
 };
 
+/// The deadlines of a run (flexarm-ctl --deadlines; docs/hil.md "Deadline profiles").
+/// "cia" is docs/can-protocol.md's and the only one for real drives; "slow-host" exists
+/// only so that the real-time HIL runs end to end on a host that cannot keep 1 kHz (the
+/// qemu TCG guest: cycles of 2-20 ms), and must be named wherever its results are shown.
+/// The plant side of slow-host is flexarm-plant --sync-window off.
+struct DeadlineProfile {
+  const char* name = "cia";
+  std::uint16_t heartbeat_consumer_ms = hal::canopen::kHeartbeatConsumer_ms;  ///< 0x1016 on the drives and the master's
+  std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;            ///< 0x1400:05 on the drives
+  std::uint64_t feedback_deadline_ns = hal::canopen::kFeedbackDeadline_ns;    ///< master: TPDO1 age
+};
+inline constexpr DeadlineProfile kCiaDeadlines{};
+inline constexpr DeadlineProfile kSlowHostDeadlines{"slow-host", 2000, 100, 100'000'000};
+
 struct LoopConfig {
   /// lock-step: cycle k at simulated time t0 + k period (received frames restamped with
   /// it); each cycle waits for all four TPDO1 up to plant_timeout_ns of wall time in all
@@ -54,6 +68,7 @@ struct LoopConfig {
   /// deadline.
   bool lockstep = true;
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
+  DeadlineProfile deadlines = kCiaDeadlines;          ///< flexarm-ctl --deadlines
   std::string plant_name;                   ///< summary.json "plant"
   std::string transport_name = "can";       ///< summary.json "transport"
   std::string ifname;                       ///< named in bus / interface fault messages
