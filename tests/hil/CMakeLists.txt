@@ -52,3 +52,4 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/plant_smoke.cmake)  # flexarm-plant smoke te
 include(${CMAKE_CURRENT_SOURCE_DIR}/ctl_plant.cmake)  # flexarm-ctl vs flexarm-plant (docs/hil.md)
 include(${CMAKE_CURRENT_SOURCE_DIR}/faults.cmake)  # fault injection on vcan (docs/hil.md)
 include(${CMAKE_CURRENT_SOURCE_DIR}/ctl_sim_compare.cmake)  # HIL vs flexarm-sim --transport canopen (docs/hil.md)
+include(${CMAKE_CURRENT_SOURCE_DIR}/realtime.cmake)  # system-call budget, real time, jitter benchmark (docs/hil.md)
