@@ -156,7 +156,7 @@ def main():
     for name, s in rows:
         lines.append(f"| {name} | " + " | ".join(cell(s[k]) for k in KEYS) + f" | {s.get('n', 0)} |")
     lines += ["", f"flexarm-ctl: {out['cycles']} cycles, {out['overruns']} overruns, {out['skipped_slots']} skipped "
-              f"slots, {cell(out['syscalls_per_cycle'])} system calls per running cycle, fault: {out['fault']}"]
+              f"slots, {cell(out['syscalls_per_cycle'])} system calls per cycle (outside the safe phase), fault: {out['fault']}"]
     text = "\n".join(lines) + "\n"
     with open(os.path.join(d, "jitter.md"), "w") as f:
         f.write(text)

@@ -228,12 +228,14 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
     });
     const std::uint64_t w_end = lockstep ? platform.wall_ns() : wall.now_ns();
     res.latency_ns.push_back(w_end - w_sync);
-    if (rep.law_ran) {
+    if (rep.phase != fw::CyclePhase::kSafe) {  // enabling, running, stopping: the 1 kHz path
       const std::uint64_t calls = platform.kernel_calls() - calls0;
       res.syscalls_per_cycle.push_back(static_cast<std::uint32_t>(std::min<std::uint64_t>(calls, UINT32_MAX)));
       if (!lockstep && rtport.newest_rx_ns() > rx0 && w_end >= rtport.newest_rx_ns()) {
         res.compute_ns.push_back(w_end - rtport.newest_rx_ns());
       }
+    }
+    if (rep.law_ran) {
       const auto& st = cycle->controller();
       if (cycle->run_cycles() == 1) rec.begin(st);
       // The drives apply the previous cycle's command during this period.

@@ -366,7 +366,7 @@ int main(int argc, char** argv) {
                                {"p99", percentile(calls, 0.99)},
                                {"max", calls.empty() ? 0U : *std::max_element(calls.begin(), calls.end())},
                                {"cycles", calls.size()},
-                               {"counted", "running cycles, wake-up to commands sent: clock_nanosleep, ppoll, "
+                               {"counted", "cycles outside the safe phase, wake-up to commands sent: clock_nanosleep, ppoll, "
                                            "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;

@@ -34,8 +34,10 @@ if j.get("mode") != "realtime" or j.get("deadlines") != "cia":
     bad.append(f"ctl.json: mode {j.get('mode')} deadlines {j.get('deadlines')}")
 if j["cycles"] < 1 or j["overruns"] > j["cycles"]:
     bad.append(f"cycles {j['cycles']}, overruns {j['overruns']}")
-if j["syscalls_per_cycle"]["cycles"] != j["run_cycles"]:
-    bad.append("syscalls_per_cycle not counted for every running cycle")
+if not j["run_cycles"] <= j["syscalls_per_cycle"]["cycles"] <= j["cycles"]:
+    bad.append("syscalls_per_cycle not counted for every cycle outside the safe phase")
+if j["syscalls_per_cycle"]["cycles"] > 0 and j["syscalls_per_cycle"]["mean"] <= 0:
+    bad.append("no system calls counted")
 last = open(os.path.join(d, "candump.log")).read().rstrip("\n").rsplit("\n", 1)[-1]
 if not last.endswith(" 000#8000"):
     bad.append(f"candump.log ends with {last!r}, not NMT pre-operational")
@@ -50,7 +52,7 @@ if expect and (rc != 0 or j["fault"] is not None):
     bad.append(f"FLEXARM_RT_EXPECT_COMPLETE: exit {rc}, fault {j['fault']!r}")
 print(f"real time: exit {rc}, {j['cycles']} cycles ({j['run_cycles']} running), {j['overruns']} overruns, "
       f"{j['skipped_slots']} skipped slots, fault {j['fault']!r}, "
-      f"{j['syscalls_per_cycle']['mean']:.2f} system calls per running cycle")
+      f"{j['syscalls_per_cycle']['mean']:.2f} system calls per cycle")
 for b in bad:
     print("FAIL:", b, file=sys.stderr)
 sys.exit(1 if bad else 0)

@@ -91,9 +91,10 @@ struct LoopResult {
   /// Per cycle: lock-step: wall clock before the SYNC send to after the commands; real
   /// time: from the cycle's slot (its SYNC's planned time) to after the commands.
   std::vector<std::uint64_t> latency_ns;
-  /// Per running cycle: Platform::kernel_calls() made in it (wake-up to commands sent).
+  /// Per cycle outside the safe phase (enabling, running, stopping): Platform::kernel_calls()
+  /// made in it (wake-up to commands sent).
   std::vector<std::uint32_t> syscalls_per_cycle;
-  /// Real time, per running cycle with feedback: newest kernel receive stamp of the cycle
+  /// Real time, per such cycle with feedback: newest kernel receive stamp of the cycle
   /// to after the commands (waking up, receiving, estimator, control law, sending).
   std::vector<std::uint64_t> compute_ns;
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
