@@ -75,17 +75,17 @@ class GaugeStallPort final : public flexarm::hal::CanPort {
 /// The loop's wait for frames (real time: SYNCs come every period; idle: a jiffy).
 constexpr std::uint64_t kWaitNs = 1'000'000;
 
-/// SCHED_FIFO (docs/hil.md "System-call budget"). Lock-step: 80, as flexarm-ctl: with
-/// equal priorities neither preempts the other in the middle of a batch on one CPU, so the
-/// four TPDO1 and the three commands each arrive as one batch. Real time: 70, below
-/// flexarm-ctl, so that its wake-up for the next SYNC preempts the physics (which catches
-/// up with the wall clock in up to 50 steps per call). No mlockall: MuJoCo's mappings are
-/// large and the qemu guest has 512 MB. Returns a warning or "".
-std::string realtime_setup(bool realtime) {
+/// Real time: SCHED_FIFO 70, below flexarm-ctl's 80, so that on one CPU its wake-up for
+/// the next SYNC preempts the physics (which catches up with the wall clock in up to 50
+/// steps per call). Lock-step stays SCHED_OTHER: two SCHED_FIFO processes in ping-pong
+/// would take the one CPU of a guest from everything else (a fault test's injection
+/// waited for the end of the run). No mlockall: MuJoCo's mappings are large and the qemu
+/// guest has 512 MB. Returns a warning or "".
+std::string realtime_setup() {
   sched_param sp{};
-  sp.sched_priority = realtime ? 70 : 80;
+  sp.sched_priority = 70;
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-    return "SCHED_FIFO priority " + std::to_string(sp.sched_priority) + " refused (" + std::strerror(errno) + ")";
+    return std::string("SCHED_FIFO priority 70 refused (") + std::strerror(errno) + ")";
   }
   return {};
 }
@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
     while (port.receive(before) > 0) {}
   }
   bus.poll(t0);  // boot-up messages
-  const std::string rt_warn = realtime_setup(cfg.mode == StepMode::kRealTime);
+  const std::string rt_warn = cfg.mode == StepMode::kRealTime ? realtime_setup() : std::string();
   if (!rt_warn.empty() && !quiet) std::fprintf(stderr, "flexarm-plant: warning: %s\n", rt_warn.c_str());
   // One system call per wake-up waits for frames and takes them in (recvmmsg with
   // MSG_WAITFORONE and SO_RCVTIMEO 1 ms, which the kernel rounds up to one jiffy: 4 ms at
