@@ -583,7 +583,11 @@ std::size_t SocketCanPort::fetch(std::uint64_t timeout_ns) {
       ++kernel_calls_;
       if (set_opt(fd_, SOL_SOCKET, SO_RCVTIMEO, tv) == 0) rcvtimeo_ns_ = timeout_ns;
     }
-    if (rcvtimeo_ns_ == timeout_ns) flags = MSG_WAITFORONE;
+    if (rcvtimeo_ns_ == timeout_ns) {
+      flags = MSG_WAITFORONE;
+    } else {  // SO_RCVTIMEO refused: wait with poll, then take in without waiting
+      (void)wait_readable(static_cast<int>(std::max<std::uint64_t>(1, timeout_ns / 1'000'000ULL)));
+    }
   }
   std::size_t stored = 0;
   const int r = recv_batch(pending_, &stored, flags);
