@@ -3,6 +3,7 @@
 #include "flexarm/ctl/ctl_loop.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -218,7 +219,8 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       if (lockstep) {
         const std::uint64_t spent = now - w_sync;
         if (spent >= bound) return false;
-        platform.wait_readable(bound - spent);
+        const unsigned have = static_cast<unsigned>(std::popcount(cycle->report().arrived_mask));
+        platform.wait_frames(bound - spent, have < 4 ? 4 - have : 1);
         return true;
       }
       if (now >= deadline) return false;
