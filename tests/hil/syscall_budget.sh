@@ -7,8 +7,9 @@
 # the running cycles (SYNC 150 to the 50th from the end; enabling ends at ~101).
 # Fails when the mean exceeds the budget: flexarm-ctl <= CTL_MAX (default 6: in real time
 # clock_nanosleep, sendmmsg SYNC, ppoll, recvmmsg, sendmmsg commands, write candump.log;
-# lock-step has no clock_nanosleep), flexarm-plant <= PLANT_MAX (default 4: recvmmsg
-# SYNC, sendmmsg TPDO1, recvmmsg commands, now and then a TPDO2 / heartbeat sendmmsg).
+# lock-step: sendmmsg SYNC, one blocking recvmmsg for the TPDO1, sendmmsg commands, write),
+# flexarm-plant <= PLANT_MAX (default 4: recvmmsg SYNC (with the commands before it in
+# lock-step), sendmmsg TPDO1, now and then a TPDO2 / heartbeat sendmmsg).
 # Clock reads through the vDSO are no system calls here; ctl.json counts them too.
 #   syscall_budget.sh CTL PLANT OUTDIR
 set -u
