@@ -3,7 +3,6 @@
 #include "flexarm/ctl/ctl_loop.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -219,8 +218,7 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       if (lockstep) {
         const std::uint64_t spent = now - w_sync;
         if (spent >= bound) return false;
-        const unsigned have = static_cast<unsigned>(std::popcount(cycle->report().arrived_mask));
-        platform.wait_frames(bound - spent, have < 4 ? 4 - have : 1);
+        platform.wait_readable(bound - spent);
         return true;
       }
       if (now >= deadline) return false;

@@ -165,16 +165,6 @@ class SocketCanPlatform final : public ctl::Platform {
     sock_.fetch(0);
     return true;
   }
-  /// Lock-step: one blocking recvmmsg for the missing frames (SocketCanPort::fetch with
-  /// want = frames), so a TPDO1 batch the scheduler split still costs one call. The
-  /// timeout (SO_RCVTIMEO, per frame) is the remaining bound rounded down to 100 ms, so it
-  /// rarely changes (a setsockopt); below 100 ms it is the remaining bound.
-  bool wait_frames(std::uint64_t timeout_ns, std::size_t frames) override {
-    if (frames <= 1) return wait_readable(timeout_ns);
-    constexpr std::uint64_t kStep = 100'000'000ULL;
-    const std::uint64_t t = timeout_ns >= kStep ? timeout_ns / kStep * kStep : timeout_ns;
-    return sock_.fetch(t, frames) > 0;
-  }
   void sleep_until(std::uint64_t abs_ns) override {
     timespec ts{static_cast<time_t>(abs_ns / 1000000000ULL), static_cast<long>(abs_ns % 1000000000ULL)};
     ++calls_;

@@ -463,7 +463,7 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored, int f
     msgs[k].msg_hdr.msg_control = slots[k].ctrl.data();
     msgs[k].msg_hdr.msg_controllen = slots[k].ctrl.size();
   }
-  const bool blocking = (flags & MSG_DONTWAIT) == 0;
+  const bool blocking = (flags & MSG_WAITFORONE) != 0;
   int r = -1;
   do {
     r = ::recvmmsg(fd_, msgs.data(), static_cast<unsigned>(want), flags, nullptr);
@@ -565,7 +565,7 @@ std::size_t SocketCanPort::receive(std::span<RxFrame> out) {
   return got;
 }
 
-std::size_t SocketCanPort::fetch(std::uint64_t timeout_ns, std::size_t want) {
+std::size_t SocketCanPort::fetch(std::uint64_t timeout_ns) {
   fetch_mode_ = true;
   if (pending_pos_ < pending_n_) return pending_n_ - pending_pos_;  // not yet taken
   pending_pos_ = pending_n_ = 0;
@@ -584,15 +584,14 @@ std::size_t SocketCanPort::fetch(std::uint64_t timeout_ns, std::size_t want) {
       if (set_opt(fd_, SOL_SOCKET, SO_RCVTIMEO, tv) == 0) rcvtimeo_ns_ = timeout_ns;
     }
     if (rcvtimeo_ns_ == timeout_ns) {
-      flags = want > 1 ? 0 : MSG_WAITFORONE;
+      flags = MSG_WAITFORONE;
     } else {  // SO_RCVTIMEO refused: wait with poll, then take in without waiting
       (void)wait_readable(static_cast<int>(std::max<std::uint64_t>(1, timeout_ns / 1'000'000ULL)));
     }
   }
-  const std::size_t n = flags == 0 ? std::clamp<std::size_t>(want, 1, kBatch) : kBatch;
   std::size_t stored = 0;
-  const int r = recv_batch(std::span<RxFrame>(pending_).first(n), &stored, flags);
-  fetch_drained_ = flags == 0 || r < static_cast<int>(kBatch);
+  const int r = recv_batch(pending_, &stored, flags);
+  fetch_drained_ = r < static_cast<int>(kBatch);
   pending_n_ = stored;
   return stored;
 }

@@ -88,9 +88,7 @@ class SocketCanPort final : public hal::CanPort {
   /// receive() returns these frames first. Once fetch() was used, receive() makes a
   /// system call only to continue a full batch: new frames come in through fetch().
   /// Returns the frames taken in (0 on timeout or signal).
-  /// want > 1 with a timeout: the call waits for want frames (each up to the timeout) and
-  /// takes no more; what else is queued comes with the next fetch().
-  std::size_t fetch(std::uint64_t timeout_ns, std::size_t want = 1);
+  std::size_t fetch(std::uint64_t timeout_ns);
   /// System calls this port made so far (sendmmsg, recvmmsg, ioctl, poll, setsockopt,
   /// and clock reads, which are system calls where there is no vDSO, e.g. UML). The
   /// 1 kHz path's budget is counted with it (docs/hil.md "System-call budget").

@@ -37,12 +37,6 @@ class Platform {
   /// Blocks until the port has frames to receive or timeout_ns of wall time passed;
   /// true when frames are (probably) readable.
   virtual bool wait_readable(std::uint64_t timeout_ns) = 0;
-  /// Lock-step: waits for `frames` more frames (the cycle's missing TPDO1), at most
-  /// timeout_ns each; true when frames came. Default: wait_readable.
-  virtual bool wait_frames(std::uint64_t timeout_ns, std::size_t frames) {
-    (void)frames;
-    return wait_readable(timeout_ns);
-  }
   /// Sleeps until the wall clock reaches abs_ns (returns early on a stop request).
   virtual void sleep_until(std::uint64_t abs_ns) = 0;
   /// A stop was requested (SIGINT / SIGTERM): the loop goes to the safe state.
