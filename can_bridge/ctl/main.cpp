@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <grp.h>
 #include <linux/capability.h>
+#include <fcntl.h>
 #include <poll.h>
 #include <pwd.h>
 #include <sched.h>
@@ -62,40 +63,92 @@ std::uint64_t mono_ns() {
 }
 
 /// Records every frame sent and received in candump -l format (CLOCK_REALTIME stamps).
+/// No system call per frame: received frames carry their kernel stamp, sent ones the
+/// newest time the platform knows (the slot it woke for, a receive stamp, its clock
+/// read), mapped to CLOCK_REALTIME with the port's offset. The lines are written with one
+/// write() per command batch (and at exit): once per cycle, so a killed controller's log
+/// lacks at most the SYNC of the cycle it was killed in.
 class LoggingPort final : public hal::CanPort {
  public:
-  LoggingPort(hal::CanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
-  /// Empty on success, else the error. A live log (output_file.hpp kLog): under its own
-  /// name while it grows, never through a symbolic link.
-  std::string open_log(const std::string& path) { return log_.open(path, sim::OutputFile::Kind::kLog); }
-  /// Closes the log; the first write error, if any.
-  std::string close_log() { return log_.is_open() ? log_.commit() : std::string(); }
+  LoggingPort(can_bridge::SocketCanPort& inner, std::string ifname) : inner_(inner), ifname_(std::move(ifname)) {}
+  ~LoggingPort() override {
+    flush();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  LoggingPort(const LoggingPort&) = delete;
+  LoggingPort& operator=(const LoggingPort&) = delete;
+  LoggingPort(LoggingPort&&) = delete;
+  LoggingPort& operator=(LoggingPort&&) = delete;
+  /// Empty on success, else the error. A live log: under its own name while it grows
+  /// (tests/hil/fault_injection.sh reads it), never through a symbolic link (O_NOFOLLOW).
+  std::string open_log(const std::string& path) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd_ < 0) {
+      return "cannot write " + path + ": " + std::strerror(errno) +
+             (errno == ELOOP ? " (a symbolic link: refused)" : "");
+    }
+    buf_.reserve(kFlushBytes * 2);
+    return {};
+  }
+  /// Writes what is buffered and closes the log; the write error, if there was one.
+  std::string close_log() {
+    flush();
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    return write_error_ ? std::string("writing candump.log failed (see above)") : std::string();
+  }
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
-    for (std::size_t i = 0; i < n; ++i) write(frames[i]);
-    // Flushed at every send (SYNC, commands: twice a cycle), so a killed or crashed
-    // controller leaves a log complete up to its last frame on the bus.
-    (void)log_.flush();  // an error stays in the stream: close_log() reports it
+    bool commands = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      write(frames[i], now_ns_);
+      commands = commands || (frames[i].id != hal::canopen::cob::kSync && frames[i].id != 0x77F);
+    }
+    // Everything but SYNC + heartbeat (commands, NMT, SDO): the cycle's frames are out.
+    if (commands || buf_.size() >= kFlushBytes) flush();
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
     const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) write(out[i].frame);
+    for (std::size_t i = 0; i < n; ++i) {
+      write(out[i].frame, out[i].t_ns);
+      now_ns_ = std::max(now_ns_, out[i].t_ns);
+    }
     return n;
   }
   [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-  void flush() { (void)log_.flush(); }
+  /// The platform's newest known time (CLOCK_MONOTONIC): stamps the frames sent next.
+  void at_least(std::uint64_t mono_ns) { now_ns_ = std::max(now_ns_, mono_ns); }
+  void flush() {
+    std::size_t off = 0;
+    while (fd_ >= 0 && off < buf_.size()) {
+      ++writes_;
+      const ssize_t w = ::write(fd_, buf_.data() + off, buf_.size() - off);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        if (!write_error_) std::fprintf(stderr, "flexarm-ctl: error: writing candump.log: %s\n", std::strerror(errno));
+        write_error_ = true;
+        break;
+      }
+      off += static_cast<std::size_t>(w);
+    }
+    buf_.clear();
+  }
+  [[nodiscard]] std::uint64_t writes() const { return writes_; }
+  [[nodiscard]] bool write_error() const { return write_error_; }
 
  private:
-  void write(const hal::CanFrame& f) {
-    if (!log_.is_open()) return;
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
+  static constexpr std::size_t kFlushBytes = 16384;
+  void write(const hal::CanFrame& f, std::uint64_t mono_ns) {
+    if (fd_ < 0) return;
+    const std::int64_t real = static_cast<std::int64_t>(mono_ns) - inner_.realtime_to_monotonic_ns();
+    const long long sec = real / 1000000000LL;
+    const long usec = static_cast<long>((real % 1000000000LL) / 1000);
     char buf[256];
-    int n = std::snprintf(buf, sizeof buf, "(%010lld.%06ld) %s %03X#", static_cast<long long>(ts.tv_sec),
-                          ts.tv_nsec / 1000, ifname_.c_str(), f.id & 0x7FFu);
-    std::string line(buf, static_cast<std::size_t>(n));
+    int n = std::snprintf(buf, sizeof buf, "(%010lld.%06ld) %s %03X#", sec, usec, ifname_.c_str(), f.id & 0x7FFu);
+    std::string& line = buf_;
+    line.append(buf, static_cast<std::size_t>(n));
     if (f.rtr) {
       line += 'R';
     } else {
@@ -105,33 +158,55 @@ class LoggingPort final : public hal::CanPort {
         line += buf;
       }
     }
-    log_.stream() << line << '\n';
+    line += '\n';
   }
-  hal::CanPort& inner_;
+  can_bridge::SocketCanPort& inner_;
   std::string ifname_;
-  sim::OutputFile log_;
+  int fd_ = -1;
+  std::string buf_;
+  std::uint64_t now_ns_ = 0;
+  std::uint64_t writes_ = 0;
+  bool write_error_ = false;
 };
 
-/// flexarm-ctl's platform: ppoll on the socket, clock_nanosleep, CLOCK_MONOTONIC, signals.
+/// flexarm-ctl's platform: ppoll on the socket, then one recvmmsg (SocketCanPort::fetch)
+/// when it is readable; clock_nanosleep, CLOCK_MONOTONIC, signals. Counts its system calls
+/// and the port's and the log's (kernel_calls()).
 class SocketCanPlatform final : public ctl::Platform {
  public:
-  explicit SocketCanPlatform(int fd) : fd_(fd) {}
-  [[nodiscard]] std::uint64_t wall_ns() const override { return mono_ns(); }
+  SocketCanPlatform(can_bridge::SocketCanPort& sock, LoggingPort& log) : sock_(sock), log_(log) {}
+  [[nodiscard]] std::uint64_t wall_ns() const override {
+    ++calls_;
+    const std::uint64_t t = mono_ns();
+    log_.at_least(t);
+    return t;
+  }
   bool wait_readable(std::uint64_t rel_ns) override {
-    pollfd p{fd_, POLLIN, 0};
+    pollfd p{sock_.native_handle(), POLLIN, 0};
     timespec ts{static_cast<time_t>(rel_ns / 1000000000ULL), static_cast<long>(rel_ns % 1000000000ULL)};
-    return ppoll(&p, 1, &ts, nullptr) > 0;
+    ++calls_;
+    if (ppoll(&p, 1, &ts, nullptr) <= 0) return false;
+    sock_.fetch(0);
+    return true;
   }
   void sleep_until(std::uint64_t abs_ns) override {
     timespec ts{static_cast<time_t>(abs_ns / 1000000000ULL), static_cast<long>(abs_ns % 1000000000ULL)};
+    ++calls_;
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      ++calls_;
       if (g_signal != 0) return;
     }
+    log_.at_least(abs_ns);
   }
   [[nodiscard]] bool stop_requested() const override { return g_signal != 0; }
+  [[nodiscard]] std::uint64_t kernel_calls() const override {
+    return calls_ + sock_.kernel_calls() + log_.writes();
+  }
 
  private:
-  int fd_;
+  can_bridge::SocketCanPort& sock_;
+  LoggingPort& log_;
+  mutable std::uint64_t calls_ = 0;
 };
 
 std::string realtime_setup() {
@@ -193,7 +268,8 @@ std::string drop_privileges(const std::string& user) {
   return {};
 }
 
-std::uint64_t percentile(std::vector<std::uint64_t> v, double p) {
+template <class T>
+T percentile(std::vector<T> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
@@ -214,6 +290,7 @@ int main(int argc, char** argv) {
   std::string scalar;
   int timeout_ms = 5000;
   std::string user;
+  std::string deadlines = "cia";
   bool quiet = false;
   app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
@@ -234,6 +311,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--user", user, "Run as this user after the real-time set-up (started as root); without it, "
                                  "root keeps only CAP_SYS_NICE and CAP_IPC_LOCK (docs/hil.md \"Privileges\")");
+  app.add_option("--deadlines", deadlines, "Deadline profile: cia (docs/can-protocol.md: heartbeat 250 ms, RPDO1 and "
+                                           "feedback 3 ms) or slow-host (2000 ms, 100 ms, 100 ms: only for a "
+                                           "host that cannot keep 1 kHz, with flexarm-plant --sync-window off)")
+      ->check(CLI::IsMember({"cia", "slow-host"}))
+      ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
   try {
     app.parse(argc, argv);
@@ -318,10 +400,11 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  SocketCanPlatform platform(sock.native_handle());
+  SocketCanPlatform platform(sock, port);
   ctl::LoopConfig lc;
   lc.lockstep = lockstep;
   lc.plant_timeout_ns = static_cast<std::uint64_t>(timeout_ms) * 1000000ULL;
+  lc.deadlines = deadlines == "slow-host" ? ctl::kSlowHostDeadlines : ctl::kCiaDeadlines;
   lc.plant_name = "CAN " + ifname + " (flexarm-ctl " + mode + ")";
   lc.transport_name = "can";
   lc.ifname = ifname;
@@ -347,10 +430,22 @@ int main(int argc, char** argv) {
   }
   const std::uint64_t p50 = percentile(latency, 0.5), p99 = percentile(latency, 0.99),
                       pmax = latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end());
+  auto us_stats = [](const std::vector<std::uint64_t>& v) {
+    return nlohmann::json{{"p50", static_cast<double>(percentile(v, 0.5)) * 1e-3},
+                          {"p99", static_cast<double>(percentile(v, 0.99)) * 1e-3},
+                          {"p999", static_cast<double>(percentile(v, 0.999)) * 1e-3},
+                          {"max", v.empty() ? 0.0 : static_cast<double>(*std::max_element(v.begin(), v.end())) * 1e-3},
+                          {"n", v.size()}};
+  };
+  const std::vector<std::uint32_t>& calls = loop.syscalls_per_cycle;
+  double calls_mean = 0.0;
+  for (std::uint32_t c : calls) calls_mean += c;
+  if (!calls.empty()) calls_mean /= static_cast<double>(calls.size());
   {
     nlohmann::json j;
     j["interface"] = ifname;
     j["mode"] = mode;
+    j["deadlines"] = deadlines;
     j["cycles"] = loop.cycles;
     j["run_cycles"] = loop.run_cycles;
     j["overruns"] = loop.overruns;
@@ -364,9 +459,15 @@ int main(int argc, char** argv) {
     else if (drop_counter) filtered = drop_counter->count();
     j["rx_filtered_frames"] = filtered ? nlohmann::json(*filtered) : nlohmann::json(nullptr);
     j["link_down_events"] = sock.counters().link_down_events;
-    j["sync_to_command_us"] = {{"p50", static_cast<double>(p50) * 1e-3},
-                               {"p99", static_cast<double>(p99) * 1e-3},
-                               {"max", static_cast<double>(pmax) * 1e-3}};
+    j["sync_to_command_us"] = us_stats(latency);
+    j["compute_us"] = us_stats(loop.compute_ns);
+    j["syscalls_per_cycle"] = {{"mean", calls_mean},
+                               {"p50", percentile(calls, 0.5)},
+                               {"p99", percentile(calls, 0.99)},
+                               {"max", calls.empty() ? 0U : *std::max_element(calls.begin(), calls.end())},
+                               {"cycles", calls.size()},
+                               {"counted", "cycles outside the safe phase, wake-up to commands sent: clock_nanosleep, ppoll, "
+                                           "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
     if (loop.faulted) {
@@ -393,9 +494,11 @@ int main(int argc, char** argv) {
   }
   if (!quiet) sim::print_summary(std::cout, res.summary);
   std::printf("flexarm-ctl: %" PRIu64 " cycles (%" PRIu64 " running), %" PRIu64 " overruns, %" PRIu64
-              " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC)\n",
+              " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC); "
+              "%.2f system calls per cycle\n",
               loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles,
-              static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3);
+              static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3,
+              calls_mean);
   const std::string safe_text = loop.faulted ? ctl::safe_state_text(loop.safe) : std::string();
   if (g_signal != 0) {
     std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop) %s\n",

@@ -3,6 +3,9 @@
 // Exit status: 0 after SIGTERM/SIGINT or --max-time, 1 on a run-time error (interface,
 // model, truth file), 2 on bad flags.
 #include <CLI/CLI.hpp>
+#include <sched.h>
+
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cctype>
@@ -11,6 +14,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <optional>
 #include <sstream>
@@ -100,6 +104,24 @@ std::string interface_name_problem(const std::string& n) {
     if (c == '/' || c == ':' || std::isspace(static_cast<unsigned char>(c)) != 0) {
       return "contains '/', ':' or white space";
     }
+  }
+  return {};
+}
+
+/// The loop's wait for frames (real time: SYNCs come every period; idle: a jiffy).
+constexpr std::uint64_t kWaitNs = 1'000'000;
+
+/// Real time: SCHED_FIFO 70, below flexarm-ctl's 80, so that on one CPU its wake-up for
+/// the next SYNC preempts the physics (which catches up with the wall clock in up to 50
+/// steps per call). Lock-step stays SCHED_OTHER: two SCHED_FIFO processes in ping-pong
+/// would take the one CPU of a guest from everything else (a fault test's injection
+/// waited for the end of the run). No mlockall: MuJoCo's mappings are large and the qemu
+/// guest has 512 MB. Returns a warning or "".
+std::string realtime_setup() {
+  sched_param sp{};
+  sp.sched_priority = 70;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+    return std::string("SCHED_FIFO priority 70 refused (") + std::strerror(errno) + ")";
   }
   return {};
 }
@@ -296,13 +318,29 @@ int main(int argc, char** argv) {
     while (port.receive(before) > 0) {}
   }
   bus.poll(t0);  // boot-up messages
-  // Wake at least every millisecond: heartbeats, watchdogs, real-time physics.
+  const std::string rt_warn = cfg.mode == StepMode::kRealTime ? realtime_setup() : std::string();
+  if (!rt_warn.empty() && !quiet) std::fprintf(stderr, "flexarm-plant: warning: %s\n", rt_warn.c_str());
+  // One system call per wake-up waits for frames and takes them in (recvmmsg with
+  // MSG_WAITFORONE and SO_RCVTIMEO 1 ms, which the kernel rounds up to one jiffy: 4 ms at
+  // HZ=250 when the bus is idle; SYNCs wake it every period). The time is the newest
+  // kernel receive stamp of the batch; the clock is read only when the wait timed out.
+  // Per SYNC: the SYNC's batch, the TPDO1 batch (one sendmmsg), the commands' batch.
+  const std::uint64_t calls0 = port.kernel_calls();
+  const std::uint64_t syncs0 = bus.stats().syncs;
+  std::uint64_t clock_reads = 0;
+  std::uint64_t now = t0;
   while (g_stop == 0) {
-    port.wait_readable(1);
-    const std::uint64_t now = monotonic_ns();
+    if (port.fetch(kWaitNs) > 0) {
+      now = std::max(now, port.newest_rx_ns());
+    } else {
+      now = std::max(now, monotonic_ns());
+      ++clock_reads;
+    }
     bus.service(now);
     if (max_ns != 0 && now - t0 >= max_ns) break;
   }
+  const std::uint64_t loop_calls = port.kernel_calls() - calls0 + clock_reads;
+  const std::uint64_t loop_syncs = bus.stats().syncs - syncs0;
   const std::string truth_error = bus.close_truth();
   const auto st = bus.stats();
   const auto& x = bus.last_sample();
@@ -326,6 +364,8 @@ int main(int argc, char** argv) {
               st.tx_dropped, filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));
+  std::printf("flexarm-plant: %" PRIu64 " system calls in the loop (clock reads included), %.2f per SYNC\n",
+              loop_calls, loop_syncs == 0 ? 0.0 : static_cast<double>(loop_calls) / static_cast<double>(loop_syncs));
   if (!truth_error.empty()) {
     std::fprintf(stderr, "flexarm-plant: error: %s\n", truth_error.c_str());
     return 1;

@@ -43,7 +43,24 @@ class Platform {
   virtual void sleep_until(std::uint64_t abs_ns) = 0;
   /// A stop was requested (SIGINT / SIGTERM): the loop goes to the safe state.
   [[nodiscard]] virtual bool stop_requested() const = 0;
+  /// System calls made so far by the platform and its port, clock reads included
+  /// (flexarm-ctl counts them; 0 where not counted). Sampled per cycle.
+  [[nodiscard]] virtual std::uint64_t kernel_calls() const { return 0; }
 };
+
+/// The deadlines of a run (flexarm-ctl --deadlines; docs/hil.md "Deadline profiles").
+/// "cia" is docs/can-protocol.md's and the only one for real drives; "slow-host" exists
+/// only so that the real-time HIL runs end to end on a host that cannot keep 1 kHz (the
+/// qemu TCG guest: cycles of 2-20 ms), and must be named wherever its results are shown.
+/// The plant side of slow-host is flexarm-plant --sync-window off.
+struct DeadlineProfile {
+  const char* name = "cia";
+  std::uint16_t heartbeat_consumer_ms = hal::canopen::kHeartbeatConsumer_ms;  ///< 0x1016 on the drives and the master's
+  std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;            ///< 0x1400:05 on the drives
+  std::uint64_t feedback_deadline_ns = hal::canopen::kFeedbackDeadline_ns;    ///< master: TPDO1 age
+};
+inline constexpr DeadlineProfile kCiaDeadlines{};
+inline constexpr DeadlineProfile kSlowHostDeadlines{"slow-host", 2000, 100, 100'000'000};
 
 struct LoopConfig {
   /// lock-step: cycle k at simulated time t0 + k period (received frames restamped with
@@ -53,6 +70,7 @@ struct LoopConfig {
   /// deadline.
   bool lockstep = true;
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
+  DeadlineProfile deadlines = kCiaDeadlines;          ///< flexarm-ctl --deadlines
   std::string plant_name;                   ///< summary.json "plant"
   std::string transport_name = "can";       ///< summary.json "transport"
   std::string ifname;                       ///< named in bus / interface fault messages
@@ -85,7 +103,15 @@ struct LoopResult {
   bool interrupted = false;   ///< stop requested during start-up
   fw::StartupError startup_error{};  ///< !started && !interrupted
   sim::RunResult run;         ///< samples + summary (base state = the estimate)
-  std::vector<std::uint64_t> latency_ns;  ///< per cycle: before the SYNC send to after the commands
+  /// Per cycle: lock-step: wall clock before the SYNC send to after the commands; real
+  /// time: from the cycle's slot (its SYNC's planned time) to after the commands.
+  std::vector<std::uint64_t> latency_ns;
+  /// Per cycle outside the safe phase (enabling, running, stopping): Platform::kernel_calls()
+  /// made in it (wake-up to commands sent).
+  std::vector<std::uint32_t> syscalls_per_cycle;
+  /// Real time, per such cycle with feedback: newest kernel receive stamp of the cycle
+  /// to after the commands (waking up, receiving, estimator, control law, sending).
+  std::vector<std::uint64_t> compute_ns;
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
   std::uint64_t safe_cycles = 0;  ///< cycles in the safe phase (fault cycle included)
   bool faulted = false;
