@@ -14,12 +14,11 @@
 #include <sstream>
 #include <string>
 
+#include "flexarm/test/run_command.hpp"
+
 namespace {
 
-struct Outcome {
-  int status = -1;
-  std::string err;
-};
+using flexarm::test::Outcome;
 
 class CtlCli : public ::testing::Test {
  protected:
@@ -32,17 +31,8 @@ class CtlCli : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
   Outcome run(const std::string& args, const std::string& prefix = "") const {
-    const std::string err_path = (dir_ / "stderr.txt").string();
-    const std::string cmd = prefix + " " + std::string(FLEXARM_CTL_EXE) + " -q --if nosuchcan0 " + args +
-                            " >/dev/null 2>" + err_path;
-    const int rc = std::system(cmd.c_str());
-    Outcome o;
-    o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-    std::ifstream f(err_path);
-    std::ostringstream ss;
-    ss << f.rdbuf();
-    o.err = ss.str();
-    return o;
+    return flexarm::test::run_command(prefix + " " + std::string(FLEXARM_CTL_EXE) + " -q --if nosuchcan0 " + args,
+                                      (dir_ / "stderr.txt").string());
   }
   std::filesystem::path dir_;
 };

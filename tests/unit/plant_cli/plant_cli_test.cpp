@@ -12,25 +12,16 @@
 #include <sstream>
 #include <string>
 
+#include "flexarm/test/run_command.hpp"
+
 namespace {
 
-struct Outcome {
-  int status = -1;
-  std::string err;
-};
+using flexarm::test::Outcome;
 
 Outcome run_plant(const std::string& args) {
   // One file per test process: ctest runs the tests of this binary in parallel.
   const std::string err_path = ::testing::TempDir() + "flexarm_plant_cli_stderr_" + std::to_string(::getpid()) + ".txt";
-  const std::string cmd = std::string(FLEXARM_PLANT_EXE) + " -q " + args + " >/dev/null 2>" + err_path;
-  const int rc = std::system(cmd.c_str());
-  Outcome o;
-  o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(err_path);
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  o.err = ss.str();
-  return o;
+  return flexarm::test::run_command(std::string(FLEXARM_PLANT_EXE) + " -q " + args, err_path);
 }
 
 void expect_refused(const std::string& args, const std::string& message) {

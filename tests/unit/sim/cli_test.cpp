@@ -14,33 +14,17 @@
 #include <string>
 
 #include "flexarm/sim/run.hpp"
+#include "flexarm/test/run_command.hpp"
 
 namespace {
 
-struct Outcome {
-  int status = -1;
-  std::string err;
-  std::string out;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using flexarm::test::Outcome;
+using flexarm::test::slurp;
 
 /// Runs flexarm-sim ARGS; prefix is put before the command (e.g. "cd DIR &&").
 Outcome run_cli(const std::string& args, const std::string& dir, const std::string& prefix = "") {
-  const std::string err_path = dir + "/stderr.txt";
-  const std::string out_path = dir + "/stdout.txt";
-  const std::string cmd = prefix + " " + std::string(FLEXARM_SIM_EXE) + " " + args + " >" + out_path + " 2>" + err_path;
-  const int rc = std::system(cmd.c_str());
-  Outcome o;
-  o.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  o.err = slurp(err_path);
-  o.out = slurp(out_path);
-  return o;
+  return flexarm::test::run_command(prefix + " " + std::string(FLEXARM_SIM_EXE) + " " + args, dir + "/stderr.txt",
+                                    dir + "/stdout.txt");
 }
 
 const std::string kShort =
