@@ -542,8 +542,12 @@ ctl_kill() {
   start_run --master-silence-ms "$KILL_SILENCE_MS" && wait_syncs "$AT" || { end_run; return; }
   bg candump "$run/bus.log" "$run/candump.stderr" stdbuf -oL candump -L "$IF"
   local cd=$REPLY lim=$((SECONDS + 60))
-  while [ ! -s "$run/bus.log" ] && alive "$cd" && [ $SECONDS -lt $lim ]; do nap 0.02; done
-  [ -s "$run/bus.log" ] || { fail "candump -L recorded nothing"; end_run; return; }
+  # The bound is measured from each drive's last RPDO1 in bus.log: kill only once candump
+  # has recorded one of every drive (a plant frame alone is not enough: under load the
+  # kill could come before the next command batch, leaving no RPDO1 to measure from).
+  rpdo1_seen() { grep -q ' 201#' "$run/bus.log" && grep -q ' 202#' "$run/bus.log" && grep -q ' 203#' "$run/bus.log"; }
+  while ! rpdo1_seen 2>/dev/null && alive "$cd" && alive "$cpid" && [ $SECONDS -lt $lim ]; do nap 0.02; done
+  rpdo1_seen 2>/dev/null || { fail "candump -L recorded no RPDO1 of every drive before the kill"; end_run; return; }
   now_us; t_inj=$REPLY
   sig KILL "$cpid"; reap "$cpid"; rc=$REPLY; now_us; t_exit=$REPLY
   # every drive: EMCY 0x8250 and switch on disabled (statusword & 0x4F = 0x40) in bus.log
