@@ -108,9 +108,13 @@ DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out) {
 }
 
 // ---- SYNC
-CanFrame encode_sync(const Sync& s) {
-  CanFrame f = make(cob::kSync, s.counter == 0 ? 0 : 1);
+void encode_sync_into(CanFrame& f, const Sync& s) {
+  set_classical(f, cob::kSync, s.counter == 0 ? 0 : 1);
   f.data[0] = s.counter;
+}
+CanFrame encode_sync(const Sync& s) {
+  CanFrame f{};
+  encode_sync_into(f, s);
   return f;
 }
 
@@ -127,16 +131,25 @@ DecodeStatus decode_sync(const CanFrame& f, Sync& out) {
   return DecodeStatus::kOk;
 }
 
-std::optional<CanFrame> SyncProducer::poll(std::uint64_t now_ns) {
+bool SyncProducer::poll_into(std::uint64_t now_ns, CanFrame& out) {
   if (!started) {
     started = true;
     next_ns = now_ns;
   }
-  if (now_ns < next_ns) return std::nullopt;
-  const std::uint64_t behind = (now_ns - next_ns) / period_ns;  // whole periods missed
+  if (now_ns < next_ns) return false;
+  // Whole periods missed; on time (the usual case) without the 64-bit division, a
+  // library call on a Cortex-M (docs/cross.md).
+  const std::uint64_t late_ns = now_ns - next_ns;
+  const std::uint64_t behind = late_ns < period_ns ? 0 : late_ns / period_ns;
   next_ns += (behind + 1) * period_ns;
   counter = next_sync_counter(counter);
-  return encode_sync(Sync{counter});
+  encode_sync_into(out, Sync{counter});
+  return true;
+}
+std::optional<CanFrame> SyncProducer::poll(std::uint64_t now_ns) {
+  CanFrame f{};
+  if (!poll_into(now_ns, f)) return std::nullopt;
+  return f;
 }
 
 // ---- EMCY

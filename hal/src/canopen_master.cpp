@@ -87,7 +87,7 @@ bool CanopenJointDrive::on_frame(const RxFrame& rx, const CobInfo& info, const m
 
 std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns) {
   std::size_t n = 0;
-  if (n < out.size()) out[n++] = pdo::encode(node_, target_);
+  if (n < out.size()) pdo::encode_into(out[n++], node_, target_);
   const std::uint16_t c = sm_.next_controlword(st_.state);
   const std::uint64_t since = now_ns - controlword_t_ns_;
   // Quick stop goes out in every batch: the safe state must reach the drive even if an
@@ -96,7 +96,7 @@ std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64
                    (!settled(sm_.goal, st_.state) && since >= kControlwordRetry_ns) ||
                    since >= kStatusEventTimer_ms * kNsPerMs;
   if (due && n < out.size()) {
-    out[n++] = pdo::encode(node_, pdo::Control{c});
+    pdo::encode_into(out[n++], node_, pdo::Control{c});
     sent_controlword_ = c;
     controlword_t_ns_ = now_ns;
     controlword_sent_ = true;
@@ -207,8 +207,8 @@ std::size_t Master::send_cycle() {
   auto& frames = tx_buf_;
   std::size_t n = 0;
   sync_sent_ = false;
-  if (const auto s = sync_.poll(now)) {
-    frames[n++] = *s;
+  if (sync_.poll_into(now, frames[n])) {
+    ++n;
     window_.on_sync(sync_.counter, now);
     sync_sent_ = true;
   }
@@ -222,8 +222,8 @@ std::size_t Master::send_sync(std::uint64_t t_ns) {
   auto& frames = tx_buf_;
   std::size_t n = 0;
   sync_sent_ = false;
-  if (const auto s = sync_.poll(t_ns)) {
-    frames[n++] = *s;
+  if (sync_.poll_into(t_ns, frames[n])) {  // in place: no 72-byte copy
+    ++n;
     window_.on_sync(sync_.counter, t_ns);
     sync_sent_ = true;
   }

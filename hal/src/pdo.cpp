@@ -20,14 +20,22 @@ DecodeStatus check(const CanFrame& f, const Def& d, NodeId node) {
 }
 }  // namespace
 
-CanFrame encode(NodeId node, const TorqueCommand& m) {
-  CanFrame f = frame_for(kDriveRpdo1, node);
+void encode_into(CanFrame& f, NodeId node, const TorqueCommand& m) {
+  set_classical(f, kDriveRpdo1.cob_id(node), kDriveRpdo1.dlc);
   le::put_i16(f.data.data(), m.target_torque_permille);
+}
+void encode_into(CanFrame& f, NodeId node, const Control& m) {
+  set_classical(f, kDriveRpdo2.cob_id(node), kDriveRpdo2.dlc);
+  le::put_u16(f.data.data(), m.controlword);
+}
+CanFrame encode(NodeId node, const TorqueCommand& m) {
+  CanFrame f{};
+  encode_into(f, node, m);
   return f;
 }
 CanFrame encode(NodeId node, const Control& m) {
-  CanFrame f = frame_for(kDriveRpdo2, node);
-  le::put_u16(f.data.data(), m.controlword);
+  CanFrame f{};
+  encode_into(f, node, m);
   return f;
 }
 CanFrame encode(NodeId node, const Feedback& m) {

@@ -600,7 +600,7 @@ class Cycle {
     const bool have_gauge = (rep_.arrived_mask & 0x08u) != 0;
     const Deflection_m<S> y = deflection_m<Deflection_m<S>>(g.deflection_lsb);
     rep_.gauge_m = y;
-    const ModelTerms<S> mt = compute_model(cfg_.arm, m.q_rad, m.qd_rad_s);
+    const ModelTerms<S> mt = compute_model(cfg_.arm, bodies_, m.q_rad, m.qd_rad_s);
     // Imposed force: over the interval that just ended, the drives applied the torque of
     // cycle k-2 (reference qdd_prev_); from now on they apply cycle k-1's (qdd_next_).
     const Force_N<S> w_end = imposed_force_N(mt, qdd_prev_);
@@ -638,6 +638,7 @@ class Cycle {
   const hal::Clock& clock_;
   [[no_unique_address]] Observer obs_{};
   CycleConfig<S> cfg_;
+  LinkBodies<S> bodies_ = link_bodies(cfg_.arm);  ///< compute_model's parameter-only part
   hal::canopen::Master master_;
   BaseEstimator<S> estimator_{};
   bool estimator_ok_ = false;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <type_traits>
 
 #include "flexarm/fw/params.hpp"
@@ -29,6 +30,15 @@ constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
   const Position_m<S> c = quotient<Position_m<S>>(
       Coupling_kgm<S>(p.rod_mass_kg[j] * p.rod_com_m[j] + p.distal_mass_kg[j] * p.length_m[j]), m);
   return {m, c, Inertia_kgm2<S>(p.inertia_about_joint_kgm2[j] - Inertia_kgm2<S>(Coupling_kgm<S>(m * c) * c))};
+}
+
+/// The three link bodies: functions of the parameters only (a quotient each), so a cycle
+/// computes them once (Cycle's constructor) instead of in every compute_model call.
+template <class S>
+using LinkBodies = std::array<LinkBody<S>, 3>;
+template <class S>
+constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
+  return {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
 }
 
 template <class S>
@@ -93,8 +103,9 @@ Vec2<Position_m<S>> tip_position(const ArmParams<S>& p, const Vec3<Angle_rad<S>>
   return x;
 }
 
+/// compute_model with the link bodies given (bodies == link_bodies(p): the same result).
 template <class S>
-ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
+ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, const Vec3<Angle_rad<S>>& q,
                             const Vec3<Rate_rad_s<S>>& qd) {
   using P = Position_m<S>;
   using PA = PointAccel_m_s2<S>;
@@ -134,7 +145,7 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
   C mass_moment_x = C(0);
   m.m_tot = Mass_kg<S>(0);
   for (int j = 0; j < 3; ++j) {
-    const LinkBody<S> b = link_body(p, j);
+    const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
     const Vec2<P> com = (joint[j] + b.com_m * e[j]).template cast<P>();
     const PA cw2 = PA(V(b.com_m * om[j]) * om[j]);
     const Vec2<PA> com_vp = (jvp[j] - cw2 * e[j]).template cast<PA>();
@@ -160,6 +171,12 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
   m.det_a = DetA_kgm3<S>(m.h_bm.dot(m.kernel.transpose()));
   m.coupling_momentum_Ns = Momentum_Ns<S>(m.h_bm.dot(qd.transpose()));
   return m;
+}
+
+template <class S>
+ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
+                            const Vec3<Rate_rad_s<S>>& qd) {
+  return compute_model(p, link_bodies(p), q, qd);
 }
 
 /// Full generalized mass matrix over (x_b, q1, q2, q3): [[H_b, h_bm], [h_bm^T, H_m]].

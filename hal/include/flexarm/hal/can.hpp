@@ -23,6 +23,20 @@ struct CanFrame {
   friend bool operator==(const CanFrame&, const CanFrame&) = default;
 };
 
+/// Makes f a classical data frame in place: id, len, no FD, no RTR, data bytes 0..7 zero.
+/// The CAN FD bytes 8..63 are not touched (not part of a classical frame): the encoders
+/// that write into a buffer with it (pdo::encode_into, ...) are used on buffers that hold
+/// classical frames only, where those bytes stay zero, so the frame equals the one the
+/// value-returning encoder builds. Cheaper than `f = CanFrame{...}` (72 bytes zeroed and
+/// copied per frame: docs/cross.md "Instructions per cycle and phase").
+inline void set_classical(CanFrame& f, std::uint32_t id, std::uint8_t len) {
+  f.id = id;
+  f.len = len;
+  f.fd = false;
+  f.rtr = false;
+  for (std::size_t i = 0; i < CanFrame::kMaxClassicalLen; ++i) f.data[i] = 0;
+}
+
 /// A received frame with the time it was taken off the bus (port's clock, ns).
 struct RxFrame {
   CanFrame frame;

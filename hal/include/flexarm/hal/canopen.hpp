@@ -138,6 +138,8 @@ struct Sync {
 };
 /// COB-ID 0x080, DLC 1: [counter]. counter == 0 encodes the counter-less form (DLC 0).
 CanFrame encode_sync(const Sync& s);
+/// The same frame written into f in place (set_classical, can.hpp).
+void encode_sync_into(CanFrame& f, const Sync& s);
 /// Accepts DLC 0 (counter 0) and DLC 1 with counter 1..kSyncCounterOverflow.
 DecodeStatus decode_sync(const CanFrame& f, Sync& out);
 /// Next counter value: 1, 2, ..., overflow, 1, ... (CiA 301 0x1019).
@@ -155,6 +157,8 @@ struct SyncProducer {
   /// Returns a SYNC frame if one is due at now_ns. The schedule advances by whole
   /// periods (no drift); missed periods are skipped, not bursted.
   std::optional<CanFrame> poll(std::uint64_t now_ns);
+  /// The same, writing the SYNC into out (encode_sync_into); true if one was due.
+  bool poll_into(std::uint64_t now_ns, CanFrame& out);
 };
 
 // ---------------------------------------------------------------- EMCY (CiA 301 7.2.7)

@@ -104,7 +104,8 @@ struct HeartbeatProducer {
       return canopen::encode_heartbeat({node, canopen::NmtState::kBootUp});
     }
     if (period_ns == 0 || now_ns < next_ns) return std::nullopt;
-    next_ns += ((now_ns - next_ns) / period_ns + 1) * period_ns;
+    const std::uint64_t late_ns = now_ns - next_ns;  // as SyncProducer: no division when on time
+    next_ns += ((late_ns < period_ns ? 0 : late_ns / period_ns) + 1) * period_ns;
     return canopen::encode_heartbeat({node, state});
   }
 };

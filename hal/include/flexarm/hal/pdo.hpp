@@ -132,6 +132,10 @@ CanFrame encode(NodeId node, const Control& m);
 CanFrame encode(NodeId node, const Feedback& m);
 CanFrame encode(NodeId node, const Status& m);
 CanFrame encode(NodeId node, const Deflection& m);
+/// The same frames as encode(), written into f in place (set_classical: f's bytes past 8
+/// are not touched). The master's command batch uses them.
+void encode_into(CanFrame& f, NodeId node, const TorqueCommand& m);
+void encode_into(CanFrame& f, NodeId node, const Control& m);
 
 /// Decoders: COB-ID must be the PDO's for this node, data frame, DLC exact. INT16 fields
 /// holding -32768 (reserved invalid, units.hpp) are kOutOfRange.
