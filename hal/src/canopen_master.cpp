@@ -191,8 +191,15 @@ std::size_t Master::receive() {
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      for (auto& d : drives_) claimed = claimed || d.on_frame(buf[i], info, window_);
-      claimed = claimed || gauge_.on_frame(buf[i], info, window_);
+      // A device claims only frames of its own node id: offer the frame to that one
+      // (the others would refuse it at once).
+      for (auto& d : drives_) {
+        if (d.node() == info.node) {
+          claimed = d.on_frame(buf[i], info, window_);
+          break;
+        }
+      }
+      if (!claimed && gauge_.node() == info.node) claimed = gauge_.on_frame(buf[i], info, window_);
       if (claimed) ++node_frames_;
       else count(unknown_, DecodeStatus::kWrongId);
     }

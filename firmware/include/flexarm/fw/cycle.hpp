@@ -245,7 +245,7 @@ class Cycle {
     sync_ok_ = rep_.sync_sent;
     polled_ = false;
     obs_.section(CycleSection::kMonitor);
-    cycle_start_ = node_counts();  // only the node counters are compared with it
+    cycle_start_ = cycle_counts();
   }
   /// Drains the port and checks for faults; true when the wait is over: all four
   /// synchronous PDOs of this SYNC are in, or a fault was detected in this cycle (a fault
@@ -413,6 +413,18 @@ class Cycle {
     c.foreign_nmt = master_.foreign_nmt();
     return c;
   }
+  /// The counters a cycle compares with their values at begin().
+  struct CycleCounts {
+    std::array<std::uint64_t, 4> feedback{};
+    std::uint64_t node_frames = 0;
+  };
+  [[nodiscard]] CycleCounts cycle_counts() const {
+    CycleCounts c;
+    for (std::size_t i = 0; i < 3; ++i) c.feedback[i] = master_.drive(i).feedback_count();
+    c.feedback[3] = master_.gauge().sample_count();
+    c.node_frames = master_.node_frames();
+    return c;
+  }
   /// What poll()'s checks depend on besides the received frames.
   struct PollInputs {
     std::uint64_t now_ns = 0;
@@ -476,14 +488,13 @@ class Cycle {
       return enter_safe(FaultCause::kBusErrorPassive, 0, now);
     }
     if (!sync_ok_) return enter_safe(FaultCause::kSendFailed, 0, now);
-    Counts c = node_counts();
-    c.rx_overflow = in.rx_overflow;
-    c.link_down = in.link_down;
-    if (c.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
-    if (c.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
-    if (c.foreign != base_.foreign) {
+    // The counters are read where they are (no Counts copy: node_counts() zeroed and
+    // filled 112 bytes per check, docs/cross.md).
+    if (in.link_down != base_.link_down) return enter_safe(FaultCause::kInterfaceDown, 0, now);
+    if (in.rx_overflow != base_.rx_overflow) return enter_safe(FaultCause::kFramesLost, 0, now);
+    if (master_.foreign_syncs() + master_.foreign_nmt() != base_.foreign) {
       // An NMT command names the node it addressed (e.g. a reset of drive 1).
-      const bool nmt = c.foreign_nmt != base_.foreign_nmt;
+      const bool nmt = master_.foreign_nmt() != base_.foreign_nmt;
       return enter_safe(FaultCause::kForeignMaster, nmt ? master_.foreign_nmt_node() : 0, now);
     }
     const bool stopping = phase_ == CyclePhase::kStopping;
@@ -494,13 +505,14 @@ class Cycle {
       // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
       // operational, after one that did, means the node was stopped or sent to
       // pre-operational (one sent before the node processed NMT start may still arrive).
-      if (c.heartbeats[i] != base_.heartbeats[i] && hb.state == hal::canopen::NmtState::kOperational) {
+      if (hb.count != base_.heartbeats[i] && hb.state == hal::canopen::NmtState::kOperational) {
         op_seen_[i] = true;
       }
-      const bool reset = c.boot_ups[i] != base_.boot_ups[i];
+      const bool reset = hb.boot_ups != base_.boot_ups[i];
       const bool left = op_seen_[i] && hb.state != hal::canopen::NmtState::kOperational;
       if (reset || left) return enter_safe(FaultCause::kNodeNotOperational, node, now);
-      if (cfg_.lockstep && c.feedback[i] - cycle_start_.feedback[i] > 1) {
+      const std::uint64_t feedback = i < 3 ? master_.drive(i).feedback_count() : master_.gauge().sample_count();
+      if (cfg_.lockstep && feedback - cycle_start_.feedback[i] > 1) {
         return enter_safe(FaultCause::kDuplicateNode, node, now);
       }
     }
@@ -651,7 +663,7 @@ class Cycle {
   CycleFault fault_{};
   CycleReport<S> rep_{};
   Counts base_{};         ///< at enable()
-  Counts cycle_start_{};  ///< at begin()
+  CycleCounts cycle_start_{};  ///< at begin()
   std::array<bool, 4> op_seen_{};  ///< an operational heartbeat arrived after enable()
   std::uint64_t safe_cycles_ = 0;
   bool safe_silent_ = false;

@@ -108,6 +108,7 @@ class CanopenStrainGauge final : public StrainGauge {
   }
   /// The same with info = classify(rx.frame.id) already known (Master::receive).
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
+  [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
