@@ -137,9 +137,10 @@ class Fixed {
 
   constexpr Fixed() = default;
 
-  /// From an integer (exact, saturating).
+  /// From an integer (exact, saturating). Always inlined: a constant (S(1), I(k) with k
+  /// known) then folds to its raw value instead of a run-time rescale (docs/cross.md).
   template <std::integral I>
-  constexpr explicit Fixed(I v)
+  [[gnu::always_inline]] constexpr explicit Fixed(I v)
       : raw_(static_cast<Rep>(detail::saturate<Rep>(detail::rescale(static_cast<std::int64_t>(v), -Exp)))) {}
 
   /// A literal, evaluated by the compiler: round to nearest, ties away from zero. A value
