@@ -81,8 +81,11 @@ namespace detail {
 /// k1 r + k2 r^2 + ... + k5 r^5 (+ k0) from the powers of r, as an exact sum of integer
 /// multiples, converted once to T. The half-integer coefficients of phi2 come in doubled
 /// and the result is halved by a wider target exponent (half = true).
+/// Always inlined: with the coefficients known, I(k) folds to a constant and the halving
+/// to a shift (out of line: a run-time conversion per coefficient and a 64-bit division,
+/// docs/cross.md).
 template <class S, class T>
-constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4, int k5, bool half) {
+[[gnu::always_inline]] constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4, int k5, bool half) {
   using I = Q<S, tag::Integer>;
   const auto sum = ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
   if (!half) return T(sum);
