@@ -62,7 +62,7 @@ pargs=(); [ "$deadlines" = slow-host ] && pargs=(--sync-window off)  # the plant
 ppid=$!
 sleep 1
 rc=0
-"$ctl" fig7 --if "$if" --mode realtime --deadlines "$deadlines" --out "$out/ctl" \
+"$ctl" fig7-com --if "$if" --mode realtime --deadlines "$deadlines" --out "$out/ctl" \
   --set scenario.duration_s="$duration" --set scenario.hold_s="$hold" >"$out/ctl.stdout" 2>"$out/ctl.stderr" || rc=$?
 kill -TERM "$ppid" 2>/dev/null || true; wait "$ppid" || true
 sleep 0.2; kill -TERM "$cpid" 2>/dev/null || true; wait "$cpid" || true

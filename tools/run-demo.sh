@@ -2,16 +2,18 @@
 # The main job: the hardware-in-the-loop demo. The firmware's 1 kHz cycle (flexarm-ctl)
 # talks CANopen over a real SocketCAN vcan to a separate plant process (flexarm-plant:
 # MuJoCo behind three emulated CiA 402 drives and the strain gauge), in lock-step, for
-# the high-speed momentum-conservation run of the paper (Fig. 7) by default. The vcan
+# the high-speed momentum-conservation run (Fig. 7) with flexarm's CoM anticipation
+# (fig7-com, docs/interpretation.md 2.9) by default: the one that crosses the fold once
+# with the least base deflection; fig7 is the paper's method alone. The vcan
 # comes from tools/with-vcan: the host's own if its kernel has vcan, else a
 # user-mode-linux guest. Prints the summary and where the plots and the bus log are.
-#   tools/run-demo.sh [--scenario fig3|fig4|fig6|fig7|fig7-anticipate|FILE.toml]
+#   tools/run-demo.sh [--scenario fig3|fig4|fig6|fig7|fig7-com|fig7-anticipate|FILE.toml]
 #                     [--profile robust|paper] [--out DIR] [--offline]
 # --offline runs the same scenario in flexarm-sim instead (no CAN).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${FLEXARM_BUILD_DIR:-$root/build/release}
-scenario=fig7
+scenario=fig7-com
 profile=robust
 out=""
 offline=0
@@ -21,7 +23,7 @@ while (($#)); do
     --profile) profile=${2:?--profile needs a value}; shift 2 ;;
     --out) out=${2:?--out needs a value}; shift 2 ;;
     --offline) offline=1; shift ;;
-    -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-demo: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done

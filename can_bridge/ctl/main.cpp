@@ -292,7 +292,7 @@ int main(int argc, char** argv) {
   std::string user;
   std::string deadlines = "cia";
   bool quiet = false;
-  app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7)");
+  app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7, fig7-com, fig7-anticipate)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
   app.add_option("--mode", mode, "lockstep: cycle as fast as the plant answers, simulated time = cycle x 1 ms; "
                                  "realtime: 1 kHz on CLOCK_MONOTONIC")

@@ -6,7 +6,7 @@ set(_ctl_fig7_args --set scenario.hold_s=1)
 if(TARGET flexarm-ctl AND TARGET flexarm-plant)
   add_test(NAME hil.ctl_plant_fig7_lockstep
     COMMAND ${_with_vcan} --timeout 900 -- ${CMAKE_CURRENT_SOURCE_DIR}/ctl_plant_lockstep.sh
-            $<TARGET_FILE:flexarm-ctl> $<TARGET_FILE:flexarm-plant> ${_hil_out}/ctl_fig7 fig7
+            $<TARGET_FILE:flexarm-ctl> $<TARGET_FILE:flexarm-plant> ${_hil_out}/ctl_fig7 fig7-com
             ${_ctl_fig7_args})
   set_tests_properties(hil.ctl_plant_fig7_lockstep PROPERTIES LABELS "hil" TIMEOUT 960
     FIXTURES_SETUP hil_ctl_fig7)

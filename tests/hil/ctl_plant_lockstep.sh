@@ -4,7 +4,7 @@
 # a candump -l log that starts with the master's boot-up, the plant stopped cleanly.
 #   ctl_plant_lockstep.sh CTL PLANT OUTDIR [SCENARIO] [CTL ARGS...]
 set -u
-ctl=$1; plant=$2; out=$3; scen=${4:-fig7}
+ctl=$1; plant=$2; out=$3; scen=${4:-fig7-com}
 shift 3; [ $# -gt 0 ] && shift
 rm -rf "$out"; mkdir -p "$out"
 # Dead-peer bounds far above any stall of a living process (a guest on a loaded host was

@@ -1,5 +1,5 @@
 #!/bin/bash
-# flexarm-ctl and flexarm-plant both in real time on vcan0 (inside tools/with-vcan), fig7
+# flexarm-ctl and flexarm-plant both in real time on vcan0 (inside tools/with-vcan), fig7-com (the extension, as the demo)
 # shortened, CiA deadlines (docs/hil.md "Real time"). What holds on any host, loaded or
 # not, is asserted: flexarm-ctl ends by itself with 0 (run complete) or 3 (fault, safe
 # state), never hangs; ctl.json counts cycles, overruns, system calls and compute times;
@@ -14,7 +14,7 @@ cut -d' ' -f1-3 /proc/loadavg >"$out/load_before"
 "$plant" --if vcan0 --mode realtime -q --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
 ppid=$!
 sleep 1
-"$ctl" fig7 --if vcan0 --mode realtime --out "$out" --set scenario.duration_s=0.5 --set scenario.hold_s=0 "$@" \
+"$ctl" fig7-com --if vcan0 --mode realtime --out "$out" --set scenario.duration_s=0.5 --set scenario.hold_s=0 "$@" \
   >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
 kill -TERM $ppid 2>/dev/null; wait $ppid

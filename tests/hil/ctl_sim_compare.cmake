@@ -5,7 +5,7 @@
 if(TARGET flexarm-ctl AND TARGET flexarm-plant AND TARGET flexarm-sim AND TARGET flexarm_sim_canopen)
   add_test(NAME hil.ctl_sim_fig7_lockstep_compare
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ctl_sim_compare.sh ${_hil_out}/ctl_fig7
-            $<TARGET_FILE:flexarm-sim> ${CMAKE_SOURCE_DIR}/tools/hil-compare.py ${_hil_out}/ctl_sim_fig7 fig7
+            $<TARGET_FILE:flexarm-sim> ${CMAKE_SOURCE_DIR}/tools/hil-compare.py ${_hil_out}/ctl_sim_fig7 fig7-com
             ${_ctl_fig7_args})
   set_tests_properties(hil.ctl_sim_fig7_lockstep_compare PROPERTIES LABELS "hil" TIMEOUT 300
     FIXTURES_REQUIRED hil_ctl_fig7)

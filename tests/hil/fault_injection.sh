@@ -56,11 +56,11 @@ EMCY_MARGIN_MS=${FLEXARM_FAULT_EMCY_MARGIN_MS:-1000}
 KILL_SILENCE_MS=${FLEXARM_FAULT_CTL_KILL_SILENCE_MS:-500}
 SAFE_MIN=10  # fw::kSafeMinCycles
 SAFE_MAX=50  # fw::kSafeMaxCycles
-SHORT=(fig7 --set scenario.duration_s=0.6 --set scenario.hold_s=0 --set scenario.path_length_m=0.005)
+SHORT=(fig7-com --set scenario.duration_s=0.6 --set scenario.hold_s=0 --set scenario.path_length_m=0.005)
 # Runs that a fault must end: the same motion, then 30 s of hold, so that an injection by a
 # program whose exec takes seconds (measured up to ~20 s under stress-ng) still lands
 # inside the run; a fault that is not detected ends at the hang bound.
-LONG=(fig7 --set scenario.duration_s=0.6 --set scenario.hold_s=30 --set scenario.path_length_m=0.005)
+LONG=(fig7-com --set scenario.duration_s=0.6 --set scenario.hold_s=30 --set scenario.path_length_m=0.005)
 CTL_COMMON=(--if "$IF" --mode lockstep --timeout-ms "$TMO")
 ALL=(plant_stop plant_kill plant_kill_traffic ctl_kill gauge_stale second_plant corrupt_rpdo
      corrupt_dlc nmt_reset nmt_stop foreign_sync flood flood_one_id if_bounce if_down_50ms if_down)

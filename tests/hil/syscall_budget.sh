@@ -1,6 +1,6 @@
 #!/bin/bash
 # System-call budget of the 1 kHz path (docs/hil.md "System-call budget"), inside
-# tools/with-vcan: flexarm-plant and flexarm-ctl, lock-step, a short fig7, each under
+# tools/with-vcan: flexarm-plant and flexarm-ctl, lock-step, a short fig7-com, each under
 # strace -f. A cycle = the system calls between two SYNC batches: for flexarm-ctl from one
 # sendmmsg whose first frame is a SYNC (can_id 0x080: iov_base "\x80\x00\x00\x00") to the
 # next; for flexarm-plant from one recvmmsg that took in a SYNC to the next. Counted over
@@ -23,7 +23,7 @@ strace -f -qq -xx -o "$out/plant.strace" "$plant" --if vcan0 --mode lockstep -q 
   >"$out/plant.stdout" 2>"$out/plant.stderr" &
 ppid=$!
 sleep 1
-strace -f -qq -xx -o "$out/ctl.strace" "$ctl" fig7 --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" \
+strace -f -qq -xx -o "$out/ctl.strace" "$ctl" fig7-com --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" \
   --set scenario.duration_s=0.5 --set scenario.hold_s=0 >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
 # $ppid is strace: stop the plant itself (strace then exits with it).

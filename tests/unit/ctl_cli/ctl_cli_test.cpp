@@ -39,7 +39,7 @@ class CtlCli : public ::testing::Test {
 
 TEST_F(CtlCli, ScenarioNamesWithPathsAreRefused) {
   const std::string cwd = "cd " + dir_.string() + " &&";
-  Outcome o = run("fig7 --set scenario.name=../../escape", cwd);
+  Outcome o = run("fig7-com --set scenario.name=../../escape", cwd);
   EXPECT_EQ(o.status, 2) << o.err;
   EXPECT_NE(o.err.find("must be non-empty and contain no '/'"), std::string::npos) << o.err;
   const std::string toml = (dir_ / "s.toml").string();
@@ -55,7 +55,7 @@ TEST_F(CtlCli, AsRootWithUserTheOutputsBelongToThatUser) {
   const passwd* pw = ::getpwnam("nobody");
   if (pw == nullptr) GTEST_SKIP() << "no user 'nobody'";
   const std::string out = (dir_ / "run").string();
-  const Outcome o = run("fig7 --user nobody --out " + out);
+  const Outcome o = run("fig7-com --user nobody --out " + out);
   EXPECT_EQ(o.status, 1) << o.err;  // the missing interface, after the set-up
   EXPECT_NE(o.err.find("nosuchcan0"), std::string::npos) << o.err;
   struct stat st{};
@@ -74,7 +74,7 @@ TEST_F(CtlCli, AsRootWithoutUserOnlyTheRealTimeCapabilitiesRemain) {
   std::filesystem::create_directories(theirs);
   ASSERT_EQ(::chown(theirs.c_str(), pw->pw_uid, pw->pw_gid), 0);
   std::filesystem::permissions(theirs, std::filesystem::perms::owner_all);
-  const Outcome o = run("fig7 --out " + (theirs / "run").string());
+  const Outcome o = run("fig7-com --out " + (theirs / "run").string());
   EXPECT_EQ(o.status, 1) << o.err;
   EXPECT_NE(o.err.find("cannot create"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("Permission denied"), std::string::npos) << o.err;
@@ -82,7 +82,7 @@ TEST_F(CtlCli, AsRootWithoutUserOnlyTheRealTimeCapabilitiesRemain) {
 }
 
 TEST_F(CtlCli, UnknownUserIsABadFlag) {
-  const Outcome o = run("fig7 --user no-such-user-flexarm --out " + (dir_ / "run").string());
+  const Outcome o = run("fig7-com --user no-such-user-flexarm --out " + (dir_ / "run").string());
   EXPECT_EQ(o.status, 2) << o.err;
   EXPECT_NE(o.err.find("--user no-such-user-flexarm: no such user"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "run"));

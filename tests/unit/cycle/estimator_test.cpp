@@ -93,7 +93,7 @@ TEST(Estimator, KnownForceQuantisedGauge) {
 
 TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
   sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
-  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7-com"));
   cfg.transport.kind = sim::TransportKind::kCan;
   cfg.record_timeseries = false;
   const sim::RunResult ref = sim::run_scenario(cfg);
@@ -181,7 +181,7 @@ template <class S>
 ClosedLoop closed_loop_fig7(double hold_s) {
   ClosedLoop res;
   sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
-  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7-com"));
   std::string err;
   std::unique_ptr<sim::Plant> plant = sim::make_plant(cfg, err);
   if (!plant) {

@@ -78,7 +78,7 @@ void expect_close_to_double(const RunResult& fx, const RunResult& db, const std:
 }
 
 TEST(FixedPointClosedLoop, FourRunsMatchDouble) {
-  for (const char* f : {"fig3", "fig4", "fig6", "fig7"}) {
+  for (const char* f : {"fig3", "fig4", "fig6", "fig7", "fig7-com"}) {
     SimConfig c = scenario(f);
     const RunResult db = run_scenario(c);
     c.scalar = ScalarKind::kFixed;
@@ -89,17 +89,17 @@ TEST(FixedPointClosedLoop, FourRunsMatchDouble) {
 }
 
 TEST(FixedPointClosedLoop, CanopenCycleMatchesDouble) {
-  SimConfig c = scenario("fig7");
+  SimConfig c = scenario("fig7-com");
   c.hold_s = 1.0;
   c.transport.kind = TransportKind::kCanopen;
   const CanopenResult db = run_canopen(c);
   c.scalar = ScalarKind::kFixed;
   const CanopenResult fx = run_canopen(c);
-  expect_close_to_double(fx.run, db.run, "fig7 canopen");
+  expect_close_to_double(fx.run, db.run, "fig7-com canopen");
 }
 
 TEST(FixedPointClosedLoop, RepeatedRunsAreBitIdentical) {
-  SimConfig c = scenario("fig7");
+  SimConfig c = scenario("fig7-com");
   c.hold_s = 0.5;
   c.scalar = ScalarKind::kFixed;
   const RunResult a = run_scenario(c);

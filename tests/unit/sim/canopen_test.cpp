@@ -18,7 +18,7 @@ namespace {
 
 SimConfig fig7_short() {
   SimConfig c = make_config(Profile::kRobust);
-  apply_toml_file(c, resolve_scenario_path("fig7"));
+  apply_toml_file(c, resolve_scenario_path("fig7-com"));
   c.hold_s = 0.3;  // the full 3.5 s motion (the crossing is at 2.5-3.1 s), short hold
   c.plant = PlantKind::kMujoco;
   c.transport.kind = TransportKind::kCanopen;

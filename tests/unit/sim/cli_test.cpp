@@ -44,14 +44,14 @@ class SimCli : public ::testing::Test {
 };
 
 TEST_F(SimCli, UnknownParameterExits2AndRunsNothing) {
-  const Outcome o = run_cli("fig7 --plant model --set kdx=1 --out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --plant model --set kdx=1 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("'kdx'"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
 }
 
 TEST_F(SimCli, OutOfRangeExits2WithRange) {
-  const Outcome o = run_cli("fig7 --plant model --set scenario.path_length_m=5 --out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --plant model --set scenario.path_length_m=5 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("scenario.path_length_m"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("[0.0001, 1] m"), std::string::npos) << o.err;
@@ -59,15 +59,15 @@ TEST_F(SimCli, OutOfRangeExits2WithRange) {
 }
 
 TEST_F(SimCli, BadFlagsExit2) {
-  EXPECT_EQ(run_cli("fig7 --no-such-flag", dir_.string()).status, 2);
-  EXPECT_EQ(run_cli("fig7 --profile fast", dir_.string()).status, 2);
-  EXPECT_EQ(run_cli("fig7 --transport udp", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7-com --no-such-flag", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7-com --profile fast", dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7-com --transport udp", dir_.string()).status, 2);
   EXPECT_EQ(run_cli("no_such_scenario", dir_.string()).status, 2);
   EXPECT_EQ(run_cli("sweep --durations 3.5", dir_.string()).status, 2);  // --lengths missing
 }
 
 TEST_F(SimCli, ShortRunWritesOutputs) {
-  const Outcome o = run_cli("fig7 --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 --out " + out(),
+  const Outcome o = run_cli("fig7-com --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 --out " + out(),
                             dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_TRUE(std::filesystem::exists(out() + "/timeseries.csv"));
@@ -75,7 +75,7 @@ TEST_F(SimCli, ShortRunWritesOutputs) {
 }
 
 TEST_F(SimCli, ScalarFloatRunsFig7AndSaysSoInTheSummary) {
-  const Outcome o = run_cli("fig7 --scalar float --transport ideal --set scenario.hold_s=1 --out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --scalar float --transport ideal --set scenario.hold_s=1 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;  // 0: no fault
   std::ifstream f(out() + "/summary.json");
   ASSERT_TRUE(f.good());
@@ -88,30 +88,30 @@ TEST_F(SimCli, ScalarFloatRunsFig7AndSaysSoInTheSummary) {
 }
 
 TEST_F(SimCli, UnknownScalarExits2AndRunsNothing) {
-  const Outcome o = run_cli("fig7 --scalar quad --out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --scalar quad --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("unknown scalar 'quad' (double, float or fixed)"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
-  EXPECT_EQ(run_cli("fig7 --set sim.scalar=half --out " + out(), dir_.string()).status, 2);
+  EXPECT_EQ(run_cli("fig7-com --set sim.scalar=half --out " + out(), dir_.string()).status, 2);
   EXPECT_FALSE(std::filesystem::exists(out()));
 }
 
 TEST_F(SimCli, FixedScalarRejectsParametersOutsideTheirFormats) {
   // K_p's format Q19.12 holds |x| < 524288; Time_s Q6.25 holds 64 s of control-law time.
-  Outcome o = run_cli("fig7 --scalar fixed --set kp_x=1e6 --out " + out(), dir_.string());
+  Outcome o = run_cli("fig7-com --scalar fixed --set kp_x=1e6 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("--scalar fixed: kp_x = 1e+06 1/s^2 is outside its fixed-point format Q19.12"), std::string::npos)
       << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
-  o = run_cli("fig7 --scalar fixed --set scenario.hold_s=70 --out " + out(), dir_.string());
+  o = run_cli("fig7-com --scalar fixed --set scenario.hold_s=70 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("scenario.duration_s + scenario.hold_s"), std::string::npos) << o.err;
   // The same values are fine in double (kp_x up to 1e7).
-  EXPECT_NE(run_cli("fig7 --set kp_x=1e6 --set scenario.hold_s=0 --out " + out(), dir_.string()).status, 2);
+  EXPECT_NE(run_cli("fig7-com --set kp_x=1e6 --set scenario.hold_s=0 --out " + out(), dir_.string()).status, 2);
 }
 
 TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
-  const Outcome o = run_cli("fig7 --transport canopen --plant model --out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --transport canopen --plant model --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("canopen"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
@@ -123,7 +123,7 @@ TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
 
 TEST_F(SimCli, TorqueStepKeepsItsExactValue) {
   // Formerly passed through std::to_string: 1e-7 became "0.000000", i.e. no quantisation.
-  const Outcome o = run_cli("fig7 --torque-step 1e-7 --list", dir_.string());
+  const Outcome o = run_cli("fig7-com --torque-step 1e-7 --list", dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_NE(o.out.find("sim.torque_step_Nm           1e-07 "), std::string::npos) << o.out;
 }
@@ -150,7 +150,7 @@ TEST_F(SimCli, SweepGridIsBounded) {
 }
 
 TEST_F(SimCli, CountsMustBeIntegers) {
-  Outcome o = run_cli("fig7 --set max_entries=1.5 --out " + out(), dir_.string());
+  Outcome o = run_cli("fig7-com --set max_entries=1.5 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("'max_entries' = 1.5 is a count: it must be an integer"), std::string::npos) << o.err;
   const std::string toml = (dir_ / "c.toml").string();
@@ -159,14 +159,14 @@ TEST_F(SimCli, CountsMustBeIntegers) {
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("'max_entries' = 2.5 is a count"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
-  EXPECT_EQ(run_cli("fig7 --set max_entries=2 --list", dir_.string()).status, 0);
+  EXPECT_EQ(run_cli("fig7-com --set max_entries=2 --list", dir_.string()).status, 0);
 }
 
 TEST_F(SimCli, ScenarioNamesCannotLeaveTheOutputDirectory) {
   // The default output directory is out/<scenario.name>-<profile>, relative to the cwd.
   const std::string cwd = "cd " + dir_.string() + " &&";
   for (const char* name : {"../escape", "a/b", "..", "a\\\\b"}) {
-    const Outcome o = run_cli(std::string("fig7 --set 'scenario.name=\"") + name + "\"'" + kShort, dir_.string(), cwd);
+    const Outcome o = run_cli(std::string("fig7-com --set 'scenario.name=\"") + name + "\"'" + kShort, dir_.string(), cwd);
     EXPECT_EQ(o.status, 2) << name;
     EXPECT_NE(o.err.find("must be non-empty and contain no '/', '\\' or '..'"), std::string::npos) << o.err;
   }
@@ -185,7 +185,7 @@ TEST_F(SimCli, OutputsAreNotWrittenThroughSymlinks) {
   const std::string victim = (dir_ / "victim.txt").string();
   std::ofstream(victim) << "keep me\n";
   std::filesystem::create_symlink(victim, out() + "/timeseries.csv");
-  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out " + out(), dir_.string());
+  const Outcome o = run_cli("fig7-com --plant model" + kShort + "--out " + out(), dir_.string());
   EXPECT_EQ(o.status, 1);
   EXPECT_NE(o.err.find("symbolic link"), std::string::npos) << o.err;
   EXPECT_EQ(slurp(victim), "keep me\n");
@@ -196,7 +196,7 @@ TEST_F(SimCli, OutputsAreNotWrittenThroughSymlinks) {
 TEST_F(SimCli, AWriteErrorExits1AndLeavesNoOutput) {
   // A file size limit of 64 KiB (ulimit -f, 512-byte blocks; SIGXFSZ ignored so that the
   // write fails with EFBIG) stands for a full disk: timeseries.csv is about 150 KB here.
-  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out " + out(), dir_.string(),
+  const Outcome o = run_cli("fig7-com --plant model" + kShort + "--out " + out(), dir_.string(),
                             "trap '' XFSZ; ulimit -f 128;");
   EXPECT_EQ(o.status, 1);
   EXPECT_NE(o.err.find("cannot write '" + out() + "/timeseries.csv'"), std::string::npos) << o.err;
@@ -208,7 +208,7 @@ TEST_F(SimCli, AWriteErrorExits1AndLeavesNoOutput) {
 TEST_F(SimCli, PlotOfADirectoryNamedLikeAnOption) {
   // --out=--help: the plot script must get the directory, not an option; and "plots" is
   // printed only when figures were written.
-  const Outcome o = run_cli("fig7 --plant model" + kShort + "--out=--help --plot", dir_.string(),
+  const Outcome o = run_cli("fig7-com --plant model" + kShort + "--out=--help --plot", dir_.string(),
                             "cd " + dir_.string() + " &&");
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_EQ(o.err.find("usage:"), std::string::npos) << o.err;
@@ -220,7 +220,7 @@ TEST_F(SimCli, PlotOfADirectoryNamedLikeAnOption) {
 }
 
 TEST_F(SimCli, AnInterruptedCanopenRunLeavesThePreviousOutputsIntact) {
-  const std::string first = "fig7 --transport canopen -q" + kShort + "--out " + out();
+  const std::string first = "fig7-com --transport canopen -q" + kShort + "--out " + out();
   const Outcome a = run_cli(first, dir_.string());
   if (a.err.find("not built in") != std::string::npos) GTEST_SKIP() << a.err;
   ASSERT_EQ(a.status, 0) << a.err;
@@ -234,7 +234,7 @@ TEST_F(SimCli, AnInterruptedCanopenRunLeavesThePreviousOutputsIntact) {
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
     std::freopen("/dev/null", "w", stderr);
-    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7", "--transport", "canopen", "-q", "--set", "scenario.hold_s=600",
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--transport", "canopen", "-q", "--set", "scenario.hold_s=600",
             "--out", o.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -266,7 +266,7 @@ TEST_F(SimCli, ALongRunStreamsItsCsvInsteadOfKeepingTheSamples) {
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
-    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7", "--plant", "model", "-q", "--set", "scenario.hold_s=300", "--out",
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--plant", "model", "-q", "--set", "scenario.hold_s=300", "--out",
             o.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }

@@ -45,7 +45,8 @@ TEST(SimConfig, ShippedScenariosMatchThePaper) {
   for (const Want& w : {Want{"fig3", 9.0, fw::Strategy::kVibrationSuppressionOn},
                         Want{"fig4", 9.0, fw::Strategy::kVibrationSuppressionOff},
                         Want{"fig6", 3.5, fw::Strategy::kVibrationSuppressionOff},
-                        Want{"fig7", 3.5, fw::Strategy::kMomentumConservation}}) {
+                        Want{"fig7", 3.5, fw::Strategy::kMomentumConservation},
+                        Want{"fig7-com", 3.5, fw::Strategy::kMomentumConservation}}) {
     SimConfig c = make_config(Profile::kRobust);
     apply_toml_file(c, resolve_scenario_path(w.name));
     EXPECT_EQ(c.scenario_name, w.name);

@@ -14,7 +14,7 @@ namespace {
 
 SimConfig short_fig7(PlantKind plant) {
   SimConfig c = make_config(Profile::kRobust);
-  apply_toml_file(c, resolve_scenario_path("fig7"));
+  apply_toml_file(c, resolve_scenario_path("fig7-com"));
   c.scenario.duration_s = 0.6;
   c.hold_s = 0.2;
   c.plant = plant;
@@ -94,7 +94,7 @@ TEST(SimRun, SummaryHasEveryField) {
         "crossed_cleanly", "strategy", "plant", "transport", "control"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j["scenario"], "fig7");
+  EXPECT_EQ(j["scenario"], "fig7-com");
   EXPECT_EQ(j["profile"], "robust");
   EXPECT_TRUE(j["fault"].is_null());
   ASSERT_TRUE(j["peak_torque_Nm"].is_array());

@@ -76,7 +76,7 @@ std::optional<Outcome> run_with(const hal::CanFrame& inject) {
   auto created = plant::nodes::EmulatedBus::create(*plant_port, bc);
   if (!created) return std::nullopt;
   sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
-  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7-com"));
   sim::apply_set(cfg, "scenario.duration_s=0.6");
   sim::apply_set(cfg, "scenario.hold_s=0");
   sim::apply_set(cfg, "scenario.path_length_m=0.005");

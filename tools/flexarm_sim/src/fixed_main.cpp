@@ -34,7 +34,7 @@ int ranges() {
                 r.max_abs, r.min_abs_nonzero, r.p01_abs, 31 + r.fixed_exp, -r.fixed_exp, r.range(), r.headroom(),
                 r.exempt() ? " (clamped)" : (low ? " (LOW)" : ""), r.p01_abs > 0 ? r.lsb() / r.p01_abs : 0.0);
   }
-  std::printf("\n%zu runs (fig3, fig4, fig6, fig7 and the sweep), %zu quantities, %d below 2x headroom\n", runs.size(),
+  std::printf("\n%zu runs (fig3, fig4, fig6, fig7-com and the sweep), %zu quantities, %d below 2x headroom\n", runs.size(),
               rows.size(), bad);
   return bad == 0 ? 0 : 1;
 }

@@ -174,7 +174,7 @@ std::vector<std::pair<SimConfig, std::vector<Sample>>> sizing_runs(const std::ve
     runs.emplace_back(cfg, std::move(r.samples));
     if (names != nullptr) names->push_back(name);
   };
-  for (const char* f : {"fig3", "fig4", "fig6", "fig7"}) {
+  for (const char* f : {"fig3", "fig4", "fig6", "fig7-com"}) {
     SimConfig cfg{};
     apply_toml_file(cfg, resolve_scenario_path(f));
     run_one(cfg, f);
@@ -182,7 +182,7 @@ std::vector<std::pair<SimConfig, std::vector<Sample>>> sizing_runs(const std::ve
   for (const double d : durations_s) {
     for (const double l : lengths_mm) {
       SimConfig cfg{};
-      apply_toml_file(cfg, resolve_scenario_path("fig7"));
+      apply_toml_file(cfg, resolve_scenario_path("fig7-com"));
       cfg.scenario.path_length_m = l * 1e-3;
       cfg.scenario.duration_s = d;
       run_one(cfg, "sweep " + std::to_string(static_cast<int>(l)) + " mm " + std::to_string(d) + " s");

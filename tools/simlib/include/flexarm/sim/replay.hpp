@@ -57,7 +57,7 @@ struct RangeRow {
 /// and returns the rows sorted as the tags are declared.
 std::vector<RangeRow> measure_ranges(const std::vector<std::pair<SimConfig, std::vector<Sample>>>& runs);
 
-/// The runs the table is made from: the four runs of Sec. IV.C (fig3, fig4, fig6, fig7)
+/// The runs the table is made from: the four runs of Sec. IV.C (fig3, fig4, fig6, fig7-com)
 /// and the path-length sweep (lengths_mm x durations_s, momentum strategy), each run
 /// closed loop in double with its timeseries recorded. Throws ConfigError.
 std::vector<std::pair<SimConfig, std::vector<Sample>>> sizing_runs(const std::vector<double>& lengths_mm,
