@@ -6,9 +6,12 @@
 // is a clean fault (no NaN anywhere, zero torque after it).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/run.hpp"
@@ -63,19 +66,26 @@ TEST_P(RobustRun, CompletesWithoutFaultAndTracksTheLine) {
   EXPECT_TRUE(all_finite(r));
 }
 
-INSTANTIATE_TEST_SUITE_P(Figs, RobustRun, ::testing::Values("fig3", "fig4", "fig6", "fig7"));
+INSTANTIATE_TEST_SUITE_P(Figs, RobustRun, ::testing::Values("fig3", "fig4", "fig6", "fig7", "fig7-com"));
 
 TEST(ClosedLoop, SwitchedRunsCrossTheSingularityOnce) {
   EXPECT_EQ(cached("fig4", sim::Profile::kRobust).summary.det_a_sign_changes, 1);
-  EXPECT_EQ(cached("fig7", sim::Profile::kRobust).summary.det_a_sign_changes, 1);
-  EXPECT_TRUE(cached("fig7", sim::Profile::kRobust).summary.t_out_s.has_value());
+  for (const char* fig : {"fig7", "fig7-com"}) {
+    EXPECT_EQ(cached(fig, sim::Profile::kRobust).summary.det_a_sign_changes, 1) << fig;
+    EXPECT_TRUE(cached(fig, sim::Profile::kRobust).summary.t_out_s.has_value()) << fig;
+  }
 }
 
+// flexarm's extension (CoM anticipation, fig7-com) at least halves the Fig. 6 peak
+// deflection; the paper's method alone (fig7) deflects less than Fig. 6, not half as much.
 TEST(ClosedLoop, MomentumConservationAtLeastHalvesTheFig6Deflection) {
   const double fig6 = cached("fig6", sim::Profile::kRobust).summary.peak_base_deflection_m;
-  const double fig7 = cached("fig7", sim::Profile::kRobust).summary.peak_base_deflection_m;
+  const double com = cached("fig7-com", sim::Profile::kRobust).summary.peak_base_deflection_m;
+  const double paper = cached("fig7", sim::Profile::kRobust).summary.peak_base_deflection_m;
   EXPECT_GT(fig6, 0.0);
-  EXPECT_LT(fig7, 0.5 * fig6) << "fig7 " << fig7 << " m vs fig6 " << fig6 << " m";
+  EXPECT_LT(com, 0.5 * fig6) << "fig7-com " << com << " m vs fig6 " << fig6 << " m";
+  EXPECT_LT(paper, fig6) << "fig7 " << paper << " m vs fig6 " << fig6 << " m";
+  EXPECT_LT(com, paper);
 }
 
 TEST(ClosedLoop, LowSpeedRunDeflectsLessThanHighSpeed) {
@@ -103,4 +113,64 @@ TEST(ClosedLoop, PaperProfileDivergesIntoACleanFault) {
     ASSERT_TRUE(r.summary.fault_time_s.has_value());
     EXPECT_LT(*r.summary.fault_time_s, r.summary.duration_s);
   }
+}
+
+namespace {
+
+sim::RunResult run_with(const std::string& fig, const std::vector<std::string>& sets) {
+  sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
+  sim::apply_toml_file(cfg, sim::resolve_scenario_path(fig));
+  cfg.plant = sim::PlantKind::kMujoco;
+  for (const std::string& s : sets) sim::apply_set(cfg, s);
+  return sim::run_scenario(cfg);
+}
+
+// Largest |tau_a - tau_b| over the cycles with t < t_split (before) and t >= t_split (after).
+std::pair<double, double> torque_difference(const sim::RunResult& a, const sim::RunResult& b, double t_split) {
+  std::pair<double, double> d{0.0, 0.0};
+  const std::size_t n = std::min(a.samples.size(), b.samples.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    double& m = a.samples[i].t_s < t_split ? d.first : d.second;
+    for (int j = 0; j < 3; ++j) m = std::max(m, std::abs(a.samples[i].tau_Nm[j] - b.samples[i].tau_Nm[j]));
+  }
+  return d;
+}
+
+}  // namespace
+
+// release_ramp shapes the CoM speed reference after the neighbourhood exit. With the
+// anticipation released after the exit (anticipation_after_exit = release), two ramp
+// lengths give the same torques up to t_out and different ones after it; before the
+// parameter existed the anticipation branch also ran after the exit and the ramp had no
+// effect on the anticipating run.
+TEST(ClosedLoop, ReleaseRampShapesTheTorquesAfterTheExit) {
+  const sim::RunResult a = run_with("fig7-com", {"anticipation_after_exit=release", "release_ramp=0"});
+  const sim::RunResult b = run_with("fig7-com", {"anticipation_after_exit=release", "release_ramp=5"});
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_TRUE(a.summary.t_out_s.has_value());
+  ASSERT_EQ(a.summary.t_out_s, b.summary.t_out_s);
+  const auto [before, after] = torque_difference(a, b, *a.summary.t_out_s);
+  EXPECT_EQ(before, 0.0);
+  EXPECT_GT(after, 1e-6) << "release_ramp has no effect after the exit";
+  // The paper's method (fig7: no anticipation) releases too.
+  const sim::RunResult p0 = run_with("fig7", {"release_ramp=0"});
+  const sim::RunResult p5 = run_with("fig7", {"release_ramp=5"});
+  ASSERT_TRUE(p0.summary.t_out_s.has_value());
+  EXPECT_GT(torque_difference(p0, p5, *p0.summary.t_out_s).second, 1e-6);
+  // The extension as tuned (fig7-com: anticipate after the exit) does not use it.
+  const sim::RunResult e0 = run_with("fig7-com", {"release_ramp=0"});
+  EXPECT_EQ(torque_difference(e0, cached("fig7-com", sim::Profile::kRobust), 1e9).first, 0.0);
+}
+
+// The paper's method needs the passage speed (interpretation.md 2.8): with its own
+// sample-and-hold v_cx_bar = v_cx(t_in) (~0 without anticipation) the tip reverses inside the
+// neighbourhood and the run ends on the torque limit after the exit.
+TEST(ClosedLoop, PaperMethodWithSampledHoldFaultsAfterTheFold) {
+  const sim::RunResult r = run_with("fig7", {"hold_speed=sampled"});
+  ASSERT_TRUE(r.ok()) << r.error;
+  ASSERT_TRUE(r.summary.fault.has_value());
+  EXPECT_NE(r.summary.fault->find("torque limit"), std::string::npos) << *r.summary.fault;
+  ASSERT_TRUE(r.summary.t_out_s.has_value());
+  EXPECT_GT(*r.summary.fault_time_s, *r.summary.t_out_s);
+  EXPECT_FALSE(cached("fig7", sim::Profile::kRobust).summary.fault.has_value());
 }

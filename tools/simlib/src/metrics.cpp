@@ -3,9 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-// WORKAROUND: fw/model.hpp calls Vec3::cross() but fw/types.hpp includes only <Eigen/Core>
-// (declaration only); the definition is in <Eigen/Geometry>. Remove once types.hpp includes it.
-#include <Eigen/Geometry>
 
 #include "flexarm/fw/model.hpp"
 #include "flexarm/sim/recorder.hpp"

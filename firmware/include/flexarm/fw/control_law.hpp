@@ -349,7 +349,10 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
         tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2, des.x_m.y(), tip.y()));
     CS vref = CS(0);
     TA vff = TA(0);
-    if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside) {
+    // Anticipation before the first entry; after an exit only if asked (AfterExit),
+    // otherwise the release ramp of release_ramp set at the exit.
+    const bool anticipate = cp.anticipation_after_exit == AfterExit::kAnticipate || st.entries == 0;
+    if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside && anticipate) {
       const Ratio_1<S> gamma = Ratio_1<S>(cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv));
       vref = CS(gamma * des.v_m_s.x());
       vff = TA(gamma * des.a_m_s2.x());

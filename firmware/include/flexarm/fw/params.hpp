@@ -41,6 +41,13 @@ enum class HoldSpeed : std::uint8_t {
   kPassage = 1,  ///< sized from the tip/CoM speed ratio at the fold and the planned tip speed
 };
 
+/// What the CoM speed reference does after the neighbourhood exit when the CoM
+/// anticipation (com_anticipation > 0, momentum strategy) is on.
+enum class AfterExit : std::uint8_t {
+  kRelease = 0,     ///< ramp from v_cx(t_out) to 0 over release_ramp, then the bleed k_l
+  kAnticipate = 1,  ///< extension: keep v_cx^ref = c gamma(q) v_ex^d(t) (release_ramp unused)
+};
+
 /// Where eq. (12)'s base acceleration comes from.
 enum class BaseAccelSource : std::uint8_t {
   kModel = 0,     ///< closed form of the algebraic loop (base dynamics + imposed force)
@@ -93,6 +100,10 @@ struct ControlParams {
   // neighbourhood is entered, and the base sees only the smooth force
   // m_tot d/dt(v_cx^ref). 0 disables (paper: v_cx^ref = 0 outside).
   Ratio_1<S> com_anticipation_gain = Ratio_1<S>(0.3);
+  // With anticipation on, after the exit: release (the ramp below; the paper's method has
+  // no anticipation, so it always releases) or keep anticipating (the extension as tuned:
+  // fig7-com, docs/interpretation.md 2.9). Without anticipation the ramp below applies.
+  AfterExit anticipation_after_exit = AfterExit::kAnticipate;
   // After exit, ramp the CoM speed reference from v_cx(t_out) to 0 over this time, s;
   // 0: plain bleed through k_l.
   Time_s<S> release_ramp_s = Time_s<S>(1.5);
@@ -131,6 +142,7 @@ constexpr ControlParams<S> paper_profile() {
   p.hold_ramp_s = Time_s<S>(0.0);
   p.com_anticipation_gain = Ratio_1<S>(0.0);
   p.release_ramp_s = Time_s<S>(0.0);
+  p.anticipation_after_exit = AfterExit::kRelease;
   return p;
 }
 
@@ -172,6 +184,9 @@ constexpr void visit_enum_params(ControlParams<S>& p, F&& f) {
   auto bas = static_cast<int>(p.base_accel_source);
   f("base_accel_source", bas, 0, 1, "0 model closed form, 1 measured");
   p.base_accel_source = static_cast<BaseAccelSource>(bas);
+  auto ae = static_cast<int>(p.anticipation_after_exit);
+  f("anticipation_after_exit", ae, 0, 1, "0 release, 1 anticipate");
+  p.anticipation_after_exit = static_cast<AfterExit>(ae);
 }
 
 }  // namespace flexarm::fw

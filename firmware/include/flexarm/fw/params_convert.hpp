@@ -64,6 +64,7 @@ ControlParams<S> convert_params(const ControlParams<double>& p) {
   r.hold_ramp_s = from_double<decltype(r.hold_ramp_s)>(p.hold_ramp_s);
   r.com_anticipation_gain = from_double<decltype(r.com_anticipation_gain)>(p.com_anticipation_gain);
   r.release_ramp_s = from_double<decltype(r.release_ramp_s)>(p.release_ramp_s);
+  r.anticipation_after_exit = p.anticipation_after_exit;
   r.replan_min_s = from_double<decltype(r.replan_min_s)>(p.replan_min_s);
   r.base_accel_source = p.base_accel_source;
   r.torque_limit_Nm = from_double<decltype(r.torque_limit_Nm)>(p.torque_limit_Nm);
