@@ -2,6 +2,7 @@
 """Plot a flexarm-sim run in the layout of Hara et al., Figs. 3, 4, 6, 7.
 
 usage: /usr/bin/python3 tools/plot_run.py RUN_DIR [--tmax T | --full] [--panels abcde]
+       /usr/bin/python3 tools/plot_run.py --montecarlo OUT.png MC_DIR [MC_DIR...]
 
 Reads RUN_DIR/timeseries.csv (and RUN_DIR/summary.json if present) and writes
 RUN_DIR/fig_a.png ... fig_e.png:
@@ -10,6 +11,9 @@ RUN_DIR/fig_a.png ... fig_e.png:
   (c) joint speeds, (d) joint torques, (e) tip y error (upper), tip x speed (lower)
 (c)-(e) are drawn for the fast runs (planned duration <= 5 s) or when --panels asks.
 The singularity neighbourhood [t_in, t_out] is shaded. Exit status 3: matplotlib missing.
+--montecarlo: the peak base deflection of every draw of `flexarm-sim sweep --monte-carlo`
+(MC_DIR/montecarlo.csv, .json), one row per directory, clean crossings and the others
+apart, with p50/p95/max, written to OUT.png.
 Uses only the standard library and matplotlib (Debian python3-matplotlib, Agg backend).
 """
 import argparse
@@ -100,7 +104,60 @@ def one_row(path, title, t, ylabel, series, intervals, tmax):
     plt.close(fig)
 
 
+def nearest_rank(sorted_values, p):
+    import math
+    k = max(1, math.ceil(p / 100.0 * len(sorted_values)))
+    return sorted_values[min(k, len(sorted_values)) - 1]
+
+
+def plot_montecarlo(png, dirs):
+    fig, ax = plt.subplots(figsize=(8, 1.2 + 1.0 * len(dirs)))
+    labels = []
+    for row, d in enumerate(dirs):
+        with open(os.path.join(d, "montecarlo.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
+        meta = {}
+        mj = os.path.join(d, "montecarlo.json")
+        if os.path.isfile(mj):
+            with open(mj) as f:
+                meta = json.load(f)
+        peaks = [float(r["peak_deflection_m"]) * 1e6 for r in rows]
+        clean = [r["crossed_cleanly"] == "1" for r in rows]
+        for ok, colour, name in ((True, "tab:green", "crossed cleanly"), (False, "tab:red", "not clean / fault")):
+            xs = [p for p, c in zip(peaks, clean) if c == ok]
+            ax.scatter(xs, [row + 0.15 * (0.5 - (i % 7) / 6.0) for i in range(len(xs))], s=8, color=colour,
+                       alpha=0.6, label=name if row == 0 else None)
+        sp = sorted(peaks)
+        if sp:
+            for p, mark in ((50, "|"), (95, "|")):
+                ax.plot([nearest_rank(sp, p)], [row + 0.3], marker=mark, color="k", markersize=10)
+            ax.annotate("p50 %.3g, p95 %.3g, max %.3g um; clean %d/%d" %
+                        (nearest_rank(sp, 50), nearest_rank(sp, 95), sp[-1], sum(clean), len(clean)),
+                        (sp[0], row + 0.38), fontsize=8)
+        labels.append("%s (%s)" % (meta.get("scenario", os.path.basename(os.path.normpath(d))),
+                                   meta.get("profile", "?")))
+    ax.set_yticks(range(len(dirs)))
+    ax.set_yticklabels(labels)
+    ax.set_ylim(-0.5, len(dirs) - 0.3)
+    ax.set_xscale("log")
+    ax.set_xlabel("peak base deflection [um]")
+    ax.set_title("Monte Carlo: plant parameters drawn around Table I, CAN sensor noise")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    print("wrote", png)
+    return 0
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "--montecarlo":
+        mp = argparse.ArgumentParser(description="Monte Carlo plot")
+        mp.add_argument("--montecarlo", required=True, metavar="OUT.png")
+        mp.add_argument("dirs", nargs="+")
+        a = mp.parse_args()
+        return plot_montecarlo(a.montecarlo, a.dirs)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run_dir")
     ap.add_argument("--tmax", type=float, help="last time plotted [s] (default: end of motion + 2 s)")

@@ -8,7 +8,8 @@ add_executable(flexarm_sim_tests
   transport_test.cpp
   run_test.cpp
   cli_test.cpp
-  output_file_test.cpp)
+  output_file_test.cpp
+  montecarlo_test.cpp)
 if(TARGET flexarm_sim_canopen)
   target_sources(flexarm_sim_tests PRIVATE canopen_test.cpp safe_state_test.cpp)
   target_link_libraries(flexarm_sim_tests PRIVATE flexarm_sim_canopen flexarm_ctl_loop flexarm_plant_nodes)

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "flexarm/sim/run.hpp"
 #include "flexarm/test/run_command.hpp"
@@ -287,3 +288,53 @@ TEST_F(SimCli, ALongRunStreamsItsCsvInsteadOfKeepingTheSamples) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string mc_args(const std::string& extra, const std::string& out) {
+  // fig7-com with a 1 s hold: the fold is crossed, each draw costs well under a second.
+  return "sweep --monte-carlo 5 --seed 7 --scenario fig7-com --set scenario.hold_s=1 --no-progress -q " + extra +
+         " --out " + out;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream is(text);
+  for (std::string l; std::getline(is, l);) out.push_back(l);
+  return out;
+}
+
+}  // namespace
+
+// Shards K/N run the draws i with i % N == K - 1; sweep-merge of all shards, in any
+// order, is the unsharded result bit for bit (montecarlo.csv, .md, .json).
+TEST_F(SimCli, MonteCarloShardsMergeIntoTheUnshardedResult) {
+  const std::string d = dir_.string();
+  ASSERT_EQ(run_cli(mc_args("", d + "/all"), d).status, 0);
+  for (int k = 1; k <= 3; ++k) {
+    ASSERT_EQ(run_cli(mc_args("--shard " + std::to_string(k) + "/3", d + "/s" + std::to_string(k)), d).status, 0);
+  }
+  EXPECT_EQ(lines_of(slurp(d + "/s2/montecarlo.csv")).size(), 1U + 2U);  // draws 1 and 4
+  ASSERT_EQ(run_cli("sweep-merge " + d + "/s3 " + d + "/s1 " + d + "/s2 -q --out " + d + "/merged", d).status, 0);
+  for (const char* f : {"montecarlo.csv", "montecarlo.md", "montecarlo.json"}) {
+    const std::string a = slurp(d + "/all/" + f);
+    EXPECT_FALSE(a.empty()) << f;
+    EXPECT_EQ(slurp(d + "/merged/" + f), a) << f;
+  }
+  const std::vector<std::string> rows = lines_of(slurp(d + "/all/montecarlo.csv"));
+  ASSERT_EQ(rows.size(), 6U);
+  // The draws differ (each has its own seed and factors).
+  EXPECT_NE(rows[1].substr(rows[1].find(',')), rows[2].substr(rows[2].find(',')));
+  // A missing or a repeated shard is refused, nothing merged.
+  EXPECT_EQ(run_cli("sweep-merge " + d + "/s1 " + d + "/s2 -q --out " + d + "/m2", d).status, 2);
+  EXPECT_EQ(run_cli("sweep-merge " + d + "/s1 " + d + "/s1 " + d + "/s2 " + d + "/s3 -q --out " + d + "/m2", d).status, 2);
+  EXPECT_FALSE(std::filesystem::exists(d + "/m2/montecarlo.csv"));
+  // One draw reruns alone with the same row; the worker count does not change a row.
+  ASSERT_EQ(run_cli(mc_args("--draw 3 --workers 1", d + "/d3"), d).status, 0);
+  const std::vector<std::string> one = lines_of(slurp(d + "/d3/montecarlo.csv"));
+  ASSERT_EQ(one.size(), 2U);
+  EXPECT_EQ(one[1], rows[4]);
+  EXPECT_EQ(run_cli(mc_args("--shard 0/3", d + "/bad"), d).status, 2);
+  EXPECT_EQ(run_cli(mc_args("--draw 5", d + "/bad"), d).status, 2);
+  EXPECT_EQ(run_cli(mc_args("--plant mujoco", d + "/bad"), d).status, 2);
+}

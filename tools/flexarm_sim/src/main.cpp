@@ -1,7 +1,9 @@
 // flexarm-sim: command-line front end of flexarm_simlib. See docs/simulator.md.
 //   flexarm-sim [SCENARIO] [--profile robust|paper] [--scalar double|float|fixed] [--set name=value]...
 //               [--out DIR] [--plot]
-//   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario FILE]
+//   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario NAME|FILE]
+//   flexarm-sim sweep --monte-carlo N [--seed S] [--shard K/N] [--draw I] [--scenario NAME|FILE]
+//   flexarm-sim sweep-merge SHARD_DIR... --out DIR
 // Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration
 // (nothing runs), 3 the run ended on a controller fault (outputs are still written).
 #include <CLI/CLI.hpp>
@@ -12,10 +14,13 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "flexarm/sim/config.hpp"
 #include "flexarm/sim/output_file.hpp"
 #include "flexarm/sim/recorder.hpp"
 #include "flexarm/sim/run.hpp"
+#include "flexarm/sim/montecarlo.hpp"
 #include "flexarm/sim/sweep.hpp"
 #include "flexarm/sim/canopen_run.hpp"
 
@@ -51,6 +56,78 @@ int write_text(const std::string& path, const std::string& text) {
   return 0;
 }
 
+void fw_control_json(nlohmann::json& out, flexarm::fw::ControlParams<double> cp) {
+  out = nlohmann::json::object();
+  flexarm::fw::visit_params(cp, [&](const char* name, double& v, double, double, const char*) { out[name] = v; });
+  flexarm::fw::visit_enum_params(cp, [&](const char* name, int& v, int, int, const char*) { out[name] = v; });
+}
+
+/// What a Monte Carlo run was (montecarlo.json): the merge checks that its shards agree.
+nlohmann::json mc_meta(const SimConfig& base, const McOptions& o) {
+  nlohmann::json j;
+  j["scenario"] = base.scenario_name;
+  j["profile"] = std::string(profile_name(base.profile));
+  j["draws"] = o.draws;
+  j["seed"] = o.seed;
+  j["noise_lsb"] = o.noise_lsb;
+  j["single_draw"] = o.single_draw;
+  fw_control_json(j["control"], base.control);
+  j["shard"] = std::to_string(o.shard_k) + "/" + std::to_string(o.shard_n);
+  return j;
+}
+
+std::string mc_title(const nlohmann::json& meta) {
+  std::ostringstream t;
+  t << "scenario " << meta["scenario"].get<std::string>() << ", profile " << meta["profile"].get<std::string>() << ", "
+    << meta["draws"].get<std::size_t>() << " draws, seed " << meta["seed"].get<std::uint64_t>() << ", noise "
+    << meta["noise_lsb"].get<double>() << " LSB";
+  if (meta["shard"] != "1/1") t << ", shard " << meta["shard"].get<std::string>();
+  return t.str();
+}
+
+int write_mc_outputs(const std::string& dir, const nlohmann::json& meta, const std::vector<McRow>& rows,
+                     const std::string& csv_text, bool quiet) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  std::ostringstream md;
+  write_mc_markdown(md, rows, mc_title(meta));
+  if (write_text(dir + "/montecarlo.csv", csv_text) != 0 || write_text(dir + "/montecarlo.md", md.str()) != 0 ||
+      write_text(dir + "/montecarlo.json", meta.dump(2) + "\n") != 0) {
+    return 1;
+  }
+  if (!quiet) std::cout << md.str() << "\nwrote " << dir << "/montecarlo.md, montecarlo.csv and montecarlo.json\n";
+  return 0;
+}
+
+/// flexarm-sim sweep-merge DIR... --out DIR: the shards of one Monte Carlo run into its result.
+int merge_shards(const std::vector<std::string>& dirs, const std::string& out_dir, bool quiet) {
+  nlohmann::json meta;
+  std::vector<McRow> rows;
+  std::string csv;
+  try {
+    for (const std::string& d : dirs) {
+      std::ifstream in(d + "/montecarlo.json");
+      nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
+      if (!in || m.is_discarded() || !m.contains("shard")) throw ConfigError(d + "/montecarlo.json: missing or not JSON");
+      m["shard"] = "1/1";
+      if (meta.is_null()) meta = m;
+      if (m != meta) throw ConfigError(d + ": a shard of a different run (scenario, profile, draws, seed, noise or control differ)");
+    }
+    rows = merge_montecarlo(dirs, csv);
+    const auto draws = meta["draws"].get<std::size_t>();
+    const auto single = meta["single_draw"].get<long>();
+    const std::size_t want = single >= 0 ? 1 : draws;
+    if (rows.size() != want) {
+      throw ConfigError("sweep-merge: the shards hold " + std::to_string(rows.size()) + " of the " +
+                        std::to_string(want) + " draws");
+    }
+  } catch (const ConfigError& e) {
+    std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+    return 2;
+  }
+  return write_mc_outputs(out_dir, meta, rows, csv, quiet);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,7 +141,7 @@ int main(int argc, char** argv) {
   bool quiet = false;
 
   app.add_option("scenario", scenario_arg,
-                 "Scenario TOML file, or a shipped scenario name (fig3, fig4, fig6, fig7)");
+                 "Scenario TOML file, or a shipped scenario name (fig3, fig4, fig6, fig7, fig7-com, fig7-anticipate)");
   app.add_option("--profile", common.profile, "Base controller parameters")
       ->check(CLI::IsMember({"robust", "paper"}))
       ->capture_default_str();
@@ -93,14 +170,29 @@ int main(int argc, char** argv) {
   std::string sweep_scenario;
   unsigned workers = 2;
   bool no_progress = false;
-  sweep->add_option("--lengths", lengths, "Path lengths [m]: a,b,c or start:step:stop")->required();
-  sweep->add_option("--durations", durations, "Durations [s]: a,b,c or start:step:stop")->required();
+  sweep->add_option("--lengths", lengths, "Path lengths [m]: a,b,c or start:step:stop (required without --monte-carlo)");
+  sweep->add_option("--durations", durations, "Durations [s]: a,b,c or start:step:stop (required without --monte-carlo)");
   sweep->add_option("--strategy", strategy, "Strategy under test")
       ->check(CLI::IsMember({"vs_on", "vs_off", "momentum"}))
       ->capture_default_str();
   sweep->add_option("--scenario", sweep_scenario, "Base scenario (q0, hold, [control]); default: built-in defaults");
   sweep->add_option("--workers", workers, "Worker threads")->check(CLI::Range(1U, 64U))->capture_default_str();
   sweep->add_flag("--no-progress", no_progress, "No progress bar on stderr");
+  McOptions mc;
+  std::string shard;
+  sweep->add_option("--monte-carlo", mc.draws,
+                    "Monte Carlo: N draws of the plant's parameters around Table I (+-10 % masses and inertias, "
+                    "+-20 % k_b, d_b) with CAN sensor noise, on the --scenario; no --lengths/--durations")
+      ->check(CLI::Range(std::size_t{1}, kMaxMcDraws));
+  sweep->add_option("--seed", mc.seed, "Monte Carlo base seed (draw i uses splitmix64(seed + i))")->capture_default_str();
+  sweep->add_option("--shard", shard, "Monte Carlo shard K/N: the draws i with i % N == K - 1 (merge with sweep-merge)");
+  sweep->add_option("--draw", mc.single_draw, "Monte Carlo: rerun only draw I (0-based)")->check(CLI::NonNegativeNumber);
+  sweep->add_option("--noise-lsb", mc.noise_lsb, "Monte Carlo sensor noise, standard deviation in CAN LSBs")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  CLI::App* merge = app.add_subcommand("sweep-merge", "Merge the shard directories of one Monte Carlo sweep");
+  std::vector<std::string> merge_dirs;
+  merge->add_option("dirs", merge_dirs, "Shard output directories (each with montecarlo.csv/json)")->required();
 
   try {
     app.parse(argc, argv);
@@ -113,11 +205,50 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (merge->parsed()) {
+    if (out_dir.empty()) {
+      std::cerr << "flexarm-sim: error: sweep-merge needs --out DIR\n";
+      return 2;
+    }
+    return merge_shards(merge_dirs, out_dir, quiet);
+  }
+
+  if (sweep->parsed() && mc.draws > 0) {
+    SimConfig base;
+    try {
+      if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario NAME|FILE'");
+      if (!lengths.empty() || !durations.empty()) throw ConfigError("sweep --monte-carlo runs the --scenario as it is: no --lengths/--durations (use --set scenario.path_length_m=...)");
+      if (!common.plant.empty() && common.plant != "model") throw ConfigError("sweep --monte-carlo runs the model plant with drawn parameters (the MuJoCo plant's model is fixed): not --plant " + common.plant);
+      base = build_config(common, sweep_scenario);
+      check_scalar_ranges(base);
+      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
+      if (!shard.empty()) parse_shard(shard, mc.shard_k, mc.shard_n);
+      if (mc.single_draw >= 0 && static_cast<std::size_t>(mc.single_draw) >= mc.draws) {
+        throw ConfigError("--draw " + std::to_string(mc.single_draw) + " is not below --monte-carlo " + std::to_string(mc.draws));
+      }
+    } catch (const ConfigError& e) {
+      std::cerr << "flexarm-sim: error: " << e.what() << '\n';
+      return 2;
+    }
+    mc.workers = workers;
+    mc.progress = !no_progress;
+    if (out_dir.empty()) {
+      out_dir = "out/montecarlo-" + base.scenario_name + "-" + common.profile;
+      if (mc.shard_n > 1) out_dir += "-shard" + std::to_string(mc.shard_k) + "of" + std::to_string(mc.shard_n);
+      if (mc.single_draw >= 0) out_dir += "-draw" + std::to_string(mc.single_draw);
+    }
+    const std::vector<McRow> rows = run_montecarlo(base, mc);
+    std::ostringstream csv;
+    write_mc_csv(csv, rows);
+    return write_mc_outputs(out_dir, mc_meta(base, mc), rows, csv.str(), quiet);
+  }
+
   if (sweep->parsed()) {
     SimConfig base;
     SweepOptions opt;
     try {
       if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario FILE'");
+      if (lengths.empty() || durations.empty()) throw ConfigError("sweep needs --lengths and --durations (or --monte-carlo N)");
       base = build_config(common, sweep_scenario);
       opt.lengths_m = parse_value_list(lengths, "--lengths");
       opt.durations_s = parse_value_list(durations, "--durations");

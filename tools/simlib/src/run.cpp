@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <random>
 
 #include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/params_convert.hpp"
 #include "flexarm/fw/scalar.hpp"
+#include "flexarm/hal/units.hpp"
 #include "flexarm/sim/metrics.hpp"
 #include "flexarm/sim/scalar_convert.hpp"
 
@@ -28,6 +30,42 @@ fw::Measurement<S> measure(const PlantState& ps) {
   return measurement_from_double<S>(m);
 }
 
+/// SensorNoise: Gaussian noise of noise_lsb LSBs, then the CAN quantisation, on q, qdot and
+/// x_b. Deterministic: mt19937_64 (fully specified) and our own Box-Muller.
+class SensorStage {
+ public:
+  explicit SensorStage(const SensorNoise& c) : c_(c), eng_(c.seed) {}
+  PlantState operator()(PlantState ps) {
+    if (!c_.enabled) return ps;
+    for (std::size_t i = 0; i < 3; ++i) {
+      ps.q_rad[i] = sense(ps.q_rad[i], hal::units::kRadPerCount);
+      ps.qd_rad_s[i] = sense(ps.qd_rad_s[i], hal::units::kRadPerSecPerLsb);
+    }
+    ps.base_x_m = sense(ps.base_x_m, hal::units::kDeflectionMPerLsb);
+    return ps;
+  }
+
+ private:
+  double sense(double v, double lsb) { return std::nearbyint((v + c_.noise_lsb * lsb * normal()) / lsb) * lsb; }
+  double normal() {
+    if (have_spare_) {
+      have_spare_ = false;
+      return spare_;
+    }
+    // (0, 1]: 53 random bits, never 0, so the log is finite.
+    const double u1 = (static_cast<double>(eng_() >> 11U) + 1.0) * 0x1.0p-53;
+    const double u2 = static_cast<double>(eng_() >> 11U) * 0x1.0p-53;
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    spare_ = r * std::sin(2.0 * hal::units::kPi * u2);
+    have_spare_ = true;
+    return r * std::cos(2.0 * hal::units::kPi * u2);
+  }
+  SensorNoise c_;
+  std::mt19937_64 eng_;
+  double spare_ = 0.0;
+  bool have_spare_ = false;
+};
+
 RunResult canopen_not_here() {
   RunResult r;
   r.error = "transport canopen runs the CANopen controller loop: use run_canopen() (flexarm_sim_canopen)";
@@ -46,11 +84,13 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
   Joint3 q0{};
   for (std::size_t i = 0; i < 3; ++i) q0[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
   plant.reset(q0, 0.0, 0.0);
-  PlantState ps = plant.state();
+  SensorStage sensor(cfg.sensor);
+  PlantState ps = plant.state();  // the true state: recorded (metrics)
+  PlantState sensed = sensor(ps);  // what the controller measures (= ps without SensorNoise)
   const fw::ArmParams<S> arm = fw::convert_params<S>(cfg.arm);
   const fw::ControlParams<S> cp = fw::convert_params<S>(cfg.control);
   const fw::ScenarioParams<S> sc = fw::convert_params<S>(cfg.scenario);
-  fw::ControllerState<S> st = fw::control_init(arm, sc, measure<S>(ps));
+  fw::ControllerState<S> st = fw::control_init(arm, sc, measure<S>(sensed));
   rec.begin(st);
   Transport transport(cfg.transport);
 
@@ -65,7 +105,8 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
     if (t > motion_end + cfg.hold_s + 0.5 * dt || t > t_cap) break;
 
     const fw::Measurement<S> meas = measure<S>(ps);
-    const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, meas, fw::from_double<fw::Time_s<S>>(t));
+    const fw::ControlOutput<S> out =
+        fw::control_step(arm, cp, st, cfg.sensor.enabled ? measure<S>(sensed) : meas, fw::from_double<fw::Time_s<S>>(t));
     const bool faulted = out.mode == fw::Mode::kFault;
     Joint3 tau{};
     for (std::size_t i = 0; i < 3; ++i) tau[i] = fw::to_double(out.tau_Nm[static_cast<int>(i)]);
@@ -82,6 +123,7 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
       break;
     }
     ps = plant.state();
+    sensed = sensor(ps);
   }
   return rec.finish(st, std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
 }

@@ -80,6 +80,28 @@ std::vector<double> parse_value_list(std::string_view text, std::string_view opt
   return out;
 }
 
+void run_parallel(std::size_t total, unsigned workers, bool progress, const std::function<void(std::size_t)>& job) {
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;
+  std::mutex mu;
+  if (progress) progress_bar(0, total);
+  auto worker = [&]() {
+    for (;;) {
+      const std::size_t j = next.fetch_add(1);
+      if (j >= total) return;
+      job(j);
+      std::lock_guard<std::mutex> lock(mu);
+      ++done;
+      if (progress) progress_bar(done, total);
+    }
+  };
+  const unsigned n = std::max(1U, workers);
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+}
+
 std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt) {
   std::vector<SweepRow> rows;
   for (double d : opt.durations_s) {
@@ -92,42 +114,26 @@ std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt) 
   }
   const bool same = opt.strategy == fw::Strategy::kVibrationSuppressionOff;
   const std::size_t per_row = same ? 1 : 2;
-  const std::size_t total = rows.size() * per_row;
-  std::atomic<std::size_t> next{0};
-  std::size_t done = 0;
   std::mutex mu;
-  if (opt.progress) progress_bar(0, total);
-
-  auto worker = [&]() {
-    for (;;) {
-      const std::size_t job = next.fetch_add(1);
-      if (job >= total) return;
-      SweepRow& row = rows[job / per_row];
-      const bool baseline = (job % per_row) == 1;
-      SimConfig cfg = base;
-      cfg.record_timeseries = false;
-      cfg.scenario.path_length_m = row.length_m;
-      cfg.scenario.duration_s = row.duration_s;
-      cfg.scenario.strategy = baseline ? fw::Strategy::kVibrationSuppressionOff : opt.strategy;
-      char name[96];
-      std::snprintf(name, sizeof name, "sweep-L%g-T%g", row.length_m, row.duration_s);
-      cfg.scenario_name = name;
-      RunResult r = run_scenario(cfg);
-      if (!r.ok()) {
-        r.summary.fault = r.error;
-      }
-      std::lock_guard<std::mutex> lock(mu);
-      (baseline ? row.baseline : row.test) = r.summary;
-      if (same) row.baseline = r.summary;
-      ++done;
-      if (opt.progress) progress_bar(done, total);
+  run_parallel(rows.size() * per_row, opt.workers, opt.progress, [&](std::size_t job) {
+    SweepRow& row = rows[job / per_row];
+    const bool baseline = (job % per_row) == 1;
+    SimConfig cfg = base;
+    cfg.record_timeseries = false;
+    cfg.scenario.path_length_m = row.length_m;
+    cfg.scenario.duration_s = row.duration_s;
+    cfg.scenario.strategy = baseline ? fw::Strategy::kVibrationSuppressionOff : opt.strategy;
+    char name[96];
+    std::snprintf(name, sizeof name, "sweep-L%g-T%g", row.length_m, row.duration_s);
+    cfg.scenario_name = name;
+    RunResult r = run_scenario(cfg);
+    if (!r.ok()) {
+      r.summary.fault = r.error;
     }
-  };
-  const unsigned n = std::max(1U, opt.workers);
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < n; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+    std::lock_guard<std::mutex> lock(mu);
+    (baseline ? row.baseline : row.test) = r.summary;
+    if (same) row.baseline = r.summary;
+  });
   return rows;
 }
 

@@ -5,7 +5,9 @@
 // parameter and, for numbers, the allowed range.
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -30,6 +32,16 @@ enum class PlantKind {
   kModel,   ///< the controller's own rigid-body model integrated with RK4 (tests, fallback)
 };
 
+/// Noise and quantisation of the measured joint angles, joint speeds and base deflection at
+/// the CAN resolutions (encoder 2^20 counts/rev, 0x2010 velocity LSB, 1 nm gauge; hal/units.hpp):
+/// additive Gaussian noise of noise_lsb LSBs, then rounding to the LSB. The base velocity and
+/// acceleration (no sensor on the bus; the HIL estimates them) are passed as the plant's.
+struct SensorNoise {
+  bool enabled = false;
+  double noise_lsb = 1.0;
+  std::uint64_t seed = 1;
+};
+
 struct SimConfig {
   std::string scenario_name = "custom";
   Profile profile = Profile::kRobust;
@@ -42,6 +54,12 @@ struct SimConfig {
   double control_period_s = 1e-3;
   TransportConfig transport{};
   PlantKind plant = default_plant();
+  /// The plant's own parameters when they differ from the controller's (Monte Carlo,
+  /// montecarlo.hpp); unset: the plant is built from `arm`. Only the model plant takes them.
+  std::optional<fw::ArmParams<double>> plant_arm;
+  /// Sensor stage of the ideal / can loop (Monte Carlo): off by default (the controller
+  /// sees the plant's true state).
+  SensorNoise sensor{};
   /// The controller's scalar (--scalar, sim.scalar).
   ScalarKind scalar = ScalarKind::kDouble;
   /// Keep the per-cycle time series in RunResult::samples (needed for the CSV unless it

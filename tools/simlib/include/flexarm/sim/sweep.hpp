@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <string_view>
@@ -36,6 +37,11 @@ struct SweepOptions {
   unsigned workers = 2;
   bool progress = true;  ///< progress bar on stderr
 };
+
+/// Runs job(0) .. job(total - 1) on `workers` threads (the calling thread is one of them),
+/// with a progress bar "[###...] done/total runs" on stderr when progress is set. job must
+/// be safe to call concurrently for different indices; the progress count is serialised.
+void run_parallel(std::size_t total, unsigned workers, bool progress, const std::function<void(std::size_t)>& job);
 
 /// Runs the sweep from the base configuration. Rows ordered by duration, then length.
 std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt);
