@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Regenerates the figures and tables of docs/results.md:
 #   bash tools/make-results.sh [OUT_DIR]      (default out/results; needs a release build)
-# Runs the four Sec. IV.C scenarios in both profiles (plots into docs/figures/ for the
-# robust ones), prints the summary table in Markdown, and runs the two sweeps.
+# Runs the four Sec. IV.C scenarios in both profiles, Fig. 7 both as the paper's method
+# (fig7) and with flexarm's CoM anticipation (fig7-com, fig7-anticipate), plots into
+# docs/figures/ for the robust ones, prints the summary table in Markdown, runs the three
+# sweeps (extension c = 0.3, paper's method, c = 1) and the Monte Carlo of fig7-com and
+# fig7 (docs/figures/montecarlo.png).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 sim=$root/build/release/tools/flexarm_sim/flexarm-sim
@@ -10,30 +13,38 @@ out=${1:-$root/out/results}
 [[ -x $sim ]] || { echo "make-results: build first: cmake --preset release && cmake --build --preset release" >&2; exit 1; }
 mkdir -p "$out" "$root/docs/figures"
 for profile in robust paper; do
-  for fig in fig3 fig4 fig6 fig7 fig7-anticipate; do
+  for fig in fig3 fig4 fig6 fig7 fig7-com fig7-anticipate; do
     "$sim" "$fig" --profile "$profile" --out "$out/$fig-$profile" --plot -q || true  # paper runs fault (exit 3)
   done
 done
-for fig in fig3 fig4 fig6 fig7 fig7-anticipate; do
+for fig in fig3 fig4 fig6 fig7 fig7-com fig7-anticipate; do
   for p in "$out/$fig-robust"/fig_*.png; do cp "$p" "$root/docs/figures/$fig-$(basename "$p")"; done
 done
 /usr/bin/python3 - "$out" <<'PY'
 import json, sys, os
 out = sys.argv[1]
-print("| run | profile | peak defl. [um] | RMS defl. [um] | peak base acc. [m/s^2] | t_in [s] | t_out [s] | det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault |")
-print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|")
+paper_m = "paper's method"
+method = {"fig7": paper_m, "fig7-com": "extension (c = 0.3)", "fig7-anticipate": "extension (c = 1)"}
+print("| run | method | profile | peak defl. [um] | RMS defl. [um] | peak base acc. [m/s^2] | t_in [s] | t_out [s] | det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault |")
+print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|")
 for profile in ("robust", "paper"):
-    for fig in ("fig3", "fig4", "fig6", "fig7", "fig7-anticipate"):
+    for fig in ("fig3", "fig4", "fig6", "fig7", "fig7-com", "fig7-anticipate"):
         s = json.load(open(os.path.join(out, f"{fig}-{profile}", "summary.json")))
         f = lambda v, k=1.0, fmt="%.2f": "-" if v is None else fmt % (v * k)
         tq = "/".join("%.1f" % (t * 1e3) for t in s["peak_torque_Nm"])
-        print(f"| {fig} | {profile} | {f(s['peak_base_deflection_m'],1e6)} | {f(s['rms_base_deflection_m'],1e6)} | "
+        print(f"| {fig} | {method.get(fig, paper_m)} | {profile} | {f(s['peak_base_deflection_m'],1e6)} | {f(s['rms_base_deflection_m'],1e6)} | "
               f"{f(s['peak_base_accel_m_s2'],1,'%.2e')} | {f(s['t_in_s'],1,'%.3f')} | {f(s['t_out_s'],1,'%.3f')} | "
               f"{s['det_a_sign_changes']} | {f(s['max_tip_y_error_m'],1e9,'%.1f')} | {f(s['final_tip_error_m'],1e9,'%.1g')} | "
               f"{tq} | {s['motion_time_s']:.2f} | {s['fault'] or '-'} |")
 PY
 lengths=0.016,0.02,0.024,0.028,0.032,0.036,0.04,0.05,0.06,0.08,0.1,0.125,0.15,0.175,0.2
-"$sim" sweep --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-robust"
-"$sim" sweep --scenario "$root/tools/simlib/scenarios/fig7-anticipate.toml" --lengths "$lengths" \
-  --durations 3.5,9 --out "$out/sweep-anticipate"
-echo "tables: $out/sweep-robust/sweep.md $out/sweep-anticipate/sweep.md"
+"$sim" sweep --scenario fig7-com --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-robust"
+"$sim" sweep --scenario fig7 --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-paper-method"
+"$sim" sweep --scenario fig7-anticipate --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-anticipate"
+for fig in fig7-com fig7; do
+  "$sim" sweep --monte-carlo 200 --seed 1 --scenario "$fig" --no-progress --out "$out/montecarlo-$fig"
+done
+/usr/bin/python3 "$root/tools/plot_run.py" --montecarlo "$root/docs/figures/montecarlo.png" \
+  "$out/montecarlo-fig7-com" "$out/montecarlo-fig7"
+echo "tables: $out/sweep-robust/sweep.md $out/sweep-paper-method/sweep.md $out/sweep-anticipate/sweep.md"
+echo "Monte Carlo: $out/montecarlo-fig7-com/montecarlo.md $out/montecarlo-fig7/montecarlo.md"
