@@ -337,4 +337,7 @@ TEST_F(SimCli, MonteCarloShardsMergeIntoTheUnshardedResult) {
   EXPECT_EQ(run_cli(mc_args("--shard 0/3", d + "/bad"), d).status, 2);
   EXPECT_EQ(run_cli(mc_args("--draw 5", d + "/bad"), d).status, 2);
   EXPECT_EQ(run_cli(mc_args("--plant mujoco", d + "/bad"), d).status, 2);
+  EXPECT_EQ(run_cli(mc_args("--strategy vs_off", d + "/bad"), d).status, 2);
+  EXPECT_EQ(run_cli(mc_args("--lengths 0.03", d + "/bad"), d).status, 2);
+  EXPECT_FALSE(std::filesystem::exists(d + "/bad"));
 }

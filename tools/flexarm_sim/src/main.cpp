@@ -217,6 +217,7 @@ int main(int argc, char** argv) {
     SimConfig base;
     try {
       if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario NAME|FILE'");
+      if (sweep->count("--strategy") > 0) throw ConfigError("sweep --monte-carlo runs the --scenario's own strategy: no --strategy (use --set scenario.strategy=...)");
       if (!lengths.empty() || !durations.empty()) throw ConfigError("sweep --monte-carlo runs the --scenario as it is: no --lengths/--durations (use --set scenario.path_length_m=...)");
       if (!common.plant.empty() && common.plant != "model") throw ConfigError("sweep --monte-carlo runs the model plant with drawn parameters (the MuJoCo plant's model is fixed): not --plant " + common.plant);
       base = build_config(common, sweep_scenario);

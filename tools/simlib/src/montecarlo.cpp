@@ -154,6 +154,8 @@ std::vector<McRow> run_montecarlo(const SimConfig& base, const McOptions& opt) {
 void write_mc_csv(std::ostream& os, const std::vector<McRow>& rows) {
   os << kCsvHeader << '\n';
   for (const McRow& r : rows) {
+    std::string fault = r.fault;  // quoted field: no '"' inside
+    std::replace(fault.begin(), fault.end(), '"', '\'');
     char buf[1024];
     const McFactors& f = r.f;
     std::snprintf(buf, sizeof buf,
@@ -161,7 +163,7 @@ void write_mc_csv(std::ostream& os, const std::vector<McRow>& rows) {
                   r.draw, static_cast<unsigned long long>(r.seed), f.base_mass, f.rod_mass[0], f.rod_mass[1],
                   f.rod_mass[2], f.distal_mass[0], f.distal_mass[1], f.distal_mass[2], f.inertia[0], f.inertia[1],
                   f.inertia[2], f.base_stiffness, f.base_damping, r.crossed_cleanly ? 1 : 0, r.det_a_sign_changes,
-                  r.peak_base_deflection_m, r.fault.c_str());
+                  r.peak_base_deflection_m, fault.c_str());
     os << buf;
   }
 }
