@@ -23,9 +23,12 @@ template ControlOutput<Fx> control_step(const ArmParams<Fx>&, const ControlParam
                                         const Measurement<Fx>&, Time_s<Fx>);
 template ControllerState<Fx> control_init(const ArmParams<Fx>&, const ScenarioParams<Fx>&, const Measurement<Fx>&);
 template class BaseEstimator<double>;
+template class JointObserver<double>;
 template class BaseEstimator<float>;
+template class JointObserver<float>;
 template class Cycle<double>;
 template class BaseEstimator<FixedPoint>;
+template class JointObserver<FixedPoint>;
 template class Cycle<FixedPoint>;
 template class Cycle<float>;
 }  // namespace flexarm::fw

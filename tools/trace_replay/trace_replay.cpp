@@ -92,19 +92,13 @@ int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc, std
   if constexpr (fw::kIsFixed<S>) {
     // As the mps2-an385 image: the estimator designed at compile time (no floating point
     // on the board); check it equals the run-time design of Cycle's other constructor.
-    constexpr fw::BaseEstimator<S> est = [] {
-      fw::BaseEstimator<S> e{};
-      e.init(fw::design_estimator_scalar(fw::ArmParams<S>{}, fw::EstimatorParams<S>{}));
-      return e;
-    }();
-    constexpr bool ok = fw::design_estimator_scalar(fw::ArmParams<S>{}, fw::EstimatorParams<S>{}).ok;
-    fw::BaseEstimator<S> runtime{};
-    runtime.init(cc.arm, cc.estimator);
+    constexpr fw::Estimators<S> est = fw::make_estimators(fw::ArmParams<S>{}, fw::EstimatorParams<S>{});
+    const fw::Estimators<S> runtime = fw::make_estimators(cc.arm, cc.estimator);
     if (!runtime.same_constants(est)) {
       std::fprintf(stderr, "flexarm-trace-replay: compile-time estimator design differs from the run-time one\n");
       return 1;
     }
-    runner = std::make_unique<fw::LockstepRunner<S>>(port, cc, rc, est, ok);
+    runner = std::make_unique<fw::LockstepRunner<S>>(port, cc, rc, est);
   } else {
     runner = std::make_unique<fw::LockstepRunner<S>>(port, cc, rc);
   }

@@ -312,15 +312,10 @@ BoardPlatform* g_plat = nullptr;
 
 Runner& make_runner(hal::TraceCanPort& port, const fw::CycleConfig<Scalar>& cc) {
 #if defined(FLEXARM_TARGET_FIXED)
-  // The estimator designed at compile time: no floating point at run time (Cortex-M3).
-  static constexpr fw::BaseEstimator<Scalar> kEstimator = [] {
-    fw::BaseEstimator<Scalar> e{};
-    e.init(fw::design_estimator_scalar(fw::ArmParams<Scalar>{}, fw::EstimatorParams<Scalar>{}));
-    return e;
-  }();
-  static constexpr bool kEstimatorOk =
-      fw::design_estimator_scalar(fw::ArmParams<Scalar>{}, fw::EstimatorParams<Scalar>{}).ok;
-  return g_runner.make(port, cc, fw::LockstepRunConfig{}, kEstimator, kEstimatorOk);
+  // The observers designed at compile time: no floating point at run time (Cortex-M3).
+  static constexpr fw::Estimators<Scalar> kEstimators =
+      fw::make_estimators(fw::ArmParams<Scalar>{}, fw::EstimatorParams<Scalar>{});
+  return g_runner.make(port, cc, fw::LockstepRunConfig{}, kEstimators);
 #else
   return g_runner.make(port, cc, fw::LockstepRunConfig{});
 #endif

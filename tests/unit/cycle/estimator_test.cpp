@@ -144,7 +144,7 @@ TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
 
 TEST(Estimator, FloatIsDesignedInDoubleAndConverted) {
   // The Riccati iteration's convergence test (1e-13) is below float's resolution: the
-  // design runs in double for every scalar and is converted (design_estimator).
+  // design runs in double for every scalar and is converted (design_observer).
   fw::BaseEstimator<double> d;
   fw::BaseEstimator<float> f;
   ASSERT_TRUE(d.init(fw::ArmParams<double>{}, fw::EstimatorParams<double>{}));
@@ -157,10 +157,11 @@ TEST(Estimator, FloatIsDesignedInDoubleAndConverted) {
     }
   }
   // Double: the design's values unchanged (init from the design = init from the params).
-  const fw::EstimatorDesign des = fw::design_estimator(fw::ArmParams<double>{}, fw::EstimatorParams<double>{});
+  const fw::ScalarEstimatorDesign des = fw::design_estimator_scalar(fw::ArmParams<double>{}, fw::EstimatorParams<double>{});
   ASSERT_TRUE(des.ok);
-  EXPECT_EQ(des.gain, d.gain());
-  EXPECT_EQ(des.phi, d.phi());
+  EXPECT_EQ(fw::Vec2<double>(des.gain[0], des.gain[1]), d.gain());
+  EXPECT_EQ(des.phi[0][1], d.phi()(0, 1));
+  EXPECT_EQ(des.phi[1][0], d.phi()(1, 0));
   // Unusable parameters are still refused.
   fw::EstimatorParams<float> bad{};
   bad.period_s = 0.0F;

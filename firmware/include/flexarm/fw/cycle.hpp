@@ -152,7 +152,9 @@ struct CycleReport {
   bool overrun = false;
   std::size_t commands_sent = 0;    ///< frames the port accepted in the command batch
   Time_s<S> t_s = Time_s<S>(0);     ///< control-law time
-  Measurement<S> meas{};            ///< what the law got (base state from the estimator)
+  Measurement<S> meas{};            ///< what the law got (the observers' estimates)
+  Vec3<Angle_rad<S>> q_meas_rad = Vec3<Angle_rad<S>>::Zero();    ///< joint positions as received
+  Vec3<Rate_rad_s<S>> qd_meas_rad_s = Vec3<Rate_rad_s<S>>::Zero();  ///< joint velocities as received
   Deflection_m<S> gauge_m = Deflection_m<S>(0);  ///< raw gauge deflection
   ControlOutput<S> out{};
 };
@@ -163,7 +165,7 @@ struct CycleReport {
 enum class CycleSection : std::uint8_t {
   kReceive,   ///< receive and decode: Master::receive (drain, decode into the node states)
   kMonitor,   ///< fault checks: bus state, counters, heartbeats, CiA 402 states, deadlines
-  kEstimate,  ///< measurement conversion, compute_model, base-state estimator
+  kEstimate,  ///< measurement conversion, joint-state observer, compute_model, base-state estimator
   kLaw,       ///< control_step
   kTransmit,  ///< encode and transmit: SYNC (+ heartbeat), torque and controlword RPDOs
   kEnd,       ///< the cycle's work is over (finish() returns)
@@ -195,16 +197,13 @@ class Cycle {
   static constexpr std::uint8_t kAllArrived = 0x0F;
 
   Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg)
-      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock) {
-    estimator_ok_ = estimator_.init(cfg_.arm, cfg_.estimator);
-  }
-  /// With an estimator designed elsewhere, e.g. at compile time (design_estimator_scalar),
-  /// so that constructing the cycle runs no floating point for a fixed-point family (the
-  /// constructor above designs it in double). estimator_ok: the design's ok.
-  Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg, const BaseEstimator<S>& estimator,
-        bool estimator_ok)
-      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock), estimator_(estimator),
-        estimator_ok_(estimator_ok) {}
+      : Cycle(port, clock, cfg, make_estimators(cfg.arm, cfg.estimator)) {}
+  /// With the observers designed elsewhere, e.g. at compile time (a constexpr
+  /// make_estimators), so that constructing the cycle runs no floating point for a
+  /// fixed-point family (the constructor above runs the same design at run time).
+  Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg, const Estimators<S>& estimators)
+      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock), estimator_(estimators.base),
+        joints_(estimators.joints), estimator_ok_(estimators.ok) {}
 
   [[nodiscard]] hal::canopen::Master& master() { return master_; }
   [[nodiscard]] const CycleConfig<S>& config() const { return cfg_; }
@@ -354,6 +353,7 @@ class Cycle {
   }
   [[nodiscard]] const ControllerState<S>& controller() const { return st_; }
   [[nodiscard]] const BaseEstimator<S>& estimator() const { return estimator_; }
+  [[nodiscard]] const JointObserver<S>& joint_observer() const { return joints_; }
   [[nodiscard]] const BaseEstimate<S>& estimate() const { return est_; }
   [[nodiscard]] const CycleReport<S>& report() const { return rep_; }
   /// Drives have reached the safe state (quick stop active / switch on disabled / fault).
@@ -591,11 +591,20 @@ class Cycle {
     obs_.section(CycleSection::kEstimate);
     if constexpr (kIsFixed<S>) fx::clear_status();  // a saturation from here on faults this cycle
     Measurement<S> m{};
+    Vec3<Angle_rad<S>> q_meas;
+    Vec3<Rate_rad_s<S>> qd_meas;
     for (std::size_t i = 0; i < 3; ++i) {
       const auto s = master_.drive(i).evaluate(now);
-      m.q_rad[static_cast<int>(i)] = position_rad<Angle_rad<S>>(s.position_counts);
-      m.qd_rad_s[static_cast<int>(i)] = velocity_rad_s<Rate_rad_s<S>>(s.velocity_lsb);
+      q_meas[static_cast<int>(i)] = position_rad<Angle_rad<S>>(s.position_counts);
+      qd_meas[static_cast<int>(i)] = velocity_rad_s<Rate_rad_s<S>>(s.velocity_lsb);
     }
+    // Joint state: over the interval that just ended the drives applied the torque of
+    // cycle k-2, i.e. its reference acceleration qdd_prev_ (see below).
+    const JointEstimate<S> je = joints_.update(rep_.arrived_mask, q_meas, qd_meas, qdd_prev_);
+    m.q_rad = je.q_rad;
+    m.qd_rad_s = je.qd_rad_s;
+    rep_.q_meas_rad = q_meas;
+    rep_.qd_meas_rad_s = qd_meas;
     const auto g = master_.gauge().evaluate(now);
     const bool have_gauge = (rep_.arrived_mask & 0x08u) != 0;
     const Deflection_m<S> y = deflection_m<Deflection_m<S>>(g.deflection_lsb);
@@ -640,6 +649,7 @@ class Cycle {
   CycleConfig<S> cfg_;
   hal::canopen::Master master_;
   BaseEstimator<S> estimator_{};
+  JointObserver<S> joints_{};
   bool estimator_ok_ = false;
   BaseEstimate<S> est_{};
   ControllerState<S> st_{};

@@ -74,10 +74,10 @@ class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
-  /// With a prepared estimator (Cycle's second constructor).
+  /// With prepared observers (Cycle's second constructor).
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
-                 const BaseEstimator<S>& estimator, bool estimator_ok)
-      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimator, estimator_ok), rc_(rc) {}
+                 const Estimators<S>& estimators)
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
 
