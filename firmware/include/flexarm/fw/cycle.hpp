@@ -603,6 +603,11 @@ class Cycle {
     const JointEstimate<S> je = joints_.update(rep_.arrived_mask, q_meas, qd_meas, qdd_prev_);
     m.q_rad = je.q_rad;
     m.qd_rad_s = je.qd_rad_s;
+    // The speed limit is a safety check on what the drives report: a measured speed
+    // beyond it reaches the law's check unfiltered (the observer would delay it).
+    for (int i = 0; i < 3; ++i) {
+      if (cfg_.control.joint_speed_limit_rad_s < math::abs(qd_meas[i])) m.qd_rad_s[i] = qd_meas[i];
+    }
     rep_.q_meas_rad = q_meas;
     rep_.qd_meas_rad_s = qd_meas;
     const auto g = master_.gauge().evaluate(now);
