@@ -13,8 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # static analysis, formatting, API docs (Doxygen: lint.doxygen), the pre-commit hooks
   clang-tidy clang-format cppcheck valgrind doxygen pre-commit
-  # plots
-  python3 python3-matplotlib python3-numpy
+  # plots; tools/quantisation_report.py (scipy: its high-pass filter)
+  python3 python3-matplotlib python3-numpy python3-scipy
   # CAN: a real vcan where the host kernel has no CAN: Debian's kernel booted in qemu
   # (tools/with-vcan, docs/vcan.md), or user-mode-linux; and the CAN tools
   qemu-system-x86 linux-image-amd64 busybox-static cpio
