@@ -1,7 +1,7 @@
 // Base-state observer accuracy against truth: (1) the base ODE driven by a known force,
 // integrated finely, gauge quantised to 1 nm; (2) closed loop through the cycle on the
 // fake bus with the MuJoCo (or model) plant: the neighbourhood entry fires at the time
-// of the true-state run (flexarm-sim, --transport can); (3) the float controller: its
+// of the true-state run (flexarm-sim, --transport delayed-quantised); (3) the float controller: its
 // estimator designed in double and converted, and fig7 through fw::Cycle<float> within a
 // few per cent of fw::Cycle<double>.
 #include <gtest/gtest.h>
@@ -94,7 +94,7 @@ TEST(Estimator, KnownForceQuantisedGauge) {
 TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
   sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
   sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7"));
-  cfg.transport.kind = sim::TransportKind::kCan;
+  cfg.transport.kind = sim::TransportKind::kDelayedQuantised;
   cfg.record_timeseries = false;
   const sim::RunResult ref = sim::run_scenario(cfg);
   ASSERT_TRUE(ref.ok()) << ref.error;

@@ -66,6 +66,15 @@ TEST_F(SimCli, BadFlagsExit2) {
   EXPECT_EQ(run_cli("sweep --durations 3.5", dir_.string()).status, 2);  // --lengths missing
 }
 
+TEST_F(SimCli, OldTransportNameCanIsAnErrorNamingTheNewOne) {
+  for (const char* args : {"fig7 --transport can", "fig7 --set sim.transport=can"}) {
+    const Outcome o = run_cli(std::string(args) + " --out " + out(), dir_.string());
+    EXPECT_EQ(o.status, 2) << args;
+    EXPECT_NE(o.err.find("renamed 'delayed-quantised'"), std::string::npos) << args << ": " << o.err;
+    EXPECT_FALSE(std::filesystem::exists(out())) << args;
+  }
+}
+
 TEST_F(SimCli, ShortRunWritesOutputs) {
   const Outcome o = run_cli("fig7 --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 --out " + out(),
                             dir_.string());

@@ -84,7 +84,7 @@ TEST(SimConfig, SetOverridesScenarioAndSimKeys) {
   apply_set(c, "scenario.strategy=vs_off");
   apply_set(c, "scenario.q0_deg=[0, 30, 25]");
   apply_set(c, "scenario.name=\"my run\"");
-  apply_set(c, "sim.transport=can");
+  apply_set(c, "sim.transport=delayed-quantised");
   apply_set(c, "sim.torque_step_Nm=1e-3");
   apply_set(c, "sim.plant=model");
   EXPECT_EQ(c.scenario.path_length_m, 0.05);
@@ -94,7 +94,7 @@ TEST(SimConfig, SetOverridesScenarioAndSimKeys) {
   EXPECT_NEAR(c.scenario.q0_rad[1], 30.0 * kDeg, 1e-15);
   EXPECT_NEAR(c.scenario.q0_rad[2], 25.0 * kDeg, 1e-15);
   EXPECT_EQ(c.scenario_name, "my run");
-  EXPECT_EQ(c.transport.kind, TransportKind::kCan);
+  EXPECT_EQ(c.transport.kind, TransportKind::kDelayedQuantised);
   EXPECT_EQ(c.transport.torque_step_Nm, 1e-3);
   EXPECT_EQ(c.plant, PlantKind::kModel);
   apply_set(c, "scenario.q0_deg=1,2,3");  // unbracketed list from a shell

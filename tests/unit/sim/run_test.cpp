@@ -51,11 +51,11 @@ TEST(SimRun, DeterministicMujocoPlant) {
 
 TEST(SimRun, CanTransportAppliesLastPeriodsQuantisedCommand) {
   SimConfig c = short_fig7(PlantKind::kModel);
-  c.transport = TransportConfig{TransportKind::kCan, 1e-4};
+  c.transport = TransportConfig{TransportKind::kDelayedQuantised, 1e-4};
   const RunResult r = run_scenario(c);
   ASSERT_TRUE(r.ok());
   ASSERT_GT(r.samples.size(), 10U);
-  EXPECT_EQ(r.summary.transport, "can");
+  EXPECT_EQ(r.summary.transport, "delayed-quantised");
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(r.samples[0].tau_applied_Nm[i], 0.0);
   for (std::size_t k = 1; k < r.samples.size(); ++k) {
     for (std::size_t i = 0; i < 3; ++i) {

@@ -1,7 +1,10 @@
-// Transport model: "ideal" passes the command through; "can" delays it by one control
+// Transport model: "ideal" passes the command through; "delayed-quantised" delays it by one control
 // period and quantises it to the torque step.
 #include <gtest/gtest.h>
 
+#include <string>
+
+#include "flexarm/sim/config.hpp"
 #include "flexarm/sim/transport.hpp"
 
 namespace flexarm::sim {
@@ -23,8 +26,8 @@ TEST(Transport, IdealIsIdentity) {
   EXPECT_EQ(t.apply(a), a);
 }
 
-TEST(Transport, CanDelaysOnePeriodAndQuantises) {
-  Transport t(TransportConfig{TransportKind::kCan, 1e-4});
+TEST(Transport, DelayedQuantisedDelaysOnePeriodAndQuantises) {
+  Transport t(TransportConfig{TransportKind::kDelayedQuantised, 1e-4});
   const Joint3 a{0.01234, -0.02346, 0.0};
   const Joint3 b{0.5, 0.25, -0.125};
   EXPECT_EQ(t.apply(a), (Joint3{0.0, 0.0, 0.0}));  // nothing has arrived yet
@@ -39,9 +42,19 @@ TEST(Transport, CanDelaysOnePeriodAndQuantises) {
 }
 
 TEST(Transport, Names) {
-  EXPECT_EQ(parse_transport("can"), TransportKind::kCan);
+  EXPECT_EQ(parse_transport("delayed-quantised"), TransportKind::kDelayedQuantised);
   EXPECT_EQ(parse_transport("ideal"), TransportKind::kIdeal);
-  EXPECT_EQ(transport_name(TransportKind::kCan), "can");
+  EXPECT_EQ(parse_transport("canopen"), TransportKind::kCanopen);
+  EXPECT_EQ(transport_name(TransportKind::kDelayedQuantised), "delayed-quantised");
+}
+
+TEST(Transport, OldNameCanIsRefusedNamingTheNewOne) {
+  try {
+    (void)parse_transport("can");
+    FAIL() << "'can' accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("renamed 'delayed-quantised'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -71,11 +71,11 @@ int main(int argc, char** argv) {
   app.add_option("--set", common.sets,
                  "Override NAME=VALUE (repeatable): a control parameter name, scenario.<key> or sim.<key>; "
                  "see --list");
-  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal; can (1-period delay, "
+  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal; delayed-quantised (1-period delay, "
                                                     "torque quantisation); canopen (flexarm-ctl's CANopen loop "
                                                     "against the emulated drives and gauge, in-process lock-step)")
-      ->check(CLI::IsMember({"ideal", "can", "canopen"}));
-  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport can [Nm] (default: one CiA 402 torque LSB, 1e-5)")
+      ->check(CLI::IsMember({"ideal", "delayed-quantised", "canopen", "can"}));
+  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport delayed-quantised [Nm] (default: one CiA 402 torque LSB, 1e-5)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
       ->check(CLI::IsMember({"mujoco", "model"}));
@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
         }
       }
       opt.strategy = parse_strategy(strategy);
-      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
+      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or delayed-quantised)");
     } catch (const ConfigError& e) {
       std::cerr << "flexarm-sim: error: " << e.what() << '\n';
       return 2;

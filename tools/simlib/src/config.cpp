@@ -278,7 +278,7 @@ void set_sim(SimConfig& cfg, std::string_view key, const toml::node& n, const st
   const std::string full = "sim." + std::string(key);
   try {
     if (key == "transport") {
-      cfg.transport.kind = parse_transport(string_value(n, full, "ideal, can or canopen", origin));
+      cfg.transport.kind = parse_transport(string_value(n, full, "ideal, delayed-quantised or canopen", origin));
     } else if (key == kTorqueStep.name) {
       cfg.transport.torque_step_Nm = number_in_range(n, full, kTorqueStep.lo, kTorqueStep.hi, kTorqueStep.unit, origin);
     } else if (key == "plant") {
@@ -513,7 +513,7 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
                 c.scenario.q0_rad[1] * 180.0 / kPi, c.scenario.q0_rad[2] * 180.0 / kPi,
                 range_text(kQ0.lo, kQ0.hi, kQ0.unit).c_str());
   out.emplace_back(buf);
-  std::snprintf(buf, sizeof buf, "%-28s %-12s ideal | can | canopen", "sim.transport",
+  std::snprintf(buf, sizeof buf, "%-28s %-12s ideal | delayed-quantised | canopen", "sim.transport",
                 std::string(transport_name(c.transport.kind)).c_str());
   out.emplace_back(buf);
   num(kTorqueStep, c.transport.torque_step_Nm, "sim.");
