@@ -150,17 +150,22 @@ CycleCost cycle_cost(const Marks& mk) {
 
 // ---- stack painting --------------------------------------------------------------------
 constexpr std::uint32_t kPaint = 0xC0FFEE11U;
+// In integer addresses: __stack_limit__, __stack_top__ and a local are distinct objects to
+// the compiler, and comparing pointers into them is undefined (with the joint observer's
+// inlining GCC folded the scan's bound test, and the M3 image reported 16384 B for 2688 B).
 void paint_stack() {
   std::uint32_t marker = 0;
-  const auto* here = &marker;
+  const auto here = reinterpret_cast<std::uintptr_t>(&marker);
   // Leave 256 bytes below the current frame untouched.
-  for (std::uint32_t* p = __stack_limit__; p + 64 < here; ++p) *p = kPaint;
+  for (auto a = reinterpret_cast<std::uintptr_t>(__stack_limit__); a + 256 < here; a += 4) {
+    *reinterpret_cast<volatile std::uint32_t*>(a) = kPaint;
+  }
 }
 std::uint32_t stack_high_water_bytes() {
-  const std::uint32_t* p = __stack_limit__;
-  while (p < __stack_top__ && *p == kPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
-                                    reinterpret_cast<std::uintptr_t>(p));
+  const auto top = reinterpret_cast<std::uintptr_t>(__stack_top__);
+  auto a = reinterpret_cast<std::uintptr_t>(__stack_limit__);
+  while (a < top && *reinterpret_cast<const volatile std::uint32_t*>(a) == kPaint) a += 4;
+  return static_cast<std::uint32_t>(top - a);
 }
 
 // ---- output: frames are kept raw during the cycle and written after it --------------
