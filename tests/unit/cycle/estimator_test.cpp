@@ -246,3 +246,67 @@ TEST(Estimator, FloatCycleRunsFig7LikeDouble) {
   ASSERT_GT(f.t_in_s, 0.0);
   EXPECT_NEAR(f.t_in_s, d.t_in_s, 0.010);
 }
+
+// Joint-state observer: a double integrator driven by a known acceleration (the
+// reference whose torque acted), encoder and velocity quantised at the CAN resolutions;
+// the estimate must beat the raw quantisation (what the law got before the observer).
+TEST(JointObserver, BeatsTheRawQuantisationOnAKnownMotion) {
+  const fw::EstimatorParams<double> p{};
+  const fw::ObserverDesign d = fw::design_joint_observer(p);
+  ASSERT_TRUE(d.ok);
+  // constexpr design == run-time design (one design function)
+  constexpr fw::ObserverDesign dc = fw::design_joint_observer(fw::EstimatorParams<double>{});
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) EXPECT_EQ(dc.gain[i][j], d.gain[i][j]);
+  fw::JointObserver<double> o;
+  ASSERT_TRUE(o.init(d, true));
+  const double lsb_q = hal::units::kRadPerCount;
+  const double lsb_v = hal::units::kRadPerSecPerLsb;
+  auto accel = [](double t) { return 1.5 * std::sin(3.0 * t) + 0.7 * std::sin(11.0 * t + 0.4); };
+  const double dt = 1e-3;
+  const int sub = 50;
+  double q = 0.3, v = 0.0;
+  double se_q = 0, se_v = 0, sr_q = 0, sr_v = 0;
+  int n = 0;
+  fw::Vec3<double> u = fw::Vec3<double>::Zero();  // the acceleration over the interval that just ended
+  for (int k = 0; k < 3000; ++k) {
+    const fw::Vec3<double> qm = fw::Vec3<double>::Constant(std::round(q / lsb_q) * lsb_q);
+    const fw::Vec3<double> vm = fw::Vec3<double>::Constant(std::round(v / lsb_v) * lsb_v);
+    const fw::JointEstimate<double> e = o.update(0x7, qm, vm, u);
+    if (k > 200) {
+      se_q += (e.q_rad[0] - q) * (e.q_rad[0] - q);
+      se_v += (e.qd_rad_s[0] - v) * (e.qd_rad_s[0] - v);
+      sr_q += (qm[0] - q) * (qm[0] - q);
+      sr_v += (vm[0] - v) * (vm[0] - v);
+      ++n;
+    }
+    // the interval [k, k+1): the acceleration the drives realise, sampled at its start
+    // (the torque is held over the period), integrated finely
+    const double a = accel(k * dt);
+    for (int s = 0; s < sub; ++s) {
+      const double h = dt / sub;
+      q += v * h + 0.5 * a * h * h;
+      v += a * h;
+    }
+    u = fw::Vec3<double>::Constant(a);
+  }
+  const double rq = std::sqrt(se_q / n), rv = std::sqrt(se_v / n);
+  const double raw_q = std::sqrt(sr_q / n), raw_v = std::sqrt(sr_v / n);
+  std::printf("joint observer: RMS error q %.3g rad (raw %.3g), qd %.3g rad/s (raw %.3g)\n", rq, raw_q, rv, raw_v);
+  EXPECT_LT(rq, 0.5 * raw_q);
+  EXPECT_LT(rv, 0.8 * raw_v);
+}
+
+TEST(JointObserver, DisabledPassesTheMeasurementsThrough) {
+  fw::EstimatorParams<double> p{};
+  p.joint_observer = false;
+  const fw::Estimators<double> e = fw::make_estimators(fw::ArmParams<double>{}, p);
+  ASSERT_TRUE(e.ok);
+  fw::JointObserver<double> o = e.joints;
+  const fw::Vec3<double> q(0.1, 0.2, 0.3), v(0.01, -0.02, 0.03), u(5.0, 5.0, 5.0);
+  for (int k = 0; k < 3; ++k) {
+    const fw::JointEstimate<double> r = o.update(0x7, q, v, u);
+    EXPECT_EQ(r.q_rad, q);
+    EXPECT_EQ(r.qd_rad_s, v);
+  }
+}
