@@ -3,11 +3,13 @@
 #include <span>
 
 #include "flexarm/hal/units_si.hpp"
+#include "flexarm/hal/od_index.hpp"
 
 namespace flexarm::plant::nodes {
 
 namespace co = hal::canopen;
 namespace c4 = hal::cia402;
+namespace obj = hal::obj;
 namespace sdo = hal::sdo;
 using hal::CanFrame;
 using hal::RxFrame;
@@ -15,11 +17,6 @@ using hal::RxFrame;
 namespace {
 constexpr std::uint8_t kErrGeneric = 0x01;        // 0x1001 bit 0
 constexpr std::uint8_t kErrCommunication = 0x10;  // 0x1001 bit 4
-constexpr std::uint16_t kRpdo1Comm = 0x1400;
-constexpr std::uint16_t kConsumerHeartbeat = 0x1016;
-constexpr std::uint16_t kProducerHeartbeat = 0x1017;
-constexpr std::uint16_t kMaxTorque = 0x6072;
-constexpr std::uint16_t kTargetTorque = 0x6071;
 }  // namespace
 
 // ------------------------------------------------------------------ NodeCore
@@ -34,7 +31,7 @@ void NodeCore::reset_dictionary(bool communication_only) {
     return;
   }
   for (const auto& e : entries_) {
-    if (e.index >= 0x1000 && e.index <= 0x1FFF) {
+    if (e.index >= obj::kCommunicationFirst && e.index <= obj::kCommunicationLast) {
       dict_.set(e.index, e.sub, e.default_value + (e.plus_node ? node_ : 0));
     }
   }
@@ -109,7 +106,7 @@ std::optional<sdo::Message> NodeCore::on_sdo(const CanFrame& f) {
 
 bool NodeCore::poll_heartbeat(std::uint64_t now_ns) {
   const auto period =
-      static_cast<std::uint64_t>(dict_.get(kProducerHeartbeat, 0)) * co::kNsPerMs;
+      static_cast<std::uint64_t>(dict_.get(obj::kProducerHeartbeat, 0)) * co::kNsPerMs;
   if (hb_.booted && period != hb_.period_ns) {
     // 0x1017 written: the next heartbeat one new period after the last one.
     hb_.next_ns = hb_.period_ns == 0 ? now_ns : hb_.next_ns - hb_.period_ns + period;
@@ -133,7 +130,7 @@ void NodeCore::send(const CanFrame& f) {
 
 void NodeCore::send_emcy(std::uint16_t code, std::uint8_t error_register) {
   last_emcy_ = co::Emcy{node_, code, error_register, {}};
-  dict_.set(0x1001, 0, error_register);
+  dict_.set(obj::kErrorRegister, 0, error_register);
   if (emcy_allowed()) {
     send(co::encode_emcy(last_emcy_));
     ++counters_.emcy_sent;
@@ -168,7 +165,7 @@ void EmulatedDrive::reset_communication() {
   status_sent_ = false;
   configure_from_dictionary();
   // 0x1016 (re)configured: monitoring re-arms at the next master heartbeat.
-  const auto hb = static_cast<std::uint32_t>(core_.dict().get(kConsumerHeartbeat, 1));
+  const auto hb = static_cast<std::uint32_t>(core_.dict().get(obj::kConsumerHeartbeat, 1));
   const auto ms = hb & 0xFFFFu;
   const auto master = static_cast<NodeId>((hb >> 16) & 0x7Fu);
   master_hb_ = hal::monitor::HeartbeatConsumer(master, ms * co::kNsPerMs);
@@ -178,8 +175,8 @@ void EmulatedDrive::reset_communication() {
 
 void EmulatedDrive::configure_from_dictionary() {
   const auto& d = core_.dict();
-  rpdo_deadline_.timeout_ns = static_cast<std::uint64_t>(d.get(kRpdo1Comm, 5)) * co::kNsPerMs;
-  sm_.quick_stop_option = static_cast<std::int16_t>(d.get(c4::kQuickStopOption, 0));
+  rpdo_deadline_.timeout_ns = static_cast<std::uint64_t>(d.get(obj::rpdo_comm(1), obj::kPdoEventTimerSub)) * co::kNsPerMs;
+  sm_.quick_stop_option = static_cast<std::int16_t>(d.get(obj::kQuickStopOption, 0));
   const auto& tp = hal::pdo::kDriveTpdo2;
   status_timer_.inhibit_ns =
       static_cast<std::uint64_t>(d.get(tp.comm_index(), 3)) * 100 * co::kNsPerUs;
@@ -188,14 +185,14 @@ void EmulatedDrive::configure_from_dictionary() {
 
 void EmulatedDrive::mirror() {
   auto& d = core_.dict();
-  d.set(c4::kStatusword, 0, statusword());
-  d.set(0x1001, 0, error_register_);
-  d.set(c4::kModesOfOperationDisplay, 0, d.get(c4::kModesOfOperation, 0));
+  d.set(obj::kStatusword, 0, statusword());
+  d.set(obj::kErrorRegister, 0, error_register_);
+  d.set(obj::kModesOfOperationDisplay, 0, d.get(obj::kModesOfOperation, 0));
 }
 
 bool EmulatedDrive::following() const {
   return core_.operational() && sm_.follows_target() &&
-         core_.dict().get(c4::kModesOfOperation, 0) == c4::kModeCyclicSyncTorque;
+         core_.dict().get(obj::kModesOfOperation, 0) == c4::kModeCyclicSyncTorque;
 }
 
 std::int16_t EmulatedDrive::applied_torque_permille() const {
@@ -237,7 +234,7 @@ void EmulatedDrive::after_transition(c4::State before, std::uint64_t now_ns) {
 void EmulatedDrive::on_controlword(std::uint16_t cw, std::uint64_t now_ns) {
   const c4::State before = sm_.state;
   sm_.on_controlword(cw);
-  core_.dict().set(c4::kControlword, 0, cw);
+  core_.dict().set(obj::kControlword, 0, cw);
   after_transition(before, now_ns);
 }
 
@@ -249,7 +246,7 @@ void EmulatedDrive::comm_error(std::uint16_t code, std::uint64_t now_ns) {
 
 void EmulatedDrive::abort_connection(std::uint64_t now_ns) {
   const c4::State before = sm_.state;
-  switch (core_.dict().get(c4::kAbortConnectionOption, 0)) {
+  switch (core_.dict().get(obj::kAbortConnectionOption, 0)) {
     case 1: sm_.on_fault(); break;
     case 2: sm_.state = c4::next_state(sm_.state, c4::Command::kDisableVoltage,
                                        sm_.quick_stop_option); break;
@@ -306,7 +303,7 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
       const bool stop = r.command == co::NmtCommand::kStop && nmt_before != NmtState::kStopped;
       const bool reset_comm = r.command == co::NmtCommand::kResetCommunication;
       if ((stop || reset_comm) && sm_.state == c4::State::kOperationEnabled) {
-        if (core_.dict().get(c4::kAbortConnectionOption, 0) == c4::kAbortConnectionFault) {
+        if (core_.dict().get(obj::kAbortConnectionOption, 0) == c4::kAbortConnectionFault) {
           error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric | kErrCommunication);
         }
         abort_connection(now_ns);
@@ -331,12 +328,12 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
       if (info.node != node()) return;
       const auto m = core_.on_sdo(f);
       if (!m) return;
-      if (m->index == c4::kControlword && m->sub == 0) {
+      if (m->index == obj::kControlword && m->sub == 0) {
         on_controlword(static_cast<std::uint16_t>(m->data), now_ns);
-      } else if (m->index == kTargetTorque && m->sub == 0) {
-        latched_ = static_cast<std::int16_t>(core_.dict().get(kTargetTorque, 0));
-      } else if (m->index == kConsumerHeartbeat) {
-        const auto hb = static_cast<std::uint32_t>(core_.dict().get(kConsumerHeartbeat, 1));
+      } else if (m->index == obj::kTargetTorque && m->sub == 0) {
+        latched_ = static_cast<std::int16_t>(core_.dict().get(obj::kTargetTorque, 0));
+      } else if (m->index == obj::kConsumerHeartbeat) {
+        const auto hb = static_cast<std::uint32_t>(core_.dict().get(obj::kConsumerHeartbeat, 1));
         const auto ms = hb & 0xFFFFu;
         const auto master = static_cast<NodeId>((hb >> 16) & 0x7Fu);
         master_hb_ = hal::monitor::HeartbeatConsumer(master, ms * co::kNsPerMs);
@@ -368,7 +365,7 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
       }
       ++cnt.rpdo_accepted;
       latched_ = cmd.target_torque_permille;
-      core_.dict().set(kTargetTorque, 0, latched_);
+      core_.dict().set(obj::kTargetTorque, 0, latched_);
       rpdo_deadline_.feed(now_ns);
       return;
     }
@@ -402,11 +399,11 @@ void EmulatedDrive::on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx
     core_.send(hal::pdo::encode(node(), feedback));
     ++core_.counters().tpdo_sent;
   }
-  d.set(0x6064, 0, feedback.position_counts);
-  d.set(0x2010, 0, feedback.velocity_lsb);
-  d.set(0x6077, 0, feedback.torque_permille);
+  d.set(obj::kPositionActual, 0, feedback.position_counts);
+  d.set(obj::kVelocityActualScaled, 0, feedback.velocity_lsb);
+  d.set(obj::kTorqueActual, 0, feedback.torque_permille);
   // Activate the target latched before this SYNC, clamped to 0x6072.
-  auto max = d.get(kMaxTorque, 0);
+  auto max = d.get(obj::kMaxTorque, 0);
   if (max > hal::units::kInt16Max) max = hal::units::kInt16Max;
   const std::int64_t t = latched_;
   clamped_ = t > max || t < -max;
@@ -467,7 +464,7 @@ void EmulatedGauge::on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns)
   if (!core_.booted()) return;
   ++core_.counters().syncs;
   core_.on_good_sync();
-  core_.dict().set(0x2100, 0, d.deflection_lsb);
+  core_.dict().set(obj::kBaseDeflection, 0, d.deflection_lsb);
   const bool fault = d.deflection_lsb == hal::units::kInt32Invalid;
   if (fault != sensor_fault_) {
     sensor_fault_ = fault;
@@ -481,7 +478,7 @@ void EmulatedGauge::on_sync(const hal::pdo::Deflection& d, std::uint64_t now_ns)
 }
 
 void EmulatedGauge::on_bad_sync() {
-  if (core_.booted()) core_.on_bad_sync(static_cast<std::uint8_t>(core_.dict().get(0x1001, 0)));
+  if (core_.booted()) core_.on_bad_sync(static_cast<std::uint8_t>(core_.dict().get(obj::kErrorRegister, 0)));
 }
 
 void EmulatedGauge::poll(std::uint64_t now_ns) { core_.poll_heartbeat(now_ns); }

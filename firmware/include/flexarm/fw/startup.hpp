@@ -23,8 +23,11 @@
 #include <array>
 #include <cstdint>
 
+#include "flexarm/fw/params.hpp"
 #include "flexarm/hal/canopen_master.hpp"
 #include "flexarm/hal/cia402.hpp"
+#include "flexarm/hal/od_index.hpp"
+#include "flexarm/hal/units.hpp"
 
 namespace flexarm::fw {
 
@@ -94,9 +97,23 @@ struct StartupError {
   std::uint64_t t_ns = 0;      ///< when it was detected
 };
 
+/// 0x6072 max torque for a torque limit in Nm: per mille of the 0x6076 rated torque
+/// (hal/units.hpp), rounded to nearest, saturated to the object's range 0..32767.
+constexpr std::uint16_t max_torque_permille_for(double limit_Nm) {
+  const double p = limit_Nm / hal::units::kTorqueNmPerLsb;
+  if (!(p > 0.0)) return 0;
+  if (p >= static_cast<double>(hal::units::kInt16Max)) return static_cast<std::uint16_t>(hal::units::kInt16Max);
+  const auto whole = static_cast<std::uint16_t>(p);  // p in (0, 32767): truncation
+  return static_cast<std::uint16_t>(p - whole >= 0.5 ? whole + 1 : whole);
+}
+/// The default 0x6072 (a constant: no floating point at run time on a board).
+inline constexpr std::uint16_t kMaxTorquePermille = max_torque_permille_for(kTorqueLimit_Nm);
+
 struct StartupParams {
   std::uint64_t boot_timeout_ns = 5'000'000'000;  ///< all nodes seen within this
-  std::uint16_t max_torque_permille = 30000;      ///< 0x6072: 0.3 Nm (torque limit)
+  /// 0x6072, per mille of 0x6076: the torque limit (kTorqueLimit_Nm, 30000 = 0.3 Nm); a
+  /// platform sets it from ControlParams::torque_limit_Nm (max_torque_permille_for).
+  std::uint16_t max_torque_permille = kMaxTorquePermille;
   std::uint16_t heartbeat_consumer_ms = hal::canopen::kHeartbeatConsumer_ms;  ///< 0x1016
   std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;          ///< 0x1400:05
   std::int16_t abort_connection_option = 3;       ///< 0x6007: quick stop
@@ -123,16 +140,16 @@ class Startup {
       : m_(master),
         p_(p),
         drive_items_{{
-            {Step::kWriteMode, hal::cia402::kModesOfOperation, 0, 1,
+            {Step::kWriteMode, hal::obj::kModesOfOperation, 0, 1,
              static_cast<std::uint32_t>(hal::cia402::kModeCyclicSyncTorque)},
-            {Step::kWriteMaxTorque, 0x6072, 0, 2, p.max_torque_permille},
-            {Step::kWriteHeartbeatConsumer, 0x1016, 1, 4,
+            {Step::kWriteMaxTorque, hal::obj::kMaxTorque, 0, 2, p.max_torque_permille},
+            {Step::kWriteHeartbeatConsumer, hal::obj::kConsumerHeartbeat, 1, 4,
              (static_cast<std::uint32_t>(hal::canopen::kMasterNodeId) << 16) | p.heartbeat_consumer_ms},
-            {Step::kWriteRpdoDeadline, 0x1400, 5, 2, p.rpdo_deadline_ms},
-            {Step::kWriteAbortOption, hal::cia402::kAbortConnectionOption, 0, 2,
+            {Step::kWriteRpdoDeadline, hal::obj::rpdo_comm(1), hal::obj::kPdoEventTimerSub, 2, p.rpdo_deadline_ms},
+            {Step::kWriteAbortOption, hal::obj::kAbortConnectionOption, 0, 2,
              static_cast<std::uint32_t>(static_cast<std::uint16_t>(p.abort_connection_option))},
         }},
-        gauge_item_{Step::kWriteProducerHeartbeat, 0x1017, 0, 2, p.producer_heartbeat_ms} {}
+        gauge_item_{Step::kWriteProducerHeartbeat, hal::obj::kProducerHeartbeat, 0, 2, p.producer_heartbeat_ms} {}
 
   /// Advances the sequence at now_ns (call after master.receive()). Iterative: each
   /// pass of the loop either waits (returns) or moves to the next step at once.

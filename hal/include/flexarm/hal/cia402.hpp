@@ -9,12 +9,7 @@
 namespace flexarm::hal::cia402 {
 
 // ---------------------------------------------------------------- objects
-inline constexpr std::uint16_t kControlword = 0x6040;
-inline constexpr std::uint16_t kStatusword = 0x6041;
-inline constexpr std::uint16_t kQuickStopOption = 0x605A;
-inline constexpr std::uint16_t kModesOfOperation = 0x6060;
-inline constexpr std::uint16_t kModesOfOperationDisplay = 0x6061;
-inline constexpr std::uint16_t kAbortConnectionOption = 0x6007;
+// (the object indices: flexarm/hal/od_index.hpp)
 inline constexpr std::int8_t kModeCyclicSyncTorque = 10;  ///< 0x6060 value "cst"
 /// 0x6502 supported drive modes: bit 9 = cst.
 inline constexpr std::uint32_t kSupportedModesCst = 1u << 9;

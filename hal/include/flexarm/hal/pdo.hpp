@@ -18,6 +18,7 @@
 
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen.hpp"
+#include "flexarm/hal/od_index.hpp"
 #include "flexarm/hal/units.hpp"
 
 namespace flexarm::hal::pdo {
@@ -55,25 +56,25 @@ struct Def {
   const Entry* entries;
   std::uint8_t n_entries;
   [[nodiscard]] constexpr std::uint16_t comm_index() const {
-    return static_cast<std::uint16_t>((dir == Direction::kRx ? 0x1400 : 0x1800) + number - 1);
+    return dir == Direction::kRx ? obj::rpdo_comm(number) : obj::tpdo_comm(number);
   }
   [[nodiscard]] constexpr std::uint16_t map_index() const {
-    return static_cast<std::uint16_t>(comm_index() + 0x200);
+    return dir == Direction::kRx ? obj::rpdo_mapping(number) : obj::tpdo_mapping(number);
   }
   [[nodiscard]] constexpr std::uint32_t cob_id(canopen::NodeId node) const {
     return cob_base + node;
   }
 };
 
-inline constexpr Entry kTargetTorque{"target_torque", 0x6071, 0, 16, true, units::kTorqueNmPerLsb, "Nm"};
-inline constexpr Entry kControlword{"controlword", 0x6040, 0, 16, false, 1.0, ""};
+inline constexpr Entry kTargetTorque{"target_torque", obj::kTargetTorque, 0, 16, true, units::kTorqueNmPerLsb, "Nm"};
+inline constexpr Entry kControlword{"controlword", obj::kControlword, 0, 16, false, 1.0, ""};
 inline constexpr Entry kDriveFeedback[] = {
-    {"position", 0x6064, 0, 32, true, units::kRadPerCount, "rad"},
-    {"velocity", 0x2010, 0, 16, true, units::kRadPerSecPerLsb, "rad/s"},
-    {"torque", 0x6077, 0, 16, true, units::kTorqueNmPerLsb, "Nm"},
+    {"position", obj::kPositionActual, 0, 32, true, units::kRadPerCount, "rad"},
+    {"velocity", obj::kVelocityActualScaled, 0, 16, true, units::kRadPerSecPerLsb, "rad/s"},
+    {"torque", obj::kTorqueActual, 0, 16, true, units::kTorqueNmPerLsb, "Nm"},
 };
-inline constexpr Entry kStatusword{"statusword", 0x6041, 0, 16, false, 1.0, ""};
-inline constexpr Entry kDeflection{"deflection", 0x2100, 0, 32, true, units::kDeflectionMPerLsb, "m"};
+inline constexpr Entry kStatusword{"statusword", obj::kStatusword, 0, 16, false, 1.0, ""};
+inline constexpr Entry kDeflection{"deflection", obj::kBaseDeflection, 0, 32, true, units::kDeflectionMPerLsb, "m"};
 
 inline constexpr Def kDriveRpdo1{"TORQUE_CMD", Direction::kRx, 1, canopen::cob::kRpdo1, 1, 0,
                                  canopen::kRpdoDeadline_ms, 2, &kTargetTorque, 1};
