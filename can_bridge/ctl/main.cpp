@@ -336,6 +336,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());
     return 2;
   }
+  if (sim::control_period_ns(cfg) != hal::canopen::kCyclePeriod_ns) {
+    // The drives' 0x1006 and flexarm-plant's physics step are the protocol's period.
+    std::fprintf(stderr,
+                 "flexarm-ctl: error: sim.control_period_s = %g s, but the drives (0x1006) and flexarm-plant "
+                 "run at %u us; another period is for flexarm-sim only\n",
+                 cfg.control_period_s, static_cast<unsigned>(hal::canopen::kCyclePeriod_us));
+    return 2;
+  }
   if (ifname.empty()) {
     std::fprintf(stderr, "flexarm-ctl: error: no CAN interface: pass --if NAME or set FLEXARM_CAN_IF\n");
     return 2;

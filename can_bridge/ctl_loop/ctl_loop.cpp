@@ -101,12 +101,13 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
 
 }  // namespace
 
-fw::StartupParams startup_params() {
+fw::StartupParams startup_params(const sim::SimConfig& cfg) {
   // The CiA values of docs/can-protocol.md in both modes: in lock-step every node-side
   // monitor runs on simulated time too (flexarm-plant: one period per SYNC), so a slow
   // machine is never a fault there.
   fw::StartupParams sp{};
   sp.reset_communication = true;
+  sp.max_torque_permille = fw::max_torque_permille_for(cfg.control.torque_limit_Nm);  // 0x6072 = the law's limit
   return sp;
 }
 
@@ -116,6 +117,7 @@ fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
   cc.arm = fw::convert_params<S>(cfg.arm);
   cc.control = fw::convert_params<S>(cfg.control);
   cc.scenario = fw::convert_params<S>(cfg.scenario);
+  cc.period_ns = sim::control_period_ns(cfg);
   cc.lockstep = lockstep;
   return cc;
 }
@@ -148,7 +150,7 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
   hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : rtport;
 
   fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
-  fw::StartupParams sp = startup_params();
+  fw::StartupParams sp = startup_params(cfg);
   cc.feedback_deadline_ns = lc.deadlines.feedback_deadline_ns;
   sp.heartbeat_consumer_ms = lc.deadlines.heartbeat_consumer_ms;
   sp.rpdo_deadline_ms = lc.deadlines.rpdo_deadline_ms;

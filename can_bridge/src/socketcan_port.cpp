@@ -131,147 +131,163 @@ SocketCanOpenResult SocketCanPort::open(const char* ifname, const SocketCanOptio
   return r;
 }
 
-std::string SocketCanPort::setup_socket(int* error_code) {
-  const std::string where = "cannot open CAN interface '" + ifname_ + "': ";
-  auto fail = [&](int err, const std::string& what) {
-    *error_code = err;
-    if (fd_ >= 0) {
-      ::close(fd_);
-      fd_ = -1;
-    }
-    return where + what;
-  };
-  notes_.clear();
+// ---- socket set-up: setup_socket() runs these steps in order; each failing step closes
+// the descriptor and returns the message (the error code in *error_code).
+std::string SocketCanPort::setup_failed(int* error_code, int err, const std::string& what) {
+  *error_code = err;
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+  }
+  return "cannot open CAN interface '" + ifname_ + "': " + what;
+}
+
+std::string SocketCanPort::open_raw_socket(int* error_code) {
   if (fd_ >= 0) {  // re-creating after the interface was deleted and came back
     ::close(fd_);
     fd_ = -1;
   }
-
   // Blocking descriptor: every call passes MSG_DONTWAIT except fetch()'s wait, which
   // blocks in recvmmsg itself (SO_RCVTIMEO) instead of a separate poll.
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
-  if (fd_ < 0) {
-    const int e = errno;
-    switch (e) {
-      case EAFNOSUPPORT:
-        return fail(e, "this kernel has no SocketCAN support: socket(PF_CAN) failed with "
-                       "EAFNOSUPPORT (address family not supported by protocol). Load the "
-                       "'can' and 'can-raw' modules, or run under tools/with-vcan, which "
-                       "boots a user-mode-linux guest with vcan");
-      case EPROTONOSUPPORT:
-        return fail(e, "raw CAN sockets are not available: socket(PF_CAN, SOCK_RAW, CAN_RAW) "
-                       "failed with EPROTONOSUPPORT (load the 'can-raw' module)");
-      case EACCES: case EPERM:
-        return fail(e, "permission denied creating a PF_CAN socket (" + errno_text(e) + ")");
-      default:
-        return fail(e, "socket(PF_CAN) failed: " + errno_text(e));
-    }
+  if (fd_ >= 0) return {};
+  const int e = errno;
+  switch (e) {
+    case EAFNOSUPPORT:
+      return setup_failed(error_code, e,
+                          "this kernel has no SocketCAN support: socket(PF_CAN) failed with "
+                          "EAFNOSUPPORT (address family not supported by protocol). Load the "
+                          "'can' and 'can-raw' modules, or run under tools/with-vcan, which "
+                          "boots a user-mode-linux guest with vcan");
+    case EPROTONOSUPPORT:
+      return setup_failed(error_code, e,
+                          "raw CAN sockets are not available: socket(PF_CAN, SOCK_RAW, CAN_RAW) "
+                          "failed with EPROTONOSUPPORT (load the 'can-raw' module)");
+    case EACCES: case EPERM:
+      return setup_failed(error_code, e, "permission denied creating a PF_CAN socket (" + errno_text(e) + ")");
+    default:
+      return setup_failed(error_code, e, "socket(PF_CAN) failed: " + errno_text(e));
   }
+}
 
+std::string SocketCanPort::check_can_interface(int* error_code, int* mtu) {
   ifreq ifr{};
   fill_ifreq(ifr, ifname_);
   if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) {
     const int e = errno;
-    if (e == ENODEV) return fail(e, "no such network interface (ip link show " + ifname_ + ")");
-    return fail(e, "SIOCGIFINDEX failed: " + errno_text(e));
+    if (e == ENODEV) return setup_failed(error_code, e, "no such network interface (ip link show " + ifname_ + ")");
+    return setup_failed(error_code, e, "SIOCGIFINDEX failed: " + errno_text(e));
   }
   ifindex_ = ifr.ifr_ifindex;
 
   fill_ifreq(ifr, ifname_);
   if (::ioctl(fd_, SIOCGIFHWADDR, &ifr) == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
-    return fail(ENODEV, "not a CAN interface (link type " +
-                            std::to_string(ifr.ifr_hwaddr.sa_family) + ", CAN is " +
-                            std::to_string(ARPHRD_CAN) + ")");
+    return setup_failed(error_code, ENODEV,
+                        "not a CAN interface (link type " + std::to_string(ifr.ifr_hwaddr.sa_family) +
+                            ", CAN is " + std::to_string(ARPHRD_CAN) + ")");
   }
 
-  int mtu = CAN_MTU;
+  *mtu = CAN_MTU;
   fill_ifreq(ifr, ifname_);
-  if (::ioctl(fd_, SIOCGIFMTU, &ifr) == 0) mtu = ifr.ifr_mtu;
+  if (::ioctl(fd_, SIOCGIFMTU, &ifr) == 0) *mtu = ifr.ifr_mtu;
+  return {};
+}
 
+std::string SocketCanPort::apply_filters(int* error_code) {
   // Filters: kernel if possible, else user space (qemu-user: ENOPROTOOPT).
   kernel_filtering_ = false;
-  if (!options_.filters.empty() && options_.kernel_filter) {
-    std::vector<can_filter> kf;
-    kf.reserve(options_.filters.size());
-    for (const auto& f : options_.filters) {
-      // EFF flag in the mask: extended frames never match an 11-bit filter.
-      kf.push_back(can_filter{f.id, f.mask | CAN_EFF_FLAG});
-    }
-    if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, kf.data(),
-                     static_cast<socklen_t>(kf.size() * sizeof(can_filter))) == 0) {
-      kernel_filtering_ = true;
-    } else if (errno == ENOPROTOOPT) {
-      notes_ += "CAN_RAW_FILTER refused (ENOPROTOOPT, e.g. qemu-user): filtering in user space; ";
-    } else {
-      return fail(errno, "setting CAN_RAW_FILTER failed: " + errno_text(errno));
-    }
+  if (options_.filters.empty() || !options_.kernel_filter) return {};
+  std::vector<can_filter> kf;
+  kf.reserve(options_.filters.size());
+  for (const auto& f : options_.filters) {
+    // EFF flag in the mask: extended frames never match an 11-bit filter.
+    kf.push_back(can_filter{f.id, f.mask | CAN_EFF_FLAG});
   }
+  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, kf.data(),
+                   static_cast<socklen_t>(kf.size() * sizeof(can_filter))) == 0) {
+    kernel_filtering_ = true;
+  } else if (errno == ENOPROTOOPT) {
+    notes_ += "CAN_RAW_FILTER refused (ENOPROTOOPT, e.g. qemu-user): filtering in user space; ";
+  } else {
+    return setup_failed(error_code, errno, "setting CAN_RAW_FILTER failed: " + errno_text(errno));
+  }
+  return {};
+}
 
+void SocketCanPort::apply_raw_options(int mtu) {
   if (options_.error_frames) {
     const can_err_mask_t mask = CAN_ERR_MASK;
     if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, mask) != 0) {
       notes_ += "CAN_RAW_ERR_FILTER refused (" + errno_text(errno) + "): no error frames; ";
     }
   }
-
-  {
-    const int own = options_.receive_own ? 1 : 0;
-    if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, own) != 0 && options_.receive_own) {
-      notes_ += "CAN_RAW_RECV_OWN_MSGS refused (" + errno_text(errno) + "); ";
-    }
+  const int own = options_.receive_own ? 1 : 0;
+  if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, own) != 0 && options_.receive_own) {
+    notes_ += "CAN_RAW_RECV_OWN_MSGS refused (" + errno_text(errno) + "); ";
   }
-
   fd_enabled_ = false;
-  if (options_.want_fd) {
-    if (mtu != CANFD_MTU) {
-      notes_ += "interface MTU " + std::to_string(mtu) + " is not CAN FD (72): classical CAN only; ";
-    } else {
-      const int on = 1;
-      if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, on) == 0) {
-        fd_enabled_ = true;
-      } else {
-        notes_ += "CAN_RAW_FD_FRAMES refused (" + errno_text(errno) + "): classical CAN only; ";
-      }
-    }
+  if (!options_.want_fd) return;
+  if (mtu != CANFD_MTU) {
+    notes_ += "interface MTU " + std::to_string(mtu) + " is not CAN FD (72): classical CAN only; ";
+    return;
   }
+  const int on = 1;
+  if (set_opt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, on) == 0) {
+    fd_enabled_ = true;
+  } else {
+    notes_ += "CAN_RAW_FD_FRAMES refused (" + errno_text(errno) + "): classical CAN only; ";
+  }
+}
 
+void SocketCanPort::apply_socket_options() {
   // Small send buffer: the kernel clamps 0 to its minimum (SOCK_MIN_SNDBUF).
-  {
-    const int v = std::max(options_.sndbuf_bytes, 0);
-    if (set_opt(fd_, SOL_SOCKET, SO_SNDBUF, v) != 0) {
-      notes_ += "SO_SNDBUF refused (" + errno_text(errno) + "); ";
-    }
-    int eff = 0;
-    socklen_t len = sizeof eff;
-    if (::getsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &eff, &len) == 0) sndbuf_bytes_ = eff;
+  const int v = std::max(options_.sndbuf_bytes, 0);
+  if (set_opt(fd_, SOL_SOCKET, SO_SNDBUF, v) != 0) {
+    notes_ += "SO_SNDBUF refused (" + errno_text(errno) + "); ";
   }
+  int eff = 0;
+  socklen_t len = sizeof eff;
+  if (::getsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &eff, &len) == 0) sndbuf_bytes_ = eff;
   if (options_.rcvbuf_bytes > 0 && set_opt(fd_, SOL_SOCKET, SO_RCVBUF, options_.rcvbuf_bytes) != 0) {
     notes_ += "SO_RCVBUF refused (" + errno_text(errno) + "); ";
   }
 
   ts_source_ = RxTimestampSource::kUserSpace;
+  const int on = 1;
   if (options_.kernel_timestamps) {
-    const int on = 1;
     if (set_opt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, on) == 0) {
       ts_source_ = RxTimestampSource::kKernel;
     } else {
       notes_ += "SO_TIMESTAMPNS refused (" + errno_text(errno) + "): user-space timestamps; ";
     }
   }
-  {
-    const int on = 1;
-    (void)set_opt(fd_, SOL_SOCKET, SO_RXQ_OVFL, on);  // optional: kernel drop counter
-    have_ovfl_raw_ = false;
-  }
+  (void)set_opt(fd_, SOL_SOCKET, SO_RXQ_OVFL, on);  // optional: kernel drop counter
+  have_ovfl_raw_ = false;
+}
 
+std::string SocketCanPort::bind_socket(int* error_code) {
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex_;
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
-    if (e == ENODEV) return fail(e, "bind failed: not a CAN interface or it disappeared (ENODEV)");
-    return fail(e, "bind failed: " + errno_text(e));
+    if (e == ENODEV) return setup_failed(error_code, e, "bind failed: not a CAN interface or it disappeared (ENODEV)");
+    return setup_failed(error_code, e, "bind failed: " + errno_text(e));
   }
+  return {};
+}
+
+std::string SocketCanPort::setup_socket(int* error_code) {
+  notes_.clear();
+  int mtu = CAN_MTU;
+  std::string msg = open_raw_socket(error_code);
+  if (msg.empty()) msg = check_can_interface(error_code, &mtu);
+  if (msg.empty()) msg = apply_filters(error_code);
+  if (!msg.empty()) return msg;
+  apply_raw_options(mtu);
+  apply_socket_options();
+  msg = bind_socket(error_code);
+  if (!msg.empty()) return msg;
 
   const int flags = if_flags(fd_, ifname_);
   state_ = (flags >= 0 && (flags & IFF_UP) == 0) ? CanBusState::kInterfaceDown

@@ -151,12 +151,13 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const 
 }
 
 // ---------------------------------------------------------------- master
-Master::Master(CanPort& port, const Clock& clock)
+Master::Master(CanPort& port, const Clock& clock, std::uint64_t sync_period_ns)
     : port_(port),
       clock_(clock),
       drives_{CanopenJointDrive{kDriveNodeIds[0]}, CanopenJointDrive{kDriveNodeIds[1]},
               CanopenJointDrive{kDriveNodeIds[2]}} {
   hb_.node = kMasterNodeId;
+  sync_.period_ns = sync_period_ns;
 }
 
 bool Master::nmt(NmtCommand c, NodeId node) {

@@ -117,3 +117,32 @@ TEST(Cycle, StopDisablesDrives) {
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(r.bus.nodes[i].sm.state, cia402::State::kSwitchOnDisabled);
   EXPECT_FALSE(r.cycle.faulted());
 }
+
+// One source for the period (issue 12): CycleConfig::period_ns sets the slot grid, the
+// SYNC producer and the estimator's sample period. At 2 ms every one of them follows.
+TEST(Cycle, PeriodOfTheConfigSetsSyncGridAndEstimator) {
+  fw::CycleConfig<double> cfg{};
+  cfg.period_ns = 2 * kMs;
+  Rig r(cfg);
+  ASSERT_TRUE(r.bring_up());
+  EXPECT_EQ(r.cycle.master().sync_producer().period_ns, 2 * kMs);
+  for (int i = 0; i < 20; ++i) {
+    const std::uint64_t t0 = r.t;
+    r.rec.batches.clear();
+    const auto& rep = r.step();
+    EXPECT_TRUE(rep.sync_sent);
+    ASSERT_FALSE(r.rec.batches.empty());
+    EXPECT_EQ(r.rec.batches[0][0].id, 0x080u);  // a SYNC opens every 2 ms slot
+    EXPECT_EQ(r.t - t0, 2 * kMs);
+  }
+  // The estimator was designed for 2 ms, not for EstimatorParams' default 1 ms.
+  fw::EstimatorParams<double> p2{};
+  p2.period_s = 2e-3;
+  fw::BaseEstimator<double> e2, e1;
+  ASSERT_TRUE(e2.init(cfg.arm, p2));
+  ASSERT_TRUE(e1.init(cfg.arm, fw::EstimatorParams<double>{}));
+  EXPECT_TRUE(r.cycle.estimator().same_constants(e2));
+  EXPECT_FALSE(r.cycle.estimator().same_constants(e1));
+  // ... and the default config is the protocol's 0x1006.
+  EXPECT_EQ(fw::CycleConfig<double>{}.period_ns, std::uint64_t{hal::canopen::kCyclePeriod_us} * kUs);
+}

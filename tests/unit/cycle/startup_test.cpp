@@ -81,3 +81,13 @@ TEST(Startup, MissingNodeTimesOut) {
   EXPECT_EQ(s.error().step, fw::Step::kWaitBoot);
   EXPECT_EQ(s.error().t_ns - t0, 5000 * kMs + kMs / 4);
 }
+
+// One source for the torque limit (issue 12): the law's limit and the drives' 0x6072.
+TEST(Startup, MaxTorqueObjectFollowsTheTorqueLimit) {
+  EXPECT_EQ(fw::max_torque_permille_for(0.3), 30000);  // 0.3 Nm / 1e-5 Nm per LSB
+  EXPECT_EQ(fw::max_torque_permille_for(0.2), 20000);
+  EXPECT_EQ(fw::max_torque_permille_for(1.0), 32767);   // saturated to the object's range
+  EXPECT_EQ(fw::max_torque_permille_for(-1.0), 0);
+  EXPECT_EQ(fw::StartupParams{}.max_torque_permille, fw::max_torque_permille_for(fw::kTorqueLimit_Nm));
+  EXPECT_EQ(fw::to_double(fw::ControlParams<double>{}.torque_limit_Nm), fw::kTorqueLimit_Nm);
+}

@@ -178,6 +178,8 @@ constexpr ScenarioKey kDuration{"duration_s", 0.05, 1000.0, "s"};
 constexpr ScenarioKey kHold{"hold_s", 0.0, 1000.0, "s"};
 constexpr ScenarioKey kQ0{"q0_deg", -360.0, 360.0, "deg"};
 constexpr ScenarioKey kTorqueStep{"torque_step_Nm", 0.0, 1.0, "Nm"};
+// 0.1 ms (the MuJoCo timestep) to 100 ms; a whole number of microseconds (0x1006).
+constexpr ScenarioKey kControlPeriod{"control_period_s", 1e-4, 0.1, "s"};
 
 std::vector<std::string> all_names() {
   std::vector<std::string> names;
@@ -187,7 +189,7 @@ std::vector<std::string> all_names() {
   for (const char* n : {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg"}) {
     names.push_back(std::string("scenario.") + n);
   }
-  for (const char* n : {"transport", "torque_step_Nm", "plant", "scalar"}) names.push_back(std::string("sim.") + n);
+  for (const char* n : {"transport", "torque_step_Nm", "control_period_s", "plant", "scalar"}) names.push_back(std::string("sim.") + n);
   return names;
 }
 
@@ -281,6 +283,13 @@ void set_sim(SimConfig& cfg, std::string_view key, const toml::node& n, const st
       cfg.transport.kind = parse_transport(string_value(n, full, "ideal, can or canopen", origin));
     } else if (key == kTorqueStep.name) {
       cfg.transport.torque_step_Nm = number_in_range(n, full, kTorqueStep.lo, kTorqueStep.hi, kTorqueStep.unit, origin);
+    } else if (key == kControlPeriod.name) {
+      const double T = number_in_range(n, full, kControlPeriod.lo, kControlPeriod.hi, kControlPeriod.unit, origin);
+      const double us = T * 1e6;
+      if (std::abs(us - std::round(us)) > 1e-6 * us) {
+        throw ConfigError("must be a whole number of microseconds (0x1006), got " + std::to_string(T) + " s");
+      }
+      cfg.control_period_s = T;
     } else if (key == "plant") {
       cfg.plant = parse_plant(string_value(n, full, "mujoco or model", origin));
     } else if (key == "scalar") {
@@ -391,6 +400,10 @@ std::string_view scalar_name(ScalarKind s) {
     case ScalarKind::kDouble: break;
   }
   return "double";
+}
+
+std::uint64_t control_period_ns(const SimConfig& cfg) {
+  return static_cast<std::uint64_t>(std::llround(cfg.control_period_s * 1e6)) * hal::canopen::kNsPerUs;
 }
 
 bool mujoco_available() {
@@ -517,6 +530,7 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
                 std::string(transport_name(c.transport.kind)).c_str());
   out.emplace_back(buf);
   num(kTorqueStep, c.transport.torque_step_Nm, "sim.");
+  num(kControlPeriod, c.control_period_s, "sim.");
   std::snprintf(buf, sizeof buf, "%-28s %-12s mujoco | model%s", "sim.plant", std::string(plant_name(c.plant)).c_str(),
                 mujoco_available() ? "" : " (mujoco not built in)");
   out.emplace_back(buf);

@@ -70,6 +70,7 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
   // protocol resolution), default reaction time and model; q0 from the scenario.
   pn::BusConfig bc;
   bc.mode = pn::StepMode::kLockStep;
+  bc.period_ns = control_period_ns(cfg);  // the controller's period (0x1006)
   for (std::size_t i = 0; i < 3; ++i) bc.q0_rad[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
   bc.base_x0_m = 0.0;
   bc.node.enforce_sync_window = false;

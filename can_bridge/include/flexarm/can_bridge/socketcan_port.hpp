@@ -125,6 +125,14 @@ class SocketCanPort final : public hal::CanPort {
 
   /// Create, configure and bind the socket. Returns "" or an error message.
   std::string setup_socket(int* error_code);
+  // setup_socket's steps (socketcan_port.cpp); a failing one closes fd_ and returns the message.
+  std::string setup_failed(int* error_code, int err, const std::string& what);
+  std::string open_raw_socket(int* error_code);
+  std::string check_can_interface(int* error_code, int* mtu);
+  std::string apply_filters(int* error_code);
+  void apply_raw_options(int mtu);
+  void apply_socket_options();
+  std::string bind_socket(int* error_code);
   bool accepted(std::uint32_t id) const;
   void note_os_error(int err, const char* what) const;
   /// State interface-down; counts the transition (CanPortCounters::link_down_events).

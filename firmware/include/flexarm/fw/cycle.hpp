@@ -116,7 +116,9 @@ struct CycleConfig {
   ControlParams<S> control = robust_profile<S>();
   ScenarioParams<S> scenario{};
   EstimatorParams<S> estimator{};
-  std::uint64_t period_ns = 1'000'000;           ///< 0x1006
+  /// 0x1006, the one period of the cycle: the slot grid, the SYNC producer and the
+  /// estimator's sample period (estimator_params) all follow it.
+  std::uint64_t period_ns = hal::canopen::kCyclePeriod_ns;
   std::uint64_t collect_window_ns = 700'000;     ///< wait for feedback at most this after SYNC
   std::uint64_t feedback_deadline_ns = hal::canopen::kFeedbackDeadline_ns;  ///< 3 ms
   std::uint64_t enable_timeout_ns = 2'000'000'000;
@@ -129,6 +131,16 @@ struct CycleConfig {
   /// a node in one cycle is kDuplicateNode.
   bool lockstep = false;
 };
+
+/// The estimator's parameters with the cycle's period (CycleConfig::period_ns, the one
+/// source): cfg.estimator.period_s is replaced.
+template <class S>
+EstimatorParams<S> estimator_params(const CycleConfig<S>& cfg) {
+  using R = typename EstimatorParams<S>::R;
+  EstimatorParams<S> p = cfg.estimator;
+  p.period_s = R(static_cast<double>(cfg.period_ns) / 1e9);
+  return p;
+}
 
 /// The safe phase after a fault (both modes): zero torque and quick stop go out in the
 /// fault cycle's command batch and in every cycle after it; the phase is complete after
@@ -195,15 +207,17 @@ class Cycle {
   static constexpr std::uint8_t kAllArrived = 0x0F;
 
   Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg)
-      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock) {
-    estimator_ok_ = estimator_.init(cfg_.arm, cfg_.estimator);
+      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock, cfg.period_ns) {
+    estimator_ok_ = estimator_.init(cfg_.arm, estimator_params(cfg_));
   }
   /// With an estimator designed elsewhere, e.g. at compile time (design_estimator_scalar),
   /// so that constructing the cycle runs no floating point for a fixed-point family (the
-  /// constructor above designs it in double). estimator_ok: the design's ok.
+  /// constructor above designs it in double). estimator_ok: the design's ok. The design
+  /// must be for cfg.period_ns (a board's compile-time design uses the default period,
+  /// hal::canopen::kCyclePeriod_us, as CycleConfig does).
   Cycle(hal::CanPort& port, const hal::Clock& clock, const CycleConfig<S>& cfg, const BaseEstimator<S>& estimator,
         bool estimator_ok)
-      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock), estimator_(estimator),
+      : port_(port), clock_(clock), cfg_(cfg), master_(port, clock, cfg.period_ns), estimator_(estimator),
         estimator_ok_(estimator_ok) {}
 
   [[nodiscard]] hal::canopen::Master& master() { return master_; }

@@ -23,6 +23,7 @@
 #include "flexarm/fw/params.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/types.hpp"
+#include "flexarm/hal/canopen.hpp"
 
 #include <type_traits>
 
@@ -36,7 +37,7 @@ using EstimatorReal = std::conditional_t<std::is_arithmetic_v<S>, S, double>;
 template <class S>
 struct EstimatorParams {
   using R = EstimatorReal<S>;
-  R period_s = R(1e-3);           ///< sample period (one control cycle)
+  R period_s = R(hal::canopen::kCyclePeriod_s);  ///< sample period (one control cycle; fw::Cycle sets it from CycleConfig::period_ns)
   R force_noise_N = R(1e-3);      ///< sigma_w: unmodelled base force per sample
   R meas_noise_m = R(2.8867513459481287e-10);  ///< sigma_y: 1 nm / sqrt(12)
   /// Explicit gains [l_x, l_v] (l_v in 1/s); used instead of the Kalman gain if l_x > 0.

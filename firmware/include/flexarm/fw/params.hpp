@@ -49,6 +49,12 @@ enum class BaseAccelSource : std::uint8_t {
 
 /// Controller gains, thresholds and limits. Values are the robust() profile; paper()
 /// overrides what the paper prints differently.
+/// Joint torque limit, Nm: the one source of ControlParams::torque_limit_Nm (exceeded ->
+/// fault) and of the drives' 0x6072 max torque (StartupParams, written at start-up).
+/// Inside the CAN torque range +-0.32767 Nm (hal/units.hpp); 7.5x the largest measured
+/// peak joint torque of the four runs (40 mNm, docs/can-protocol.md).
+inline constexpr double kTorqueLimit_Nm = 0.3;
+
 template <class S>
 struct ControlParams {
   // Eq. (14): tip feedback. Sec. IV.C: K_d = diag(2, 2) x 10^2 1/s, K_p = diag(2, 2) x 10^4 1/s^2.
@@ -100,7 +106,7 @@ struct ControlParams {
   Time_s<S> replan_min_s = Time_s<S>(1.0);
   BaseAccelSource base_accel_source = BaseAccelSource::kModel;
   // Safety limits: exceeded -> fault, zero torque.
-  Torque_Nm<S> torque_limit_Nm = Torque_Nm<S>(0.3);   // inside the CAN torque range +-0.328 Nm (hal units)
+  Torque_Nm<S> torque_limit_Nm = Torque_Nm<S>(kTorqueLimit_Nm);
   // Inside the CAN velocity range +-3.14 rad/s (0x2010, 16 counts/s per LSB, hal units), so
   // a saturated reading still trips it; 5x the largest measured peak joint speed 0.59 rad/s.
   Rate_rad_s<S> joint_speed_limit_rad_s = Rate_rad_s<S>(3.0);

@@ -69,6 +69,10 @@ inline constexpr std::uint32_t kSdoTimeout_ms = 50;         ///< client-side SDO
 
 inline constexpr std::uint64_t kNsPerUs = 1000;
 inline constexpr std::uint64_t kNsPerMs = 1000000;
+/// The control period in the other units: derived from kCyclePeriod_us, the one source
+/// (division: 1000 / 1e6 is the double nearest 1e-3, as the literal).
+inline constexpr std::uint64_t kCyclePeriod_ns = std::uint64_t{kCyclePeriod_us} * 1000;
+inline constexpr double kCyclePeriod_s = static_cast<double>(kCyclePeriod_us) / 1e6;
 
 // ---------------------------------------------------------------- decode status
 /// Why a frame was not accepted. Every decoder returns one; never crashes on any input.
@@ -148,7 +152,7 @@ constexpr std::uint8_t next_sync_counter(std::uint8_t c,
 
 /// SYNC producer: one SYNC per kCyclePeriod_us on the injected time; never sleeps.
 struct SyncProducer {
-  std::uint64_t period_ns = kCyclePeriod_us * kNsPerUs;
+  std::uint64_t period_ns = kCyclePeriod_ns;
   std::uint64_t next_ns = 0;
   std::uint8_t counter = 0;
   bool started = false;

@@ -133,7 +133,8 @@ class CanopenStrainGauge final : public StrainGauge {
 /// NMT master + SYNC producer + heartbeat producer; owns the three drives and the gauge.
 class Master {
  public:
-  Master(CanPort& port, const Clock& clock);
+  /// sync_period_ns: the SYNC producer's period (0x1006; fw::CycleConfig::period_ns).
+  Master(CanPort& port, const Clock& clock, std::uint64_t sync_period_ns = kCyclePeriod_ns);
   /// NMT "start remote node" to all nodes (call once the nodes booted / were configured).
   bool start_all();
   /// NMT command to one node (or 0 = all).

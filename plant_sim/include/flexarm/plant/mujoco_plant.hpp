@@ -13,6 +13,8 @@
 #include <memory>
 #include <string>
 
+#include "flexarm/hal/canopen.hpp"
+
 namespace flexarm::plant {
 
 using Joint3 = std::array<double, 3>;
@@ -68,7 +70,7 @@ class MujocoPlant {
   /// multiple of the timestep to 1e-9 relative). Fails without stepping on a bad period or
   /// non-finite torque; fails after stepping if MuJoCo flagged a bad (non-finite) state,
   /// in which case the plant must be reset.
-  [[nodiscard]] Status step(const Joint3& tau_Nm, double period_s = 1e-3);
+  [[nodiscard]] Status step(const Joint3& tau_Nm, double period_s = hal::canopen::kCyclePeriod_s);
 
   // Current state (after the last step or reset).
   double time_s() const;

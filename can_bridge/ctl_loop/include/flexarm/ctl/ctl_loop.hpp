@@ -79,7 +79,7 @@ struct LoopConfig {
 /// The start-up parameters and cycle configuration the loop uses for cfg and the mode
 /// (the CiA deadlines of docs/can-protocol.md in both modes; lock-step: every SYNC must
 /// be answered in its cycle).
-fw::StartupParams startup_params();
+fw::StartupParams startup_params(const sim::SimConfig& cfg);
 /// cfg's double parameters converted to the controller scalar S (fw::convert_params);
 /// instantiated for double and float.
 template <class S>

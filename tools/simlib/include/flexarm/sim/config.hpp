@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "flexarm/fw/params.hpp"
+#include "flexarm/hal/canopen.hpp"
 #include "flexarm/sim/transport.hpp"
 
 namespace flexarm::sim {
@@ -38,8 +39,10 @@ struct SimConfig {
   fw::ScenarioParams<double> scenario{};
   /// Time simulated after the end of the (possibly re-planned) motion, s.
   double hold_s = 10.0;
-  /// Control period, s (1 kHz; the plant integrates at its own 10 kHz inside).
-  double control_period_s = 1e-3;
+  /// Control period, s (sim.control_period_s; default 0x1006 = hal::canopen::kCyclePeriod_us,
+  /// 1 kHz; the plant integrates at its own 10 kHz inside). The ideal loop's step, the
+  /// canopen transport's SYNC period and the estimator's sample period all follow it.
+  double control_period_s = hal::canopen::kCyclePeriod_s;
   TransportConfig transport{};
   PlantKind plant = default_plant();
   /// The controller's scalar (--scalar, sim.scalar).
@@ -66,6 +69,9 @@ PlantKind parse_plant(std::string_view name);          // "mujoco" | "model"
 std::string_view plant_name(PlantKind p);
 ScalarKind parse_scalar(std::string_view name);        // "double" | "float" | "fixed"
 std::string_view scalar_name(ScalarKind s);
+
+/// control_period_s in ns (whole microseconds, as 0x1006; checked when it is set).
+std::uint64_t control_period_ns(const SimConfig& cfg);
 /// Whether the MuJoCo plant was compiled in.
 bool mujoco_available();
 

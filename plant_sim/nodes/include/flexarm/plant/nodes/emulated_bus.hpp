@@ -50,7 +50,7 @@ enum class StepMode : std::uint8_t { kLockStep, kRealTime };
 struct BusConfig {
   StepMode mode = StepMode::kLockStep;
   /// Control period T (0x1006 = 1000 us); a multiple of the model timestep.
-  std::uint64_t period_ns = hal::canopen::kCyclePeriod_us * hal::canopen::kNsPerUs;
+  std::uint64_t period_ns = hal::canopen::kCyclePeriod_ns;
   /// Initial configuration (Sec. IV.C: 0, 20, 20 deg), base at rest at x0.
   Joint3 q0_rad{0.0, 20.0 * hal::units::kPi / 180.0, 20.0 * hal::units::kPi / 180.0};
   double base_x0_m = 0.0;
