@@ -4,7 +4,7 @@
 #   ctl/               executable flexarm-ctl (Linux; guards itself)
 #   protocol/          EDS and DBC files (no build)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  add_library(flexarm_socketcan STATIC src/socketcan_port.cpp src/filter_drop_counter.cpp)
+  add_library(flexarm_socketcan STATIC src/socketcan_port.cpp src/filter_drop_counter.cpp src/monotonic_clock.cpp)
   add_library(flexarm::socketcan ALIAS flexarm_socketcan)
   target_include_directories(flexarm_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(flexarm_socketcan PUBLIC flexarm_hal PRIVATE flexarm_warnings)

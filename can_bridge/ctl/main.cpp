@@ -42,6 +42,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexarm/can_bridge/filter_drop_counter.hpp"
+#include "flexarm/can_bridge/monotonic_clock.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 #include "flexarm/hal/cia402.hpp"
@@ -56,11 +57,6 @@ using namespace flexarm;
 volatile std::sig_atomic_t g_signal = 0;
 void on_signal(int s) { g_signal = s; }
 
-std::uint64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 /// Records every frame sent and received in candump -l format (CLOCK_REALTIME stamps).
 /// No system call per frame: received frames carry their kernel stamp, sent ones the
@@ -177,7 +173,7 @@ class SocketCanPlatform final : public ctl::Platform {
   SocketCanPlatform(can_bridge::SocketCanPort& sock, LoggingPort& log) : sock_(sock), log_(log) {}
   [[nodiscard]] std::uint64_t wall_ns() const override {
     ++calls_;
-    const std::uint64_t t = mono_ns();
+    const std::uint64_t t = can_bridge::monotonic_ns();
     log_.at_least(t);
     return t;
   }

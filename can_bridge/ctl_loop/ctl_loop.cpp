@@ -1,5 +1,6 @@
 // The controller loop shared by flexarm-ctl and flexarm-sim --transport canopen
 // (see include/flexarm/ctl/ctl_loop.hpp).
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 
 #include <algorithm>
@@ -247,9 +248,9 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       const double t_s = fw::time_s<double>(rep.t_start_ns - cycle->run_t0_ns());
       const sim::Sample& x = rec.record(t_s, rep.meas, rep.out, st, applied);
       if (hook) hook(x);
-      const double motion_end =
-          std::max(cfg.scenario.duration_s, fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s));
-      if (x.t_s > motion_end + cfg.hold_s + 0.5e-3) cycle->request_stop();
+      if (fw::hold_is_over(x.t_s, cfg.scenario.duration_s, st.plan, cfg.hold_s, cfg.control_period_s)) {
+        cycle->request_stop();
+      }
     }
     if (cycle->phase() == fw::CyclePhase::kStopped || cycle->safe_complete()) break;
     t = cycle->next_start_ns();

@@ -1,6 +1,8 @@
 // SocketCAN port: raw PF_CAN socket, batched I/O, kernel or user-space filtering.
 #include "flexarm/can_bridge/socketcan_port.hpp"
 
+#include "flexarm/can_bridge/monotonic_clock.hpp"
+
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -31,12 +33,6 @@ constexpr std::uint64_t kIfCheckPeriodNs = 100'000'000;  // SIOCGIFFLAGS poll wh
 // ... or after this many bus_state() calls without a newer receive stamp (no traffic).
 constexpr std::uint32_t kIfCheckCalls = 1000;
 
-std::uint64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ULL +
-         static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 std::int64_t ts_to_ns(const timespec& ts) {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
@@ -497,7 +493,7 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored, int f
   const std::int64_t offset = real_to_mono_ns_;
   std::int64_t mono_now = static_cast<std::int64_t>(newest_rx_ns_);
   if (ts_source_ == RxTimestampSource::kUserSpace) {
-    mono_now = static_cast<std::int64_t>(mono_ns());
+    mono_now = static_cast<std::int64_t>(monotonic_ns());
     ++kernel_calls_;
   }
 

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "flexarm/can_bridge/filter_drop_counter.hpp"
+#include "flexarm/can_bridge/monotonic_clock.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/plant/nodes/emulated_bus.hpp"
@@ -31,12 +32,6 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-std::uint64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL +
-         static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 /// --gauge-stall-after: passes everything through except the gauge's TPDO1 (0x184) once
 /// the plant's simulated time has passed the given value (a stale gauge for fault tests;
@@ -308,7 +303,7 @@ int main(int argc, char** argv) {
                  ifname.c_str(), mode.c_str(), q0_text.c_str(),
                  truth.empty() ? "" : ", truth ", truth.c_str());
   }
-  const std::uint64_t t0 = monotonic_ns();
+  const std::uint64_t t0 = can_bridge::monotonic_ns();
   const auto max_ns = static_cast<std::uint64_t>(max_time_s * 1e9);
   // The nodes power up now: frames queued while the model was loading were sent before
   // they existed (a real node never sees those; e.g. a master's NMT reset communication
@@ -333,7 +328,7 @@ int main(int argc, char** argv) {
     if (port.fetch(kWaitNs) > 0) {
       now = std::max(now, port.newest_rx_ns());
     } else {
-      now = std::max(now, monotonic_ns());
+      now = std::max(now, can_bridge::monotonic_ns());
       ++clock_reads;
     }
     bus.service(now);
@@ -360,7 +355,7 @@ int main(int argc, char** argv) {
   std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
               ") frames, %s filtered, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
               " EMCYs, plant t=%.3f s q=(%.4f,%.4f,%.4f) rad x_b=%.3e m, drives %s; gauge %s\n",
-              static_cast<double>(monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
+              static_cast<double>(can_bridge::monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
               st.tx_dropped, filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));

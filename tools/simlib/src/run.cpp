@@ -1,4 +1,5 @@
 // The closed-loop run loop (see run.hpp).
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/sim/run.hpp"
 
 #include <algorithm>
@@ -60,9 +61,7 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
 
   for (std::int64_t k = 0;; ++k) {
     const double t = static_cast<double>(k) * dt;
-    const double motion_end =
-        std::max(cfg.scenario.duration_s, fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s));
-    if (t > motion_end + cfg.hold_s + 0.5 * dt || t > t_cap) break;
+    if (fw::hold_is_over(t, cfg.scenario.duration_s, st.plan, cfg.hold_s, dt) || t > t_cap) break;
 
     const fw::Measurement<S> meas = measure<S>(ps);
     const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, meas, fw::from_double<fw::Time_s<S>>(t));

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <span>
 
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/cycle.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/startup.hpp"
@@ -153,26 +154,25 @@ class LockstepRunner {
   }
 
  private:
-  /// ctl_loop.cpp's stop test: t > max(scenario duration, plan end) + hold + 0.5 ms.
+  /// ctl_loop.cpp's stop test: t > max(scenario duration, plan end) + hold + half a period (fw::hold_is_over).
   [[nodiscard]] bool stop_due(std::uint64_t t_ns) const {
     const auto& plan = cycle_.controller().plan;
     if constexpr (kIsFixed<S>) {
       // Exact integer form (the double test cannot tie: the plan end is dyadic, the grid
-      // plus 1.0005 s is not): t_ns - hold - 0.5 ms > end, end = max(duration, t0 + T).
+      // plus 1.0005 s is not): t_ns - hold - period / 2 > end, end = max(duration, t0 + T).
       using T = Time_s<S>;
       constexpr int kE = T::kExponent;
       static_assert(kE < 0 && kE > -32, "Time_s: a fractional format");
-      const std::int64_t lhs = static_cast<std::int64_t>(t_ns) - static_cast<std::int64_t>(rc_.hold_ns) - 500'000;
+      const std::int64_t lhs = static_cast<std::int64_t>(t_ns) - static_cast<std::int64_t>(rc_.hold_ns) -
+                               static_cast<std::int64_t>(cycle_.config().period_ns / 2);
       if (lhs <= static_cast<std::int64_t>(rc_.scenario_duration_ns)) return false;
       const std::int64_t raw_end = static_cast<std::int64_t>(plan.t0_s.raw()) + plan.duration_s.raw();
       // lhs ns > raw_end * 2^E s  <=>  lhs * 2^-E > raw_end * 1e9
       return (lhs << -kE) > raw_end * 1'000'000'000LL;
     } else {
       // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
-      const double t_s = time_s<double>(t_ns);
-      const double motion_end =
-          std::max(rc_.scenario_duration_s, to_double(plan.t0_s) + to_double(plan.duration_s));
-      return t_s > motion_end + rc_.hold_s + 0.5e-3;
+      const double period_s = static_cast<double>(cycle_.config().period_ns) / 1e9;
+      return hold_is_over(time_s<double>(t_ns), rc_.scenario_duration_s, plan, rc_.hold_s, period_s);
     }
   }
 
