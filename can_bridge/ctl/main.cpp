@@ -384,14 +384,8 @@ int main(int argc, char** argv) {
     for (std::uint32_t fc : {0x200U, 0x300U, 0x600U}) not_counted.push_back({fc + n, 0x7FF});
   }
   not_counted.push_back({hal::canopen::cob::kHeartbeat + hal::canopen::kMasterNodeId, 0x7FF});
-  std::string drop_error;
-  auto drop_counter = sock.kernel_filtering()
-                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
-                          : nullptr;
-  if (sock.kernel_filtering() && !drop_counter) {
-    std::fprintf(stderr, "flexarm-ctl: warning: %s; frames dropped by the kernel filters are not counted\n",
-                 drop_error.c_str());
-  }
+  auto drop_counter =
+      can_bridge::FilterDropCounter::open_for(sock.kernel_filtering(), ifname, not_counted, "flexarm-ctl");
   LoggingPort port(sock, ifname);
   if (const std::string e = port.open_log(out_dir + "/candump.log"); !e.empty()) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());

@@ -1,6 +1,5 @@
 // The controller loop shared by flexarm-ctl and flexarm-sim --transport canopen
 // (see include/flexarm/ctl/ctl_loop.hpp).
-#include "flexarm/fw/run_end.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 
 #include <algorithm>
@@ -8,8 +7,10 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/fw/lockstep_runner.hpp"
 #include "flexarm/fw/params_convert.hpp"
 #include "flexarm/fw/raw_units.hpp"
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/clock.hpp"
@@ -79,22 +80,7 @@ class CycleCommandPort final : public hal::CanPort {
 };
 
 /// Lock-step: received frames get the simulated time, so every monitor runs on one time base.
-class RestampPort final : public hal::CanPort {
- public:
-  RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}
-  std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
-  std::size_t receive(std::span<hal::RxFrame> out) override {
-    const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
-    return n;
-  }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
-  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-
- private:
-  hal::CanPort& inner_;
-  const hal::Clock& clock_;
-};
+using fw::RestampPort;
 
 template <class S>
 LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg,

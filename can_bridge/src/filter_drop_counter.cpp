@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace flexarm::can_bridge {
@@ -45,6 +46,19 @@ std::unique_ptr<FilterDropCounter> FilterDropCounter::open(const char* ifname,
   addr.can_ifindex = static_cast<int>(idx);
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) return fail("bind", fd);
   return std::unique_ptr<FilterDropCounter>(new FilterDropCounter(fd));
+}
+
+std::unique_ptr<FilterDropCounter> FilterDropCounter::open_for(bool kernel_filtering, const std::string& ifname,
+                                                               const std::vector<CanIdFilter>& not_counted,
+                                                               const char* program) {
+  if (!kernel_filtering) return nullptr;
+  std::string error;
+  auto counter = open(ifname.c_str(), not_counted, &error);
+  if (!counter) {
+    std::fprintf(stderr, "%s: warning: %s; frames dropped by the kernel filters are not counted\n", program,
+                 error.c_str());
+  }
+  return counter;
 }
 
 FilterDropCounter::~FilterDropCounter() {

@@ -275,14 +275,8 @@ int main(int argc, char** argv) {
   for (std::uint32_t n = 1; n <= 4; ++n) {
     for (std::uint32_t fc : {0x080U, 0x180U, 0x280U, 0x580U, 0x700U}) not_counted.push_back({fc + n, 0x7FF});
   }
-  std::string drop_error;
-  auto drop_counter = port.kernel_filtering()
-                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
-                          : nullptr;
-  if (port.kernel_filtering() && !drop_counter) {
-    std::fprintf(stderr, "flexarm-plant: warning: %s; frames dropped by the kernel filters are not counted\n",
-                 drop_error.c_str());
-  }
+  auto drop_counter =
+      can_bridge::FilterDropCounter::open_for(port.kernel_filtering(), ifname, not_counted, "flexarm-plant");
   GaugeStallPort bus_port(port, gauge_stall_s);
   auto created = plant::nodes::EmulatedBus::create(bus_port, cfg);
   if (!created) {

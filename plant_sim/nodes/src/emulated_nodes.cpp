@@ -292,99 +292,105 @@ void EmulatedDrive::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
   if (!core_.booted()) return;
   const CanFrame& f = rx.frame;
   const co::CobInfo info = co::classify(f.id);
-  auto& cnt = core_.counters();
   switch (info.kind) {
-    case co::CobKind::kNmt: {
-      const bool was_op = core_.operational();
-      const NmtState nmt_before = core_.nmt();
-      const auto r = core_.on_nmt(f);
-      if (!r.addressed) return;
-      // CiA 402 abort connection events: NMT stopped entered, reset communication.
-      const bool stop = r.command == co::NmtCommand::kStop && nmt_before != NmtState::kStopped;
-      const bool reset_comm = r.command == co::NmtCommand::kResetCommunication;
-      if ((stop || reset_comm) && sm_.state == c4::State::kOperationEnabled) {
-        if (core_.dict().get(obj::kAbortConnectionOption, 0) == c4::kAbortConnectionFault) {
-          error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric | kErrCommunication);
-        }
-        abort_connection(now_ns);
-      }
-      if (r.command == co::NmtCommand::kResetNode) {
-        reset_application();
-        return;
-      }
-      if (reset_comm) {
-        reset_communication();
-        return;
-      }
-      if (!was_op && core_.operational()) {
-        status_timer_.sent_once = false;  // announce the statusword at once
-        status_timer_.pending = true;
-      }
-      if (was_op && !core_.operational()) rpdo_deadline_.disarm();
-      mirror();
+    case co::CobKind::kNmt: on_nmt_frame(f, now_ns); return;
+    case co::CobKind::kSdoRx:
+      if (info.node == node()) on_sdo_frame(f, now_ns);
       return;
-    }
-    case co::CobKind::kSdoRx: {
-      if (info.node != node()) return;
-      const auto m = core_.on_sdo(f);
-      if (!m) return;
-      if (m->index == obj::kControlword && m->sub == 0) {
-        on_controlword(static_cast<std::uint16_t>(m->data), now_ns);
-      } else if (m->index == obj::kTargetTorque && m->sub == 0) {
-        latched_ = static_cast<std::int16_t>(core_.dict().get(obj::kTargetTorque, 0));
-      } else if (m->index == obj::kConsumerHeartbeat) {
-        const auto hb = static_cast<std::uint32_t>(core_.dict().get(obj::kConsumerHeartbeat, 1));
-        const auto ms = hb & 0xFFFFu;
-        const auto master = static_cast<NodeId>((hb >> 16) & 0x7Fu);
-        master_hb_ = hal::monitor::HeartbeatConsumer(master, ms * co::kNsPerMs);
-        master_hb_enabled_ = ms != 0 && co::valid_node_id(master);
-      }
-      configure_from_dictionary();
-      mirror();
+    case co::CobKind::kHeartbeat: on_heartbeat_frame(f, now_ns); return;
+    case co::CobKind::kRpdo1:
+      if (info.node == node() && core_.operational()) on_torque_rpdo(rx, now_ns);
       return;
-    }
-    case co::CobKind::kHeartbeat: {
-      co::Heartbeat h{};
-      if (master_hb_enabled_ && co::decode_heartbeat(f, h) == co::DecodeStatus::kOk) {
-        master_hb_.on_heartbeat(h, now_ns);
-      }
+    case co::CobKind::kRpdo2:
+      if (info.node == node() && core_.operational()) on_control_rpdo(f, now_ns);
       return;
-    }
-    case co::CobKind::kRpdo1: {
-      if (info.node != node() || !core_.operational()) return;
-      CanFrame g = f;
-      hal::pdo::TorqueCommand cmd{};
-      if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo1.dlc) ||
-          hal::pdo::decode(g, node(), cmd) != co::DecodeStatus::kOk) {
-        ++cnt.rpdo_rejected;
-        return;
-      }
-      if (opt_.enforce_sync_window && !window_.in_window(rx.t_ns)) {
-        ++cnt.rpdo_late;
-        return;
-      }
-      ++cnt.rpdo_accepted;
-      latched_ = cmd.target_torque_permille;
-      core_.dict().set(obj::kTargetTorque, 0, latched_);
-      rpdo_deadline_.feed(now_ns);
-      return;
-    }
-    case co::CobKind::kRpdo2: {
-      if (info.node != node() || !core_.operational()) return;
-      CanFrame g = f;
-      hal::pdo::Control c{};
-      if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo2.dlc) ||
-          hal::pdo::decode(g, node(), c) != co::DecodeStatus::kOk) {
-        ++cnt.rpdo_rejected;
-        return;
-      }
-      ++cnt.rpdo_accepted;
-      on_controlword(c.controlword, now_ns);
-      return;
-    }
-    default:
-      return;
+    default: return;
   }
+}
+
+void EmulatedDrive::on_nmt_frame(const CanFrame& f, std::uint64_t now_ns) {
+  const bool was_op = core_.operational();
+  const NmtState nmt_before = core_.nmt();
+  const auto r = core_.on_nmt(f);
+  if (!r.addressed) return;
+  // CiA 402 abort connection events: NMT stopped entered, reset communication.
+  const bool stop = r.command == co::NmtCommand::kStop && nmt_before != NmtState::kStopped;
+  const bool reset_comm = r.command == co::NmtCommand::kResetCommunication;
+  if ((stop || reset_comm) && sm_.state == c4::State::kOperationEnabled) {
+    if (core_.dict().get(obj::kAbortConnectionOption, 0) == c4::kAbortConnectionFault) {
+      error_register_ = static_cast<std::uint8_t>(error_register_ | kErrGeneric | kErrCommunication);
+    }
+    abort_connection(now_ns);
+  }
+  if (r.command == co::NmtCommand::kResetNode) {
+    reset_application();
+    return;
+  }
+  if (reset_comm) {
+    reset_communication();
+    return;
+  }
+  if (!was_op && core_.operational()) {
+    status_timer_.sent_once = false;  // announce the statusword at once
+    status_timer_.pending = true;
+  }
+  if (was_op && !core_.operational()) rpdo_deadline_.disarm();
+  mirror();
+}
+
+void EmulatedDrive::on_sdo_frame(const CanFrame& f, std::uint64_t now_ns) {
+  const auto m = core_.on_sdo(f);
+  if (!m) return;
+  if (m->index == obj::kControlword && m->sub == 0) {
+    on_controlword(static_cast<std::uint16_t>(m->data), now_ns);
+  } else if (m->index == obj::kTargetTorque && m->sub == 0) {
+    latched_ = static_cast<std::int16_t>(core_.dict().get(obj::kTargetTorque, 0));
+  } else if (m->index == obj::kConsumerHeartbeat) {
+    const auto hb = static_cast<std::uint32_t>(core_.dict().get(obj::kConsumerHeartbeat, 1));
+    const auto ms = hb & 0xFFFFu;
+    const auto master = static_cast<NodeId>((hb >> 16) & 0x7Fu);
+    master_hb_ = hal::monitor::HeartbeatConsumer(master, ms * co::kNsPerMs);
+    master_hb_enabled_ = ms != 0 && co::valid_node_id(master);
+  }
+  configure_from_dictionary();
+  mirror();
+}
+
+void EmulatedDrive::on_heartbeat_frame(const CanFrame& f, std::uint64_t now_ns) {
+  co::Heartbeat h{};
+  if (master_hb_enabled_ && co::decode_heartbeat(f, h) == co::DecodeStatus::kOk) {
+    master_hb_.on_heartbeat(h, now_ns);
+  }
+}
+
+void EmulatedDrive::on_torque_rpdo(const RxFrame& rx, std::uint64_t now_ns) {
+  auto& cnt = core_.counters();
+  CanFrame g = rx.frame;
+  hal::pdo::TorqueCommand cmd{};
+  if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo1.dlc) || hal::pdo::decode(g, node(), cmd) != co::DecodeStatus::kOk) {
+    ++cnt.rpdo_rejected;
+    return;
+  }
+  if (opt_.enforce_sync_window && !window_.in_window(rx.t_ns)) {
+    ++cnt.rpdo_late;
+    return;
+  }
+  ++cnt.rpdo_accepted;
+  latched_ = cmd.target_torque_permille;
+  core_.dict().set(obj::kTargetTorque, 0, latched_);
+  rpdo_deadline_.feed(now_ns);
+}
+
+void EmulatedDrive::on_control_rpdo(const CanFrame& f, std::uint64_t now_ns) {
+  auto& cnt = core_.counters();
+  CanFrame g = f;
+  hal::pdo::Control c{};
+  if (!rpdo_length_ok(g, hal::pdo::kDriveRpdo2.dlc) || hal::pdo::decode(g, node(), c) != co::DecodeStatus::kOk) {
+    ++cnt.rpdo_rejected;
+    return;
+  }
+  ++cnt.rpdo_accepted;
+  on_controlword(c.controlword, now_ns);
 }
 
 void EmulatedDrive::on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx_t_ns,

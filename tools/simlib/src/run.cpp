@@ -1,5 +1,4 @@
 // The closed-loop run loop (see run.hpp).
-#include "flexarm/fw/run_end.hpp"
 #include "flexarm/sim/run.hpp"
 
 #include <algorithm>
@@ -8,6 +7,7 @@
 
 #include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/params_convert.hpp"
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/sim/metrics.hpp"
 #include "flexarm/sim/scalar_convert.hpp"

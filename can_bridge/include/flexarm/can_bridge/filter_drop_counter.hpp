@@ -27,6 +27,12 @@ class FilterDropCounter {
   [[nodiscard]] static std::unique_ptr<FilterDropCounter> open(const char* ifname,
                                                                const std::vector<CanIdFilter>& not_counted,
                                                                std::string* error);
+  /// The counter of a program's port: opened when the port filters in the kernel
+  /// (nullptr otherwise); when the kernel refuses it, prints
+  /// "PROGRAM: warning: ...; frames dropped by the kernel filters are not counted".
+  [[nodiscard]] static std::unique_ptr<FilterDropCounter> open_for(bool kernel_filtering, const std::string& ifname,
+                                                                   const std::vector<CanIdFilter>& not_counted,
+                                                                   const char* program);
   ~FilterDropCounter();
   FilterDropCounter(const FilterDropCounter&) = delete;
   FilterDropCounter& operator=(const FilterDropCounter&) = delete;

@@ -17,8 +17,8 @@
 #include <cstdint>
 #include <span>
 
-#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/cycle.hpp"
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/startup.hpp"
 #include "flexarm/hal/can.hpp"
@@ -26,7 +26,8 @@
 
 namespace flexarm::fw {
 
-/// Lock-step: received frames get the simulated time (ctl_loop.cpp's RestampPort).
+/// Lock-step: received frames get the simulated time, so every monitor runs on one time
+/// base (the runner here and flexarm-ctl's lock-step loop, ctl_loop.cpp).
 class RestampPort final : public hal::CanPort {
  public:
   RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}

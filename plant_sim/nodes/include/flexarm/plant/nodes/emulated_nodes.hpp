@@ -189,6 +189,12 @@ class EmulatedDrive {
   void abort_connection(std::uint64_t now_ns);
   /// RPDO length check: false = discard (too short, RTR); a too-long frame is cut to the
   /// mapped length. EMCY 0x8210 / 0x8220 once each.
+  // on_frame's handlers, one per kind of frame.
+  void on_nmt_frame(const hal::CanFrame& f, std::uint64_t now_ns);
+  void on_sdo_frame(const hal::CanFrame& f, std::uint64_t now_ns);
+  void on_heartbeat_frame(const hal::CanFrame& f, std::uint64_t now_ns);
+  void on_torque_rpdo(const hal::RxFrame& rx, std::uint64_t now_ns);
+  void on_control_rpdo(const hal::CanFrame& f, std::uint64_t now_ns);
   bool rpdo_length_ok(hal::CanFrame& f, std::uint8_t mapped_len);
   void configure_from_dictionary();
   void reset_application();    ///< power-on / NMT reset node: everything
