@@ -112,7 +112,7 @@ class LoggingPort final : public hal::CanPort {
     }
     return n;
   }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
   /// The platform's newest known time (CLOCK_MONOTONIC): stamps the frames sent next.
   void at_least(std::uint64_t mono_ns) { now_ns_ = std::max(now_ns_, mono_ns); }

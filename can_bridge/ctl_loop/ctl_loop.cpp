@@ -69,7 +69,7 @@ class CycleCommandPort final : public hal::CanPort {
     clock_.at_least(newest_rx_ns_);
     return n;
   }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
   [[nodiscard]] std::uint64_t newest_rx_ns() const { return newest_rx_ns_; }
 

@@ -295,7 +295,7 @@ std::string SocketCanPort::setup_socket(int* error_code) {
   return {};
 }
 
-void SocketCanPort::refresh_clock_offset() const {
+void SocketCanPort::refresh_clock_offset() {
   timespec mono{}, real{};
   clock_gettime(CLOCK_MONOTONIC, &mono);
   clock_gettime(CLOCK_REALTIME, &real);
@@ -310,7 +310,7 @@ bool SocketCanPort::accepted(std::uint32_t id) const {
                      [id](const CanIdFilter& f) { return (id & f.mask) == (f.id & f.mask); });
 }
 
-void SocketCanPort::note_os_error(int err, const char* what) const {
+void SocketCanPort::note_os_error(int err, const char* what) {
   last_error_ = std::string(what) + " on '" + ifname_ + "': " + errno_text(err);
   if (err == ENETDOWN || err == ENODEV || err == ENXIO) {
     mark_down();
@@ -318,7 +318,7 @@ void SocketCanPort::note_os_error(int err, const char* what) const {
   }
 }
 
-void SocketCanPort::try_recover() const {
+void SocketCanPort::try_recover() {
   if (fd_ < 0) return;
   const int flags = if_flags(fd_, ifname_);
   ++kernel_calls_;
@@ -337,7 +337,7 @@ void SocketCanPort::try_recover() const {
   }
 }
 
-CanBusState SocketCanPort::bus_state() const {
+CanBusState SocketCanPort::bus_state() {
   // No clock read per call: time is the newest receive stamp; without traffic, a call
   // count bounds the interval. Each check also refreshes the REALTIME -> MONOTONIC offset.
   ++calls_since_check_;
@@ -351,7 +351,7 @@ CanBusState SocketCanPort::bus_state() const {
   return state_;
 }
 
-void SocketCanPort::mark_down() const {
+void SocketCanPort::mark_down() {
   if (state_ != CanBusState::kInterfaceDown) ++link_down_events_;
   state_ = CanBusState::kInterfaceDown;
 }
@@ -363,7 +363,7 @@ hal::CanPortCounters SocketCanPort::counters() const {
   return c;
 }
 
-bool SocketCanPort::wait_readable(int timeout_ms) const {
+bool SocketCanPort::wait_readable(int timeout_ms) {
   if (fd_ < 0) return false;
   pollfd p{fd_, POLLIN, 0};
   ++kernel_calls_;

@@ -59,7 +59,7 @@ class GaugeStallPort final : public flexarm::hal::CanPort {
     return done;
   }
   std::size_t receive(std::span<flexarm::hal::RxFrame> out) override { return inner_.receive(out); }
-  [[nodiscard]] flexarm::hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] flexarm::hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] flexarm::hal::CanPortCounters counters() const override { return inner_.counters(); }
   [[nodiscard]] std::uint64_t stalled() const { return stalled_; }
 

@@ -24,7 +24,7 @@ class RecordingPort final : public hal::CanPort {
     return p_.send(frames);
   }
   std::size_t receive(std::span<hal::RxFrame> out) override { return p_.receive(out); }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return p_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return p_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return p_.counters(); }
   std::vector<std::vector<hal::CanFrame>> batches;
 

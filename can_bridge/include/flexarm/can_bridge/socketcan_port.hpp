@@ -75,12 +75,12 @@ class SocketCanPort final : public hal::CanPort {
 
   std::size_t send(std::span<const hal::CanFrame> frames) override;
   std::size_t receive(std::span<hal::RxFrame> out) override;
-  [[nodiscard]] hal::CanBusState bus_state() const override;
+  [[nodiscard]] hal::CanBusState bus_state() override;
   [[nodiscard]] hal::CanPortCounters counters() const override;
 
   /// Block until a frame (or an error) is readable, at most timeout_ms (-1: forever).
   /// Returns true when readable. For test harnesses and host tools; firmware loops poll.
-  bool wait_readable(int timeout_ms) const;
+  bool wait_readable(int timeout_ms);
   /// Takes in one batch (up to 32 frames) with one recvmmsg: timeout_ns = 0 does not
   /// wait; otherwise the call blocks until the first frame or the timeout (SO_RCVTIMEO,
   /// which the kernel rounds up to whole jiffies, so use it for coarse waits) and then
@@ -134,16 +134,16 @@ class SocketCanPort final : public hal::CanPort {
   void apply_socket_options();
   std::string bind_socket(int* error_code);
   bool accepted(std::uint32_t id) const;
-  void note_os_error(int err, const char* what) const;
+  void note_os_error(int err, const char* what);
   /// State interface-down; counts the transition (CanPortCounters::link_down_events).
-  void mark_down() const;
+  void mark_down();
   void handle_error_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t len);
   /// While the interface is down: look at IFF_UP, re-create the socket if needed.
-  void try_recover() const;
+  void try_recover();
   /// One recvmmsg: returns messages read (-1: none / error), *stored = frames put in out.
   int recv_batch(std::span<hal::RxFrame> out, std::size_t* stored, int flags);
   /// Reads CLOCK_MONOTONIC and CLOCK_REALTIME once: the kernel stamps' offset.
-  void refresh_clock_offset() const;
+  void refresh_clock_offset();
 
   std::string ifname_;
   SocketCanOptions options_;
@@ -155,22 +155,21 @@ class SocketCanPort final : public hal::CanPort {
   int sndbuf_bytes_ = 0;
   std::string notes_;
 
-  // Mutable: bus_state() (const, per the interface) may notice the interface came back.
-  mutable hal::CanBusState state_ = hal::CanBusState::kErrorActive;
-  mutable hal::CanBusState controller_state_ = hal::CanBusState::kErrorActive;
-  mutable std::string last_error_;
-  mutable bool need_reopen_ = false;
-  mutable std::uint64_t last_if_check_ns_ = 0;
+  hal::CanBusState state_ = hal::CanBusState::kErrorActive;
+  hal::CanBusState controller_state_ = hal::CanBusState::kErrorActive;
+  std::string last_error_;
+  bool need_reopen_ = false;
+  std::uint64_t last_if_check_ns_ = 0;
   hal::CanPortCounters counters_{};
   std::uint64_t rx_overflow_ = 0;
-  mutable std::uint64_t link_down_events_ = 0;
+  std::uint64_t link_down_events_ = 0;
   std::uint32_t last_ovfl_raw_ = 0;
   bool have_ovfl_raw_ = false;
   std::uint64_t rx_extended_ = 0;
-  mutable std::uint64_t kernel_calls_ = 0;
-  mutable std::int64_t real_to_mono_ns_ = 0;
-  mutable std::uint64_t newest_rx_ns_ = 0;
-  mutable std::uint32_t calls_since_check_ = 0;
+  std::uint64_t kernel_calls_ = 0;
+  std::int64_t real_to_mono_ns_ = 0;
+  std::uint64_t newest_rx_ns_ = 0;
+  std::uint32_t calls_since_check_ = 0;
   std::uint64_t rcvtimeo_ns_ = 0;  ///< SO_RCVTIMEO as set (0: none)
   std::array<hal::RxFrame, 32> pending_{};  ///< fetch()'s batch
   std::size_t pending_pos_ = 0, pending_n_ = 0;

@@ -37,7 +37,7 @@ class RestampPort final : public hal::CanPort {
     for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
     return n;
   }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
 
  private:

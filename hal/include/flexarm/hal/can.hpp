@@ -70,7 +70,9 @@ class CanPort {
   virtual std::size_t send(std::span<const CanFrame> frames) = 0;
   /// Move up to out.size() received frames into out; returns how many.
   virtual std::size_t receive(std::span<RxFrame> out) = 0;
-  [[nodiscard]] virtual CanBusState bus_state() const = 0;
+  /// The bus state now. Not const: a port may look at its device to answer (the SocketCAN
+  /// port checks the interface at most every 100 ms and refreshes its clock offset).
+  [[nodiscard]] virtual CanBusState bus_state() = 0;
   [[nodiscard]] virtual CanPortCounters counters() const = 0;
 };
 

@@ -70,7 +70,7 @@ class MemoryCanPort final : public CanPort {
     }
     return n;
   }
-  [[nodiscard]] CanBusState bus_state() const override { return state_; }
+  [[nodiscard]] CanBusState bus_state() override { return state_; }
   [[nodiscard]] CanPortCounters counters() const override { return counters_; }
 
   // ---- test side

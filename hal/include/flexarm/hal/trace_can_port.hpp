@@ -101,7 +101,7 @@ class TraceCanPort final : public CanPort {
     return n;
   }
 
-  [[nodiscard]] CanBusState bus_state() const override { return CanBusState::kErrorActive; }
+  [[nodiscard]] CanBusState bus_state() override { return CanBusState::kErrorActive; }
   [[nodiscard]] CanPortCounters counters() const override { return counters_; }
 
   /// A frame is due: the controller has reached the next group's key.

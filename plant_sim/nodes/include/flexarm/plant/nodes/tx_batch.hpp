@@ -24,7 +24,7 @@ class TxBatch final : public hal::CanPort {
     return frames.size();
   }
   std::size_t receive(std::span<hal::RxFrame> out) override { return out_.receive(out); }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return out_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return out_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return out_.counters(); }
 
   /// Sends what was collected; returns how many the port accepted.
