@@ -42,6 +42,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexarm/can_bridge/filter_drop_counter.hpp"
+#include "flexarm/can_bridge/monotonic_clock.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/ctl/ctl_loop.hpp"
 #include "flexarm/hal/cia402.hpp"
@@ -56,11 +57,6 @@ using namespace flexarm;
 volatile std::sig_atomic_t g_signal = 0;
 void on_signal(int s) { g_signal = s; }
 
-std::uint64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 /// Records every frame sent and received in candump -l format (CLOCK_REALTIME stamps).
 /// No system call per frame: received frames carry their kernel stamp, sent ones the
@@ -116,7 +112,7 @@ class LoggingPort final : public hal::CanPort {
     }
     return n;
   }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
   /// The platform's newest known time (CLOCK_MONOTONIC): stamps the frames sent next.
   void at_least(std::uint64_t mono_ns) { now_ns_ = std::max(now_ns_, mono_ns); }
@@ -177,7 +173,7 @@ class SocketCanPlatform final : public ctl::Platform {
   SocketCanPlatform(can_bridge::SocketCanPort& sock, LoggingPort& log) : sock_(sock), log_(log) {}
   [[nodiscard]] std::uint64_t wall_ns() const override {
     ++calls_;
-    const std::uint64_t t = mono_ns();
+    const std::uint64_t t = can_bridge::monotonic_ns();
     log_.at_least(t);
     return t;
   }
@@ -336,6 +332,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());
     return 2;
   }
+  if (sim::control_period_ns(cfg) != hal::canopen::kCyclePeriod_ns) {
+    // The drives' 0x1006 and flexarm-plant's physics step are the protocol's period.
+    std::fprintf(stderr,
+                 "flexarm-ctl: error: sim.control_period_s = %g s, but the drives (0x1006) and flexarm-plant "
+                 "run at %u us; another period is for flexarm-sim only\n",
+                 cfg.control_period_s, static_cast<unsigned>(hal::canopen::kCyclePeriod_us));
+    return 2;
+  }
   if (ifname.empty()) {
     std::fprintf(stderr, "flexarm-ctl: error: no CAN interface: pass --if NAME or set FLEXARM_CAN_IF\n");
     return 2;
@@ -380,14 +384,8 @@ int main(int argc, char** argv) {
     for (std::uint32_t fc : {0x200U, 0x300U, 0x600U}) not_counted.push_back({fc + n, 0x7FF});
   }
   not_counted.push_back({hal::canopen::cob::kHeartbeat + hal::canopen::kMasterNodeId, 0x7FF});
-  std::string drop_error;
-  auto drop_counter = sock.kernel_filtering()
-                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
-                          : nullptr;
-  if (sock.kernel_filtering() && !drop_counter) {
-    std::fprintf(stderr, "flexarm-ctl: warning: %s; frames dropped by the kernel filters are not counted\n",
-                 drop_error.c_str());
-  }
+  auto drop_counter =
+      can_bridge::FilterDropCounter::open_for(sock.kernel_filtering(), ifname, not_counted, "flexarm-ctl");
   LoggingPort port(sock, ifname);
   if (const std::string e = port.open_log(out_dir + "/candump.log"); !e.empty()) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.c_str());

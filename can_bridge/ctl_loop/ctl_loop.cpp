@@ -7,8 +7,10 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/fw/lockstep_runner.hpp"
 #include "flexarm/fw/params_convert.hpp"
 #include "flexarm/fw/raw_units.hpp"
+#include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/clock.hpp"
@@ -67,7 +69,7 @@ class CycleCommandPort final : public hal::CanPort {
     clock_.at_least(newest_rx_ns_);
     return n;
   }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
   [[nodiscard]] std::uint64_t newest_rx_ns() const { return newest_rx_ns_; }
 
@@ -78,22 +80,7 @@ class CycleCommandPort final : public hal::CanPort {
 };
 
 /// Lock-step: received frames get the simulated time, so every monitor runs on one time base.
-class RestampPort final : public hal::CanPort {
- public:
-  RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}
-  std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
-  std::size_t receive(std::span<hal::RxFrame> out) override {
-    const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
-    return n;
-  }
-  [[nodiscard]] hal::CanBusState bus_state() const override { return inner_.bus_state(); }
-  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-
- private:
-  hal::CanPort& inner_;
-  const hal::Clock& clock_;
-};
+using fw::RestampPort;
 
 template <class S>
 LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg,
@@ -101,12 +88,13 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
 
 }  // namespace
 
-fw::StartupParams startup_params() {
+fw::StartupParams startup_params(const sim::SimConfig& cfg) {
   // The CiA values of docs/can-protocol.md in both modes: in lock-step every node-side
   // monitor runs on simulated time too (flexarm-plant: one period per SYNC), so a slow
   // machine is never a fault there.
   fw::StartupParams sp{};
   sp.reset_communication = true;
+  sp.max_torque_permille = fw::max_torque_permille_for(cfg.control.torque_limit_Nm);  // 0x6072 = the law's limit
   return sp;
 }
 
@@ -116,6 +104,7 @@ fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
   cc.arm = fw::convert_params<S>(cfg.arm);
   cc.control = fw::convert_params<S>(cfg.control);
   cc.scenario = fw::convert_params<S>(cfg.scenario);
+  cc.period_ns = sim::control_period_ns(cfg);
   cc.lockstep = lockstep;
   return cc;
 }
@@ -148,7 +137,7 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
   hal::CanPort& port = lockstep ? static_cast<hal::CanPort&>(restamp) : rtport;
 
   fw::CycleConfig<S> cc = cycle_config<S>(cfg, lockstep);
-  fw::StartupParams sp = startup_params();
+  fw::StartupParams sp = startup_params(cfg);
   cc.feedback_deadline_ns = lc.deadlines.feedback_deadline_ns;
   sp.heartbeat_consumer_ms = lc.deadlines.heartbeat_consumer_ms;
   sp.rpdo_deadline_ms = lc.deadlines.rpdo_deadline_ms;
@@ -245,9 +234,9 @@ LoopResult run_controller_as(hal::CanPort& port_in, Platform& platform, const si
       const double t_s = fw::time_s<double>(rep.t_start_ns - cycle->run_t0_ns());
       const sim::Sample& x = rec.record(t_s, rep.meas, rep.out, st, applied);
       if (hook) hook(x);
-      const double motion_end =
-          std::max(cfg.scenario.duration_s, fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s));
-      if (x.t_s > motion_end + cfg.hold_s + 0.5e-3) cycle->request_stop();
+      if (fw::hold_is_over(x.t_s, cfg.scenario.duration_s, st.plan, cfg.hold_s, cfg.control_period_s)) {
+        cycle->request_stop();
+      }
     }
     if (cycle->phase() == fw::CyclePhase::kStopped || cycle->safe_complete()) break;
     t = cycle->next_start_ns();

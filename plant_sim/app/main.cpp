@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "flexarm/can_bridge/filter_drop_counter.hpp"
+#include "flexarm/can_bridge/monotonic_clock.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/plant/nodes/emulated_bus.hpp"
@@ -31,12 +32,6 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-std::uint64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL +
-         static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 /// --gauge-stall-after: passes everything through except the gauge's TPDO1 (0x184) once
 /// the plant's simulated time has passed the given value (a stale gauge for fault tests;
@@ -64,7 +59,7 @@ class GaugeStallPort final : public flexarm::hal::CanPort {
     return done;
   }
   std::size_t receive(std::span<flexarm::hal::RxFrame> out) override { return inner_.receive(out); }
-  [[nodiscard]] flexarm::hal::CanBusState bus_state() const override { return inner_.bus_state(); }
+  [[nodiscard]] flexarm::hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] flexarm::hal::CanPortCounters counters() const override { return inner_.counters(); }
   [[nodiscard]] std::uint64_t stalled() const { return stalled_; }
 
@@ -280,14 +275,8 @@ int main(int argc, char** argv) {
   for (std::uint32_t n = 1; n <= 4; ++n) {
     for (std::uint32_t fc : {0x080U, 0x180U, 0x280U, 0x580U, 0x700U}) not_counted.push_back({fc + n, 0x7FF});
   }
-  std::string drop_error;
-  auto drop_counter = port.kernel_filtering()
-                          ? can_bridge::FilterDropCounter::open(ifname.c_str(), not_counted, &drop_error)
-                          : nullptr;
-  if (port.kernel_filtering() && !drop_counter) {
-    std::fprintf(stderr, "flexarm-plant: warning: %s; frames dropped by the kernel filters are not counted\n",
-                 drop_error.c_str());
-  }
+  auto drop_counter =
+      can_bridge::FilterDropCounter::open_for(port.kernel_filtering(), ifname, not_counted, "flexarm-plant");
   GaugeStallPort bus_port(port, gauge_stall_s);
   auto created = plant::nodes::EmulatedBus::create(bus_port, cfg);
   if (!created) {
@@ -308,7 +297,7 @@ int main(int argc, char** argv) {
                  ifname.c_str(), mode.c_str(), q0_text.c_str(),
                  truth.empty() ? "" : ", truth ", truth.c_str());
   }
-  const std::uint64_t t0 = monotonic_ns();
+  const std::uint64_t t0 = can_bridge::monotonic_ns();
   const auto max_ns = static_cast<std::uint64_t>(max_time_s * 1e9);
   // The nodes power up now: frames queued while the model was loading were sent before
   // they existed (a real node never sees those; e.g. a master's NMT reset communication
@@ -333,7 +322,7 @@ int main(int argc, char** argv) {
     if (port.fetch(kWaitNs) > 0) {
       now = std::max(now, port.newest_rx_ns());
     } else {
-      now = std::max(now, monotonic_ns());
+      now = std::max(now, can_bridge::monotonic_ns());
       ++clock_reads;
     }
     bus.service(now);
@@ -360,7 +349,7 @@ int main(int argc, char** argv) {
   std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
               ") frames, %s filtered, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
               " EMCYs, plant t=%.3f s q=(%.4f,%.4f,%.4f) rad x_b=%.3e m, drives %s; gauge %s\n",
-              static_cast<double>(monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
+              static_cast<double>(can_bridge::monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
               st.tx_dropped, filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
               x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
               drives.c_str(), nmt_name(bus.gauge().core().nmt()));

@@ -29,6 +29,7 @@
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/fw/types.hpp"
 #include "flexarm/hal/units.hpp"
+#include "flexarm/hal/canopen.hpp"
 
 #include <array>
 #include <cstddef>
@@ -48,7 +49,7 @@ inline constexpr double kQuantisationSigmaPerLsb = 0.28867513459481287;
 template <class S>
 struct EstimatorParams {
   using R = EstimatorReal<S>;
-  R period_s = R(1e-3);           ///< sample period (one control cycle)
+  R period_s = R(hal::canopen::kCyclePeriod_s);  ///< sample period (one control cycle; fw::Cycle sets it from CycleConfig::period_ns)
   // --- base (gauge) -------------------------------------------------------------------
   R force_noise_N = R(1e-3);      ///< sigma_w: unmodelled base force per sample
   R meas_noise_m = R(2.8867513459481287e-10);  ///< sigma_y: 1 nm / sqrt(12)
