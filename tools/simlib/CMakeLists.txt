@@ -16,7 +16,8 @@ add_library(flexarm_simlib STATIC
   src/metrics.cpp
   src/recorder.cpp
   src/replay.cpp
-  src/sweep.cpp)
+  src/sweep.cpp
+  src/fold_planner.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_simlib
   PUBLIC flexarm_firmware flexarm_output_file Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <toml++/toml.h>
 #include <type_traits>
@@ -177,6 +178,7 @@ constexpr ScenarioKey kPathLength{"path_length_m", 1e-4, 1.0, "m"};
 constexpr ScenarioKey kDuration{"duration_s", 0.05, 1000.0, "s"};
 constexpr ScenarioKey kHold{"hold_s", 0.0, 1000.0, "s"};
 constexpr ScenarioKey kQ0{"q0_deg", -360.0, 360.0, "deg"};
+constexpr ScenarioKey kFoldAnticipation{"fold_anticipation", 0.0, 10.0, "1"};  // the com_anticipation range
 constexpr ScenarioKey kTorqueStep{"torque_step_Nm", 0.0, 1.0, "Nm"};
 
 std::vector<std::string> all_names() {
@@ -184,7 +186,8 @@ std::vector<std::string> all_names() {
   fw::ControlParams<double> p{};
   fw::visit_params(p, [&](const char* n, double&, double, double, const char*) { names.emplace_back(n); });
   fw::visit_enum_params(p, [&](const char* n, int&, int, int, const char*) { names.emplace_back(n); });
-  for (const char* n : {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg"}) {
+  for (const char* n : {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg", "fold_anticipation",
+                        "fold_planner"}) {
     names.push_back(std::string("scenario.") + n);
   }
   for (const char* n : {"transport", "torque_step_Nm", "plant", "scalar"}) names.push_back(std::string("sim.") + n);
@@ -250,6 +253,37 @@ void set_q0(SimConfig& cfg, const toml::node& n, const std::string& origin) {
   }
 }
 
+/// scenario.fold_anticipation = [c_0, ..., c_{n-1}, c_after]: a fold plan of n folds
+/// (fw::FoldPlan); [] clears it.
+void set_fold_anticipation(SimConfig& cfg, const toml::node& n, const std::string& origin) {
+  const std::string name = "scenario.fold_anticipation";
+  const std::string want = "an array of 2 to " + std::to_string(fw::kMaxPlannedFolds + 1) + " numbers in " +
+                           range_text(kFoldAnticipation.lo, kFoldAnticipation.hi, kFoldAnticipation.unit) +
+                           " (one per fold, then the gain after the last), or []";
+  if (n.is_string()) {  // --set scenario.fold_anticipation=0.3,0.5,0
+    toml::table t;
+    try {
+      t = toml::parse("v = [" + *n.value<std::string>() + "]");
+    } catch (const toml::parse_error&) {
+      fail(origin, "parameter '" + name + "' expects " + want + ", got '" + *n.value<std::string>() + "'");
+    }
+    set_fold_anticipation(cfg, *t.get("v"), origin);
+    return;
+  }
+  const toml::array* a = n.as_array();
+  if (a == nullptr || a->size() == 1 || a->size() > fw::kMaxPlannedFolds + 1) {
+    fail(origin, "parameter '" + name + "' expects " + want + ", got " + std::string(type_name(n)) + " (" +
+                     value_text(n) + ")");
+  }
+  fw::FoldPlan<double> plan{};
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    plan.anticipation[i] = number_in_range(*a->get(i), name + "[" + std::to_string(i) + "]", kFoldAnticipation.lo,
+                                           kFoldAnticipation.hi, kFoldAnticipation.unit, origin);
+  }
+  plan.folds = a->empty() ? 0U : static_cast<std::uint32_t>(a->size() - 1);
+  cfg.scenario.fold_plan = plan;
+}
+
 void set_scenario(SimConfig& cfg, std::string_view key, const toml::node& n, const std::string& origin) {
   const std::string full = "scenario." + std::string(key);
   if (key == "name") {
@@ -269,6 +303,12 @@ void set_scenario(SimConfig& cfg, std::string_view key, const toml::node& n, con
     cfg.hold_s = number_in_range(n, full, kHold.lo, kHold.hi, kHold.unit, origin);
   } else if (key == kQ0.name) {
     set_q0(cfg, n, origin);
+  } else if (key == kFoldAnticipation.name) {
+    set_fold_anticipation(cfg, n, origin);
+  } else if (key == "fold_planner") {
+    const std::optional<bool> b = n.value<bool>();
+    if (!b) fail(origin, "parameter '" + full + "' expects true or false, got " + value_text(n));
+    cfg.fold_planner = *b;
   } else {
     unknown(full, origin);
   }

@@ -12,6 +12,16 @@
 
 namespace flexarm::sim {
 namespace {
+
+/// Attributes a det A sign change to the neighbourhood in progress or to the outside.
+void count_sign_change(Summary& s, bool inside) {
+  if (inside && !s.neighbourhood.empty()) {
+    ++s.neighbourhood.back().sign_changes;
+  } else {
+    ++s.sign_changes_outside;
+    if (!s.neighbourhood.empty()) ++s.sign_changes_after_last_exit;  // after its exit: not inside
+  }
+}
 int sign_of(double v) { return v > 0.0 ? 1 : (v < 0.0 ? -1 : 0); }
 }  // namespace
 
@@ -26,6 +36,8 @@ RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string tr
   s.duration_s = cfg.scenario.duration_s;
   s.path_length_m = cfg.scenario.path_length_m;
   s.hold_s = cfg.hold_s;
+  const fw::FoldPlan<double>& plan = cfg.scenario.fold_plan;
+  if (fw::fold_plan_active(plan)) s.fold_anticipation.assign(plan.anticipation.begin(), plan.anticipation.begin() + plan.folds + 1);
   fw::ControlParams<double> cp = cfg.control;
   fw::visit_params(cp, [&](const char* name, double& v, double, double, const char*) { s.parameters.emplace_back(name, v); });
   fw::visit_enum_params(cp, [&](const char* name, int& v, int, int, const char*) {
@@ -79,16 +91,20 @@ const Sample& RunRecorder::record_double(double t_s, const fw::Measurement<doubl
   sum_sq_ += x.base_x_m * x.base_x_m;
   s.max_tip_y_error_m = std::max(s.max_tip_y_error_m, std::abs(x.tip_y_error_m));
   const int sg = sign_of(x.det_a);
+  bool sign_changed = false;
   if (sg != 0) {
-    if (prev_sign_ != 0 && sg != prev_sign_) ++s.det_a_sign_changes;
+    sign_changed = prev_sign_ != 0 && sg != prev_sign_;
+    if (sign_changed) ++s.det_a_sign_changes;
     prev_sign_ = sg;
   }
   if (out.mode == fw::Mode::kNeighbourhood && prev_mode_ != fw::Mode::kNeighbourhood) {
     s.neighbourhood.push_back({t_s, -1.0});
+    s.sign_changes_after_last_exit = 0;
   } else if (out.mode == fw::Mode::kVibrationSuppression && prev_mode_ == fw::Mode::kNeighbourhood &&
              !s.neighbourhood.empty()) {
     s.neighbourhood.back().t_out_s = t_s;
   }
+  if (sign_changed) count_sign_change(s, out.mode == fw::Mode::kNeighbourhood);
   prev_mode_ = out.mode;
   if (!faulted) {  // the fault's zero torque is not a commanded step
     for (std::size_t i = 0; i < 3; ++i) {
@@ -114,6 +130,14 @@ const Sample& RunRecorder::record_double(double t_s, const fw::Measurement<doubl
 void RunRecorder::set_fault(std::string message, double t_s) {
   r_.summary.fault = std::move(message);
   r_.summary.fault_time_s = t_s;
+}
+
+bool Summary::crossed_every_fold_cleanly() const {
+  if (fault.has_value() || neighbourhood.empty() || sign_changes_outside != 0) return false;
+  for (const Interval& iv : neighbourhood) {
+    if (iv.sign_changes != 1 || iv.t_out_s < 0.0) return false;
+  }
+  return true;
 }
 
 RunResult RunRecorder::finish_double(double motion_end_s, double wall_s) {

@@ -133,6 +133,14 @@ nlohmann::json summary_json(const Summary& s) {
   j["peak_torque_rate_Nm_s"] = s.peak_torque_rate_Nm_s;
   j["motion_time_s"] = s.motion_time_s;
   j["final_com_speed_m_s"] = s.final_com_speed_m_s;
+  if (!s.fold_anticipation.empty()) {  // only with a fold plan: every other summary stays as it was
+    j["fold_anticipation"] = s.fold_anticipation;
+    nlohmann::json per = nlohmann::json::array();
+    for (const Interval& i : s.neighbourhood) per.push_back(i.sign_changes);
+    j["sign_changes_per_neighbourhood"] = per;
+    j["sign_changes_outside"] = s.sign_changes_outside;
+    j["crossed_every_fold_cleanly"] = s.crossed_every_fold_cleanly();
+  }
   j["fault"] = s.fault ? nlohmann::json(*s.fault) : nlohmann::json(nullptr);
   j["fault_time_s"] = opt(s.fault_time_s);
   nlohmann::json p = nlohmann::json::object();
@@ -157,6 +165,12 @@ void print_summary(std::ostream& os, const Summary& s) {
   }
   print_line(os, "  det A sign changes %d  -> %s", s.det_a_sign_changes,
        s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
+  if (!s.fold_anticipation.empty()) {
+    std::string gains;
+    for (double c : s.fold_anticipation) gains += (gains.empty() ? "" : ", ") + std::to_string(c).substr(0, 4);
+    print_line(os, "  fold plan         c = [%s] (%zu fold(s))  -> %s", gains.c_str(), s.fold_anticipation.size() - 1,
+               s.crossed_every_fold_cleanly() ? "every fold crossed cleanly" : "not every fold crossed cleanly");
+  }
   print_line(os, "  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m, s.final_tip_error_m);
   print_line(os, "  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]);
   print_line(os, "  peak torque rate  %.3f %.3f %.3f Nm/s", s.peak_torque_rate_Nm_s[0], s.peak_torque_rate_Nm_s[1],

@@ -8,6 +8,7 @@
 #include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/params_convert.hpp"
 #include "flexarm/fw/scalar.hpp"
+#include "flexarm/sim/fold_planner.hpp"
 #include "flexarm/sim/metrics.hpp"
 #include "flexarm/sim/scalar_convert.hpp"
 
@@ -88,8 +89,10 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
 
 }  // namespace
 
-RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
-  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+RunResult run_scenario(const SimConfig& cfg_in, Plant& plant) {
+  if (cfg_in.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+  // scenario.fold_planner: plan on the controller's own model first (fold_planner.hpp).
+  const SimConfig cfg = with_fold_plan(cfg_in);
   switch (cfg.scalar) {
     case ScalarKind::kFloat: return run_loop<float>(cfg, plant);
     case ScalarKind::kFixed: return run_loop<fw::FixedPoint>(cfg, plant);

@@ -109,6 +109,10 @@ std::vector<SweepRow> run_sweep(const SimConfig& base, const SweepOptions& opt) 
       cfg.scenario.path_length_m = row.length_m;
       cfg.scenario.duration_s = row.duration_s;
       cfg.scenario.strategy = baseline ? fw::Strategy::kVibrationSuppressionOff : opt.strategy;
+      if (baseline) {  // the vs_off comparison never runs a fold plan
+        cfg.fold_planner = false;
+        cfg.scenario.fold_plan = {};
+      }
       char name[96];
       std::snprintf(name, sizeof name, "sweep-L%g-T%g", row.length_m, row.duration_s);
       cfg.scenario_name = name;

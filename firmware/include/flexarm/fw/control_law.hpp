@@ -96,6 +96,10 @@ struct ControllerState {
   SpeedRamp<S> com_ref{};   ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
   Vec2<TipAccel_m_s2<S>> last_tip_accel_m_s2 = Vec2<TipAccel_m_s2<S>>::Zero();
   std::uint32_t entries = 0;
+  // Fold plan only (scenario.fold_plan, fold_plan.hpp): det A of the previous cycle and
+  // the blend of the CoM-speed reference that starts at each exit.
+  DetA_kgm3<S> prev_det_a = DetA_kgm3<S>(0);
+  bool fold_blend_pending = false;
 };
 
 /// Output of one step: torques and everything the paper's figures plot.
@@ -287,7 +291,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     return CS(cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x()));
   };
   const bool may_enter = st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s &&
-                         t_s < st.plan_end_s && Count_1<S>(st.entries) < cp.max_entries;
+                         t_s < st.plan_end_s &&
+                         fold_entry_allowed<S>(st.scenario.fold_plan, st.entries, cp.max_entries, m.det_a, st.prev_det_a);
   if (may_enter) {
     const bool on_accel = cp.entry_base_accel_m_s2 <= math::abs(meas.base_accel_m_s2);
     const bool on_beta = B(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
@@ -310,6 +315,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
       st.t_out_s = t_s;
       // Return the coupling momentum to zero smoothly (robust) or by the bleed alone.
       st.com_ref = {t_s, cp.release_ramp_s, T(0) < cp.release_ramp_s ? vcx : CS(0), CS(0)};
+      st.fold_blend_pending = fold_plan_active(st.scenario.fold_plan);
       if (momentum) {
         // Re-plan from the nonzero state at t_out to the stationary end (Sec. IV.C).
         const PathPoint<S> now = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
@@ -321,6 +327,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
       }
     }
   }
+  st.prev_det_a = m.det_a;
   if (T(st.plan.t0_s + st.plan.duration_s) <= t_s) st.flags |= flag::kMotionDone;
 
   // --- reference joint acceleration --------------------------------------------------
@@ -349,7 +356,13 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
         tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2, des.x_m.y(), tip.y()));
     CS vref = CS(0);
     TA vff = TA(0);
-    if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside) {
+    if (momentum && !inside && fold_plan_active(st.scenario.fold_plan)) {
+      const Ratio_1<S> gamma = Ratio_1<S>(
+          fold_anticipation_gain<S>(st.scenario.fold_plan, st.entries, cp.com_anticipation_gain) *
+          com_tip_speed_ratio(m, je_pinv));
+      fold_speed_reference<S>(st.com_ref, st.fold_blend_pending, gamma, des.v_m_s.x(), des.a_m_s2.x(), vcx, t_s,
+                              cp.release_ramp_s, vref, vff);
+    } else if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside) {
       const Ratio_1<S> gamma = Ratio_1<S>(cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv));
       vref = CS(gamma * des.v_m_s.x());
       vff = TA(gamma * des.a_m_s2.x());

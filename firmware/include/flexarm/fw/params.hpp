@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 
+#include "flexarm/fw/fold_plan.hpp"
 #include "flexarm/fw/quantity.hpp"
 #include "flexarm/fw/types.hpp"
 
@@ -114,6 +115,9 @@ struct ScenarioParams {
   Vec3<Angle_rad<S>> q0_rad{Angle_rad<S>(0.0), Angle_rad<S>(0.349065850398865915), Angle_rad<S>(0.349065850398865915)};  // [0 20 20] deg
   Position_m<S> path_length_m = Position_m<S>(0.028);   // not given by the paper; docs/interpretation.md
   Time_s<S> duration_s = Time_s<S>(3.5);        // 9 s (Figs. 3, 4) or 3.5 s (Figs. 6, 7)
+  // Per-fold neighbourhoods and anticipation gains for this path (fold_plan.hpp), set by
+  // the fold planner before the motion; folds = 0 (default): no plan.
+  FoldPlan<S> fold_plan{};
 };
 
 template <class S>

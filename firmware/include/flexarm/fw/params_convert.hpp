@@ -79,6 +79,8 @@ ScenarioParams<S> convert_params(const ScenarioParams<double>& p) {
   r.q0_rad = convert_detail::vec3<Angle_rad<S>>(p.q0_rad);
   r.path_length_m = from_double<decltype(r.path_length_m)>(p.path_length_m);
   r.duration_s = from_double<decltype(r.duration_s)>(p.duration_s);
+  r.fold_plan.folds = p.fold_plan.folds;
+  r.fold_plan.anticipation = convert_detail::array<Ratio_1<S>>(p.fold_plan.anticipation);
   return r;
 }
 

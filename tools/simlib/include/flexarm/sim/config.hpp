@@ -42,6 +42,9 @@ struct SimConfig {
   double control_period_s = 1e-3;
   TransportConfig transport{};
   PlantKind plant = default_plant();
+  /// scenario.fold_planner: run the fold planner (fold_planner.hpp) before the motion
+  /// and use its plan (scenario.fold_plan) unless a plan is already set.
+  bool fold_planner = false;
   /// The controller's scalar (--scalar, sim.scalar).
   ScalarKind scalar = ScalarKind::kDouble;
   /// Keep the per-cycle time series in RunResult::samples (needed for the CSV unless it

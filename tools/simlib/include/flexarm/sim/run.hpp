@@ -45,6 +45,7 @@ struct Sample {
 struct Interval {
   double t_in_s = 0.0;
   double t_out_s = -1.0;  ///< -1: still inside at the end of the run
+  int sign_changes = 0;   ///< det A sign changes while inside
 };
 
 struct Summary {
@@ -67,6 +68,8 @@ struct Summary {
   std::optional<double> t_out_s;   ///< exit of that first entry
   std::vector<Interval> neighbourhood;  ///< every [t_in, t_out] interval
   int det_a_sign_changes = 0;
+  int sign_changes_outside = 0;  ///< det A sign changes outside every neighbourhood
+  int sign_changes_after_last_exit = 0;  ///< of those, after the exit of the latest neighbourhood
   double max_tip_y_error_m = 0.0;
   double final_tip_error_m = 0.0;  ///< |tip - path end| at the end of the run
   Joint3 peak_torque_Nm{};
@@ -75,10 +78,16 @@ struct Summary {
   double final_com_speed_m_s = 0.0;  ///< com_vx at the end of the run
   std::optional<std::string> fault;  ///< controller fault message (fw::fault_message) or plant failure
   std::optional<double> fault_time_s;
+  /// The fold plan's gains c_0..c_{n-1}, c_after (scenario.fold_plan); empty: no plan.
+  std::vector<double> fold_anticipation;
   /// Every controller parameter by its visit_params / visit_enum_params name.
   std::vector<std::pair<std::string, double>> parameters;
   /// det A changed sign exactly once and the run ended without fault.
   bool crossed_cleanly() const { return det_a_sign_changes == 1 && !fault.has_value(); }
+  /// Every fold crossed cleanly (the fold planner's criterion, docs/interpretation.md
+  /// 3.5): no fault, at least one neighbourhood, each closed with exactly one det A sign
+  /// change inside it, and none outside.
+  bool crossed_every_fold_cleanly() const;
 };
 
 struct RunResult {
