@@ -167,7 +167,12 @@ void print_summary(std::ostream& os, const Summary& s) {
        s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
   if (!s.fold_anticipation.empty()) {
     std::string gains;
-    for (double c : s.fold_anticipation) gains += (gains.empty() ? "" : ", ") + std::to_string(c).substr(0, 4);
+    char c_text[32];
+    for (double c : s.fold_anticipation) {
+      std::snprintf(c_text, sizeof c_text, "%.2f", c);
+      if (!gains.empty()) gains += ", ";
+      gains += c_text;
+    }
     print_line(os, "  fold plan         c = [%s] (%zu fold(s))  -> %s", gains.c_str(), s.fold_anticipation.size() - 1,
                s.crossed_every_fold_cleanly() ? "every fold crossed cleanly" : "not every fold crossed cleanly");
   }

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <limits>
 #include <mutex>
+#include <string>
 #include <thread>
 
 namespace flexarm::sim {
@@ -148,8 +149,61 @@ void write_sweep_csv(std::ostream& os, const std::vector<SweepRow>& rows) {
   }
 }
 
+namespace {
+
+/// "1,1" (sign changes inside each neighbourhood), "-" without one.
+std::string per_neighbourhood_text(const Summary& s) {
+  std::string t;
+  for (const Interval& iv : s.neighbourhood) {
+    if (!t.empty()) t += ',';
+    t += std::to_string(iv.sign_changes);
+  }
+  return t.empty() ? "-" : t;
+}
+
+std::string gains_text(const Summary& s) {
+  std::string t;
+  char buf[32];
+  for (double c : s.fold_anticipation) {
+    std::snprintf(buf, sizeof buf, "%.2f", c);
+    if (!t.empty()) t += ", ";
+    t += buf;
+  }
+  return t.empty() ? "no plan" : t;
+}
+
+/// The fold planner's table (docs/results.md): per-neighbourhood crossings and the
+/// issue's goal (every fold crossed cleanly, no fault, ratio <= 0.5).
+void write_fold_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, const SimConfig& base) {
+  os << "Fold planner, profile " << profile_name(base.profile) << ", plant " << plant_name(base.plant)
+     << " (planning on the controller's own model), transport " << transport_name(base.transport.kind) << ", hold "
+     << base.hold_s << " s. Every fold crossed cleanly: no fault, one det A sign change inside each "
+        "neighbourhood, none outside. Goal: that and ratio <= 0.5.\n\n";
+  os << "| length [m] | duration [s] | goal met | every fold crossed cleanly | plan c_k (then c after) | "
+        "sign changes per neighbourhood | sign changes outside | fault | peak deflection fold-planner [m] | "
+        "peak deflection vs_off [m] | ratio | vs_off fault |\n";
+  os << "|---:|---:|:---:|:---:|---|---|---:|---|---:|---:|---:|---|\n";
+  char buf[768];
+  for (const SweepRow& r : rows) {
+    const bool clean = r.test.crossed_every_fold_cleanly();
+    const bool goal = clean && r.ratio() <= 0.5;
+    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %s | %s | %s | %d | %s | %.3e | %.3e | %.3g | %s |\n",
+                  r.length_m, r.duration_s, goal ? "yes" : "no", clean ? "yes" : "no", gains_text(r.test).c_str(),
+                  per_neighbourhood_text(r.test).c_str(), r.test.sign_changes_outside,
+                  r.test.fault ? r.test.fault->c_str() : "-", r.test.peak_base_deflection_m,
+                  r.baseline.peak_base_deflection_m, r.ratio(), r.baseline.fault ? r.baseline.fault->c_str() : "-");
+    os << buf;
+  }
+}
+
+}  // namespace
+
 void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, const SimConfig& base,
                           const SweepOptions& opt) {
+  if (base.fold_planner) {
+    write_fold_sweep_markdown(os, rows, base);
+    return;
+  }
   os << "# flexarm-sim sweep: strategy " << strategy_name(opt.strategy) << " vs vs_off\n\n";
   os << "Profile " << profile_name(base.profile) << ", plant " << plant_name(base.plant) << ", transport "
      << transport_name(base.transport.kind);
