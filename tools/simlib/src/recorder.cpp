@@ -169,7 +169,7 @@ void print_summary(std::ostream& os, const Summary& s) {
     std::string gains;
     char c_text[32];
     for (double c : s.fold_anticipation) {
-      std::snprintf(c_text, sizeof c_text, "%.2f", c);
+      std::snprintf(c_text, sizeof c_text, "%.4g", c);
       if (!gains.empty()) gains += ", ";
       gains += c_text;
     }

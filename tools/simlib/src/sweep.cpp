@@ -165,7 +165,7 @@ std::string gains_text(const Summary& s) {
   std::string t;
   char buf[32];
   for (double c : s.fold_anticipation) {
-    std::snprintf(buf, sizeof buf, "%.2f", c);
+    std::snprintf(buf, sizeof buf, "%.4g", c);
     if (!t.empty()) t += ", ";
     t += buf;
   }

@@ -5,7 +5,8 @@
 // gains of folds 0..k-1 fixed, keeps those whose run enters neighbourhood k and crosses
 // det A = 0 exactly once inside each neighbourhood and never outside one up to its exit,
 // without fault, and takes the one with the lowest peak base deflection. It stops when a
-// run crosses every fold cleanly, or when no candidate is admissible.
+// run crosses every fold cleanly, or when no candidate is admissible. The planning runs
+// are the real run on the model plant: same path, controller, parameters and hold.
 // Host code (double, heap): it runs on the host before the motion, like the choice of the
 // path itself; the controller only reads the resulting fixed-size plan.
 #pragma once
@@ -24,10 +25,10 @@ struct FoldPlannerOptions {
   /// c = 1 moves the CoM as motion without self-motion and avoids the folds
   /// (docs/results.md), so it is not a candidate.
   std::vector<double> gains = default_gains();
-  /// Hold simulated after the motion in the planning runs, s: a fold met in the hold
-  /// would have to be met under vibration suppression with the arm at rest; 2 s covers
-  /// the release ramp (release_ramp = 1.5 s) and a margin.
-  double hold_s = 2.0;
+  /// Bisection steps between the best admissible gain and the next grid gain when that
+  /// one is not admissible: within a fold's admissible window the peak deflection falls
+  /// towards the window's upper edge (docs/interpretation.md 3.5).
+  int refine_steps = 3;
   static std::vector<double> default_gains();
 };
 
