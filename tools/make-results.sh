@@ -2,7 +2,7 @@
 # Regenerates the figures and tables of docs/results.md:
 #   bash tools/make-results.sh [OUT_DIR]      (default out/results; needs a release build)
 # Runs the four Sec. IV.C scenarios in both profiles (plots into docs/figures/ for the
-# robust ones), prints the summary table in Markdown, and runs the two sweeps.
+# robust ones), prints the summary table in Markdown, and runs the three sweeps.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 sim=$root/build/release/tools/flexarm_sim/flexarm-sim
@@ -36,4 +36,6 @@ lengths=0.016,0.02,0.024,0.028,0.032,0.036,0.04,0.05,0.06,0.08,0.1,0.125,0.15,0.
 "$sim" sweep --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-robust"
 "$sim" sweep --scenario "$root/tools/simlib/scenarios/fig7-anticipate.toml" --lengths "$lengths" \
   --durations 3.5,9 --out "$out/sweep-anticipate"
-echo "tables: $out/sweep-robust/sweep.md $out/sweep-anticipate/sweep.md"
+"$sim" sweep --scenario "$root/tools/simlib/scenarios/fold-planner.toml" --lengths "$lengths" \
+  --durations 3.5,9 --workers 1 --out "$out/sweep-fold-planner"
+echo "tables: $out/sweep-robust/sweep.md $out/sweep-anticipate/sweep.md $out/sweep-fold-planner/sweep.md"

@@ -209,4 +209,27 @@ TEST(SweepValues, ListsAndRanges) {
 }
 
 }  // namespace
+TEST(Config, FoldPlanFromTheScenario) {
+  SimConfig c = make_config(Profile::kRobust);
+  EXPECT_FALSE(fw::fold_plan_active(c.scenario.fold_plan));
+  EXPECT_FALSE(c.fold_planner);
+  apply_set(c, "scenario.fold_anticipation=0.35,0.1,0");  // unbracketed list from a shell
+  EXPECT_EQ(c.scenario.fold_plan.folds, 2U);
+  EXPECT_EQ(c.scenario.fold_plan.anticipation[0], 0.35);
+  EXPECT_EQ(c.scenario.fold_plan.anticipation[1], 0.1);
+  EXPECT_EQ(c.scenario.fold_plan.anticipation[2], 0.0);
+  apply_toml_text(c, "[scenario]\nfold_anticipation = []\nfold_planner = true\n", "f.toml");
+  EXPECT_FALSE(fw::fold_plan_active(c.scenario.fold_plan));
+  EXPECT_TRUE(c.fold_planner);
+  std::string m = error_of([&] { apply_set(c, "scenario.fold_anticipation=[0.3]"); });
+  EXPECT_HAS(m, "'scenario.fold_anticipation'");
+  m = error_of([&] { apply_set(c, "scenario.fold_anticipation=[0.3, 11]"); });
+  EXPECT_HAS(m, "'scenario.fold_anticipation[1]'");
+  m = error_of([&] { apply_set(c, "scenario.fold_anticipation=[0,0,0,0,0,0,0,0,0,0]"); });
+  EXPECT_HAS(m, "2 to 9 numbers");
+  m = error_of([&] { apply_set(c, "scenario.fold_planner=2"); });
+  EXPECT_HAS(m, "'scenario.fold_planner'");
+  EXPECT_HAS(m, "true or false");
+}
+
 }  // namespace flexarm::sim

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <optional>
 #include <sstream>
 #include <toml++/toml.h>
 #include <type_traits>
@@ -306,9 +305,9 @@ void set_scenario(SimConfig& cfg, std::string_view key, const toml::node& n, con
   } else if (key == kFoldAnticipation.name) {
     set_fold_anticipation(cfg, n, origin);
   } else if (key == "fold_planner") {
-    const std::optional<bool> b = n.value<bool>();
-    if (!b) fail(origin, "parameter '" + full + "' expects true or false, got " + value_text(n));
-    cfg.fold_planner = *b;
+    const toml::value<bool>* b = n.as_boolean();
+    if (b == nullptr) fail(origin, "parameter '" + full + "' expects true or false, got " + value_text(n));
+    cfg.fold_planner = b->get();
   } else {
     unknown(full, origin);
   }
