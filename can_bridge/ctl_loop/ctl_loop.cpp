@@ -12,6 +12,7 @@
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/clock.hpp"
+#include "flexarm/sim/fold_planner.hpp"
 #include "flexarm/sim/metrics.hpp"
 
 namespace flexarm::ctl {
@@ -123,8 +124,11 @@ template fw::CycleConfig<double> cycle_config<double>(const sim::SimConfig&, boo
 template fw::CycleConfig<float> cycle_config<float>(const sim::SimConfig&, bool);
 template fw::CycleConfig<fw::FixedPoint> cycle_config<fw::FixedPoint>(const sim::SimConfig&, bool);
 
-LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
+LoopResult run_controller(hal::CanPort& port_in, Platform& platform, const sim::SimConfig& cfg_in, const LoopConfig& lc,
                           const SampleHook& hook) {
+  // scenario.fold_planner: plan the folds on the controller's own model before the motion
+  // (sim/fold_planner.hpp); any other scenario passes unchanged.
+  const sim::SimConfig cfg = sim::with_fold_plan(cfg_in);
   switch (cfg.scalar) {
     case sim::ScalarKind::kFloat: return run_controller_as<float>(port_in, platform, cfg, lc, hook);
     case sim::ScalarKind::kFixed: return run_controller_as<fw::FixedPoint>(port_in, platform, cfg, lc, hook);
