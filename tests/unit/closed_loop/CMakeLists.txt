@@ -7,8 +7,9 @@ add_executable(flexarm_closed_loop_tests closed_loop_test.cpp)
 target_link_libraries(flexarm_closed_loop_tests PRIVATE flexarm_simlib GTest::gtest_main flexarm_warnings)
 gtest_discover_tests(flexarm_closed_loop_tests PROPERTIES LABELS "closed_loop" DISCOVERY_TIMEOUT 60)
 
-# The fold planner over the path family (issue 13): one planning pass (~20 model runs)
-# and two MuJoCo runs per length; ~5 s per case on the 2-core machine, so labelled slow.
+# The fold planner over the path family (issue 13): one planning pass (20-25 model runs
+# per fold) and two MuJoCo runs per case; 24 s CPU for the seven cases (minutes of wall
+# time on a loaded machine), so labelled slow.
 add_executable(flexarm_fold_planner_tests fold_planner_test.cpp)
 target_link_libraries(flexarm_fold_planner_tests PRIVATE flexarm_simlib GTest::gtest_main flexarm_warnings)
 gtest_discover_tests(flexarm_fold_planner_tests PROPERTIES LABELS "closed_loop;slow" DISCOVERY_TIMEOUT 60)
