@@ -17,6 +17,7 @@ add_library(flexarm_simlib STATIC
   src/recorder.cpp
   src/replay.cpp
   src/sweep.cpp
+  src/fold_planner.cpp
   src/montecarlo.cpp)
 target_include_directories(flexarm_simlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_simlib

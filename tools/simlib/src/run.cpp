@@ -11,6 +11,7 @@
 #include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
 #include "flexarm/hal/units.hpp"
+#include "flexarm/sim/fold_planner.hpp"
 #include "flexarm/sim/metrics.hpp"
 #include "flexarm/sim/scalar_convert.hpp"
 
@@ -129,8 +130,10 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
 
 }  // namespace
 
-RunResult run_scenario(const SimConfig& cfg, Plant& plant) {
-  if (cfg.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+RunResult run_scenario(const SimConfig& cfg_in, Plant& plant) {
+  if (cfg_in.transport.kind == TransportKind::kCanopen) return canopen_not_here();
+  // scenario.fold_planner: plan on the controller's own model first (fold_planner.hpp).
+  const SimConfig cfg = with_fold_plan(cfg_in);
   switch (cfg.scalar) {
     case ScalarKind::kFloat: return run_loop<float>(cfg, plant);
     case ScalarKind::kFixed: return run_loop<fw::FixedPoint>(cfg, plant);

@@ -63,6 +63,9 @@ struct SimConfig {
   /// Sensor stage of the ideal / can loop (Monte Carlo): off by default (the controller
   /// sees the plant's true state).
   SensorNoise sensor{};
+  /// scenario.fold_planner: run the fold planner (fold_planner.hpp) before the motion
+  /// and use its plan (scenario.fold_plan) unless a plan is already set.
+  bool fold_planner = false;
   /// The controller's scalar (--scalar, sim.scalar).
   ScalarKind scalar = ScalarKind::kDouble;
   /// Keep the per-cycle time series in RunResult::samples (needed for the CSV unless it
