@@ -111,6 +111,32 @@ TEST(Sync, ProducerPeriodOnInjectedTime) {
   EXPECT_TRUE(p.poll(10'000'000).has_value());
 }
 
+TEST(Sync, PollIntoEqualsPollOverAnOldFrame) {
+  co::SyncProducer a{};
+  co::SyncProducer b{};
+  // The buffer holds another classical frame (all 8 bytes, RTR): poll_into overwrites it.
+  flexarm::hal::CanFrame f = frame(0x181, {1, 2, 3, 4, 5, 6, 7, 8});
+  f.rtr = true;
+  for (const std::uint64_t t : {5'000'000ULL, 5'999'999ULL, 6'000'000ULL, 9'500'000ULL, 10'000'000ULL}) {
+    const auto want = a.poll(t);
+    ASSERT_EQ(b.poll_into(t, f), want.has_value()) << t;
+    if (want) {
+      EXPECT_EQ(f, *want) << t;
+    }
+    EXPECT_EQ(b.next_ns, a.next_ns);
+  }
+}
+
+TEST(Pdo, EncodeIntoEqualsEncodeOverAnOldFrame) {
+  flexarm::hal::CanFrame f = frame(0x184, {9, 8, 7, 6, 5, 4, 3, 2});
+  f.rtr = true;
+  pdo::encode_into(f, 2, pdo::TorqueCommand{-1234});
+  EXPECT_EQ(f, pdo::encode(2, pdo::TorqueCommand{-1234}));
+  EXPECT_EQ(f, frame(0x202, {0x2E, 0xFB}));
+  pdo::encode_into(f, 3, pdo::Control{0x000F});
+  EXPECT_EQ(f, pdo::encode(3, pdo::Control{0x000F}));
+}
+
 TEST(Emcy, GoldenAndRoundTrip) {
   // RPDO timeout 0x8250 from drive 2, error register 0x11 (generic + communication).
   const co::Emcy e{2, 0x8250, 0x11, {0x01, 0x02, 0x03, 0x04, 0x05}};

@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <random>
+#include <utility>
 
 #include "flexarm/fw/model.hpp"
 #include "model_rk4.hpp"
@@ -40,6 +41,25 @@ TEST(Model, TableIMassesAndInitialTip) {
   EXPECT_NEAR(m.tip_m.y(), 0.09848, 5e-6);
   // paper-notes.md: |det A(q0)| = 6.815e-5 kg m^3.
   EXPECT_NEAR(std::abs(m.det_a), 6.815e-5, 5e-8);
+}
+
+TEST(Model, PrecomputedLinkBodiesGiveTheSameTerms) {
+  // Cycle computes the link bodies once (fw::link_bodies); the result must be the same bits.
+  const auto bodies = fw::link_bodies(kArm);
+  for (const auto& [q, qd] : {std::pair{V3(0.3, -0.8, 1.2), V3(0.5, -1.0, 2.0)},
+                              std::pair{V3(0.0, 0.35, 0.35), V3(0.0, 0.0, 0.0)}}) {
+    const auto a = fw::compute_model(kArm, q, qd);
+    const auto b = fw::compute_model(kArm, bodies, q, qd);
+    EXPECT_EQ(a.hm, b.hm);
+    EXPECT_EQ(a.cm, b.cm);
+    EXPECT_EQ(a.h_bm, b.h_bm);
+    EXPECT_EQ(a.h_bm_dot_qd, b.h_bm_dot_qd);
+    EXPECT_EQ(a.com_x_m, b.com_x_m);
+    EXPECT_EQ(a.m_tot, b.m_tot);
+    EXPECT_EQ(a.hb, b.hb);
+    EXPECT_EQ(a.det_a, b.det_a);
+  }
+  EXPECT_GT(bodies[0].mass_kg, 0.0);
 }
 
 TEST(Model, TipJacobianMatchesFiniteDifferences) {
