@@ -229,17 +229,24 @@ void set_control(SimConfig& cfg, std::string_view key, const toml::node& n, cons
   if (!found) unknown(key, origin);
 }
 
+/// A --set value "a,b,c" (a string) as the TOML array [a, b, c]; a clear error if it is not one.
+toml::array array_of_set_text(const toml::node& n, const std::string& name, const std::string& want,
+                              const std::string& origin) {
+  toml::table t;
+  try {
+    t = toml::parse("v = [" + *n.value<std::string>() + "]");
+  } catch (const toml::parse_error&) {
+    fail(origin, "parameter '" + name + "' expects " + want + ", got '" + *n.value<std::string>() + "'");
+  }
+  const toml::array* a = t.get_as<toml::array>("v");
+  return a != nullptr ? *a : toml::array{};
+}
+
 void set_q0(SimConfig& cfg, const toml::node& n, const std::string& origin) {
   const std::string name = "scenario.q0_deg";
   const std::string want = "an array of 3 numbers in " + range_text(kQ0.lo, kQ0.hi, kQ0.unit);
   if (n.is_string()) {  // --set scenario.q0_deg=0,20,20
-    toml::table t;
-    try {
-      t = toml::parse("v = [" + *n.value<std::string>() + "]");
-    } catch (const toml::parse_error&) {
-      fail(origin, "parameter '" + name + "' expects " + want + ", got '" + *n.value<std::string>() + "'");
-    }
-    set_q0(cfg, *t.get("v"), origin);
+    set_q0(cfg, array_of_set_text(n, name, want, origin), origin);
     return;
   }
   const toml::array* a = n.as_array();
@@ -262,13 +269,7 @@ void set_fold_anticipation(SimConfig& cfg, const toml::node& n, const std::strin
                            range_text(kFoldAnticipation.lo, kFoldAnticipation.hi, kFoldAnticipation.unit) +
                            " (one per fold, then the gain after the last), or []";
   if (n.is_string()) {  // --set scenario.fold_anticipation=0.3,0.5,0
-    toml::table t;
-    try {
-      t = toml::parse("v = [" + *n.value<std::string>() + "]");
-    } catch (const toml::parse_error&) {
-      fail(origin, "parameter '" + name + "' expects " + want + ", got '" + *n.value<std::string>() + "'");
-    }
-    set_fold_anticipation(cfg, *t.get("v"), origin);
+    set_fold_anticipation(cfg, array_of_set_text(n, name, want, origin), origin);
     return;
   }
   const toml::array* a = n.as_array();

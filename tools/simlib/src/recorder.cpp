@@ -166,13 +166,7 @@ void print_summary(std::ostream& os, const Summary& s) {
   print_line(os, "  det A sign changes %d  -> %s", s.det_a_sign_changes,
        s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
   if (!s.fold_anticipation.empty()) {
-    std::string gains;
-    char c_text[32];
-    for (double c : s.fold_anticipation) {
-      std::snprintf(c_text, sizeof c_text, "%.4g", c);
-      if (!gains.empty()) gains += ", ";
-      gains += c_text;
-    }
+    const std::string gains = fold_gains_text(s);
     print_line(os, "  fold plan         c = [%s] (%zu fold(s))  -> %s", gains.c_str(), s.fold_anticipation.size() - 1,
                s.crossed_every_fold_cleanly() ? "every fold crossed cleanly" : "not every fold crossed cleanly");
   }
@@ -212,6 +206,17 @@ void write_outputs(const std::string& dir, const RunResult& r, OutputFile* strea
   for (OutputFile* f : {csv, &js}) {
     if (std::string e = f->commit(); !e.empty()) throw std::runtime_error(e);
   }
+}
+
+std::string fold_gains_text(const Summary& s) {
+  std::string t;
+  char buf[32];
+  for (double c : s.fold_anticipation) {
+    std::snprintf(buf, sizeof buf, "%.4g", c);
+    if (!t.empty()) t += ", ";
+    t += buf;
+  }
+  return t;
 }
 
 std::string run_plot_script(const std::string& dir) {

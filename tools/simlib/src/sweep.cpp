@@ -1,5 +1,6 @@
 // Sweep over path lengths and durations (see sweep.hpp).
 #include "flexarm/sim/sweep.hpp"
+#include "flexarm/sim/recorder.hpp"
 
 #include <atomic>
 #include <charconv>
@@ -168,13 +169,7 @@ std::string per_neighbourhood_text(const Summary& s) {
 }
 
 std::string gains_text(const Summary& s) {
-  std::string t;
-  char buf[32];
-  for (double c : s.fold_anticipation) {
-    std::snprintf(buf, sizeof buf, "%.4g", c);
-    if (!t.empty()) t += ", ";
-    t += buf;
-  }
+  const std::string t = fold_gains_text(s);
   return t.empty() ? "no plan" : t;
 }
 

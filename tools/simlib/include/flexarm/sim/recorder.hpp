@@ -21,6 +21,8 @@ void write_csv_row(std::ostream& os, const Sample& x);
 nlohmann::json summary_json(const Summary& s);
 /// One screen of text.
 void print_summary(std::ostream& os, const Summary& s);
+/// The fold plan's gains, "c0, c1, ..." (%.4g each; empty without a plan).
+std::string fold_gains_text(const Summary& s);
 /// Writes timeseries.csv and summary.json into dir (created). Throws std::runtime_error.
 /// streamed: the timeseries.csv the run wrote its rows into (open_timeseries); it is
 /// committed instead of writing r.samples.
