@@ -1,5 +1,5 @@
 # fx::Fixed (firmware/include/flexarm/fw/fixed.hpp) and the fixed-point controller.
-add_executable(flexarm_fixed_tests fixed_test.cpp)
+add_executable(flexarm_fixed_tests fixed_test.cpp fixed_reference_test.cpp)
 target_link_libraries(flexarm_fixed_tests PRIVATE flexarm_firmware GTest::gtest_main flexarm_warnings)
 gtest_discover_tests(flexarm_fixed_tests DISCOVERY_TIMEOUT 60)
 

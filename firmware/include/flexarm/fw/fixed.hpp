@@ -53,52 +53,91 @@ constexpr std::int64_t with_sign(std::uint64_t mag, bool negative) {
   return negative ? -static_cast<std::int64_t>(mag) : static_cast<std::int64_t>(mag);
 }
 
-/// Clamp to [-kMax<Rep>, kMax<Rep>], flagging a saturation.
+// The primitives below are written for short code on a Cortex-M3 at -O2 (no 64-bit
+// instructions: every int64 operation is a pair of 32-bit ones): the common case is a few
+// instructions inline, the saturation is a cold out-of-line call (docs/fixed-point.md,
+// "Cost on the Cortex-M3"). tests/unit/fixed/fixed_test.cpp checks them against the
+// straightforward reference forms, bit for bit.
+
+/// The saturated value of v for Rep (|v| > kMax<Rep>), flagged. Out of line: never the
+/// path a healthy cycle takes.
 template <class Rep>
-constexpr std::int64_t saturate(std::int64_t v) {
-  if (v > kMax<Rep>) {
-    flag_overflow();
-    return kMax<Rep>;
-  }
-  if (v < -kMax<Rep>) {
-    flag_overflow();
-    return -kMax<Rep>;
-  }
-  return v;
+[[gnu::cold, gnu::noinline]] constexpr std::int64_t saturated(std::int64_t v) {
+  flag_overflow();
+  return v < 0 ? -kMax<Rep> : kMax<Rep>;
 }
 
-/// v * 2^-k, k >= 0, rounded to nearest, ties away from zero.
-constexpr std::int64_t shift_right_round(std::int64_t v, int k) {
+/// Clamp to [-kMax<Rep>, kMax<Rep>], flagging a saturation.
+template <class Rep>
+[[gnu::always_inline]] constexpr std::int64_t saturate(std::int64_t v) {
+  if constexpr (std::is_same_v<Rep, std::int32_t>) {
+    // Fits int32 and is not INT32_MIN: one compare of the high word with the low word's
+    // sign (cmp hi, lo, asr #31) and one of the low word.
+    const auto lo = static_cast<std::int32_t>(v);
+    if (lo == v && lo != std::numeric_limits<std::int32_t>::min()) return v;
+  } else {
+    if (v != std::numeric_limits<std::int64_t>::min()) return v;
+  }
+  return saturated<Rep>(v);
+}
+
+/// v * 2^-k, k >= 0, rounded to nearest, ties away from zero. Without the magnitude:
+/// for v >= 0, floor((v + half) / 2^k) (unsigned, cannot wrap); for v < 0,
+/// floor((v + half - 1) / 2^k) (an arithmetic shift), which equals
+/// -floor((|v| + half) / 2^k) because 2^k - half = half.
+[[gnu::always_inline]] constexpr std::int64_t shift_right_round(std::int64_t v, int k) {
   if (k == 0) return v;
   if (k > 63) return 0;
-  const std::uint64_t mag = magnitude(v);
   const std::uint64_t half = std::uint64_t{1} << (k - 1);
-  const std::uint64_t r = k == 64 ? 0U : (mag >> k) + (((mag & ((half << 1) - 1U)) >= half) ? 1U : 0U);
-  return with_sign(r, v < 0);
+  if (v >= 0) return static_cast<std::int64_t>((static_cast<std::uint64_t>(v) + half) >> k);
+  return (v + static_cast<std::int64_t>(half - 1U)) >> k;
+}
+
+inline constexpr std::int64_t kTop64 = std::numeric_limits<std::int64_t>::max();
+
+/// The saturated value of v * 2^k for a v != 0 whose product does not fit, flagged.
+[[gnu::cold, gnu::noinline]] inline std::int64_t shifted_saturated(std::int64_t v) {
+  flag_overflow();
+  return v < 0 ? -kTop64 : kTop64;
 }
 
 /// v * 2^k, k >= 0, saturating to the symmetric int64 range.
-constexpr std::int64_t shift_left_sat(std::int64_t v, int k) {
-  if (v == 0 || k == 0) return v;
-  constexpr std::int64_t kTop = std::numeric_limits<std::int64_t>::max();
-  if (k >= 63 || magnitude(v) > static_cast<std::uint64_t>(kTop >> k)) {
-    flag_overflow();
-    return v < 0 ? -kTop : kTop;
-  }
+[[gnu::always_inline]] constexpr std::int64_t shift_left_sat(std::int64_t v, int k) {
+  if (k == 0) return v;
+  if (k >= 63) return v == 0 ? 0 : shifted_saturated(v);
+  const std::int64_t lim = kTop64 >> k;
+  if (v > lim || v < -lim) return shifted_saturated(v);
   return v * (std::int64_t{1} << k);
 }
 
+/// raw * 2^K, K >= 0: exact (no test) for an int32 raw and K <= 31 (|result| < 2^62),
+/// else saturating.
+template <int K, class R>
+[[gnu::always_inline]] constexpr std::int64_t aligned(R raw) {
+  static_assert(K >= 0);
+  if constexpr (std::is_same_v<R, std::int32_t> && K <= 31) {
+    return static_cast<std::int64_t>(raw) * (std::int64_t{1} << K);
+  } else {
+    return shift_left_sat(raw, K);
+  }
+}
+/// True when aligned<K>(raw of R) is exact without a test.
+template <int K, class R>
+inline constexpr bool kAlignedExact = std::is_same_v<R, std::int32_t> && K >= 0 && K <= 31;
+
 /// v * 2^k for any k (left: saturating, right: rounded).
-constexpr std::int64_t rescale(std::int64_t v, int k) {
+[[gnu::always_inline]] constexpr std::int64_t rescale(std::int64_t v, int k) {
   return k >= 0 ? shift_left_sat(v, k) : shift_right_round(v, -k);
 }
 
-constexpr std::int64_t add_sat(std::int64_t a, std::int64_t b) {
+/// a + b saturated to the symmetric int64 range (a flagged saturation out of line).
+[[gnu::cold, gnu::noinline]] inline std::int64_t sum_saturated(std::int64_t a) {
+  flag_overflow();
+  return a < 0 ? -kTop64 : kTop64;
+}
+[[gnu::always_inline]] constexpr std::int64_t add_sat(std::int64_t a, std::int64_t b) {
   std::int64_t r = 0;
-  if (__builtin_add_overflow(a, b, &r) || r == std::numeric_limits<std::int64_t>::min()) {
-    flag_overflow();
-    return a < 0 ? -std::numeric_limits<std::int64_t>::max() : std::numeric_limits<std::int64_t>::max();
-  }
+  if (__builtin_add_overflow(a, b, &r) || r == std::numeric_limits<std::int64_t>::min()) return sum_saturated(a);
   return r;
 }
 
@@ -115,6 +154,40 @@ constexpr std::int64_t div_round(std::int64_t n, std::int64_t d) {
     return neg ? -std::numeric_limits<std::int64_t>::max() : std::numeric_limits<std::int64_t>::max();
   }
   return with_sign(r, neg);
+}
+
+/// (u1 * 2^32 + u0) / v and its remainder, for u1 < v (so the quotient fits 32 bits):
+/// two 32/16-bit digit steps on the normalised divisor, one UDIV each (Hacker's Delight,
+/// 2nd ed., 9-4, divlu). Inline and about 40 instructions on a Cortex-M3, where the
+/// library's 64-bit division (__aeabi_uldivmod) does the same behind two calls.
+[[gnu::always_inline]] constexpr std::uint32_t div_64_32(std::uint32_t u1, std::uint32_t u0, std::uint32_t v,
+                                                          std::uint32_t& rem) {
+  constexpr std::uint32_t kB = 65536;
+  const int s = __builtin_clz(v);  // v > u1 >= 0
+  v <<= s;
+  const std::uint32_t vn1 = v >> 16;
+  const std::uint32_t vn0 = v & 0xFFFFU;
+  const std::uint32_t un32 = s == 0 ? u1 : (u1 << s) | (u0 >> (32 - s));
+  const std::uint32_t un10 = u0 << s;
+  const std::uint32_t un1 = un10 >> 16;
+  const std::uint32_t un0 = un10 & 0xFFFFU;
+  std::uint32_t q1 = un32 / vn1;
+  std::uint32_t rhat = un32 - q1 * vn1;
+  while (q1 >= kB || q1 * vn0 > kB * rhat + un1) {
+    --q1;
+    rhat += vn1;
+    if (rhat >= kB) break;
+  }
+  const std::uint32_t un21 = un32 * kB + un1 - q1 * v;  // modulo 2^32: the true value is < v
+  std::uint32_t q0 = un21 / vn1;
+  rhat = un21 - q0 * vn1;
+  while (q0 >= kB || q0 * vn0 > kB * rhat + un0) {
+    --q0;
+    rhat += vn1;
+    if (rhat >= kB) break;
+  }
+  rem = (un21 * kB + un0 - q0 * v) >> s;
+  return q1 * kB + q0;
 }
 
 constexpr int min_int(int a, int b) { return a < b ? a : b; }
@@ -135,6 +208,9 @@ class Fixed {
   static constexpr int kExponent = Exp;
   static constexpr std::int64_t kRawMax = detail::kMax<Rep>;
 
+  /// Default-initialised like a float: the value is indeterminate until assigned (no
+  /// zero fill of every Eigen matrix of Fixed before its assignment; docs/fixed-point.md).
+  /// Value-initialisation, Fixed{} or S{}, gives 0.
   constexpr Fixed() = default;
 
   /// From an integer (exact, saturating). Always inlined: a constant (S(1), I(k) with k
@@ -149,13 +225,16 @@ class Fixed {
 
   /// From another format: round to nearest (ties away), saturating.
   template <class R2, int E2>
-  constexpr explicit Fixed(Fixed<R2, E2> o)
-      : raw_(static_cast<Rep>(detail::saturate<Rep>(detail::rescale(static_cast<std::int64_t>(o.raw()), E2 - Exp)))) {}
+  [[gnu::always_inline]] constexpr explicit Fixed(Fixed<R2, E2> o) : raw_(convert<R2, E2>(o.raw())) {}
 
   /// From a raw value (saturating).
-  static constexpr Fixed from_raw(std::int64_t r) {
+  [[gnu::always_inline]] static constexpr Fixed from_raw(std::int64_t r) {
+    return from_raw_exact(static_cast<Rep>(detail::saturate<Rep>(r)));
+  }
+  /// From a raw value the caller has kept inside [-kRawMax, kRawMax] (no test).
+  [[gnu::always_inline]] static constexpr Fixed from_raw_exact(Rep r) {
     Fixed f;
-    f.raw_ = static_cast<Rep>(detail::saturate<Rep>(r));
+    f.raw_ = r;
     return f;
   }
   static constexpr Fixed max() { return from_raw(kRawMax); }
@@ -163,7 +242,11 @@ class Fixed {
 
   [[nodiscard]] constexpr Rep raw() const { return raw_; }
 
-  constexpr Fixed operator-() const { return from_raw(-static_cast<std::int64_t>(raw_)); }
+  /// Exact: the range is symmetric (the unsigned negation only avoids undefined behaviour).
+  [[gnu::always_inline]] constexpr Fixed operator-() const {
+    using U = std::make_unsigned_t<Rep>;
+    return from_raw_exact(static_cast<Rep>(U{0} - static_cast<U>(raw_)));
+  }
   constexpr Fixed operator+() const { return *this; }
 
   template <class R2, int E2>
@@ -185,7 +268,23 @@ class Fixed {
     return static_cast<Rep>(r);
   }
 
-  Rep raw_ = 0;
+  /// raw of Fixed<R2, E2> in this format: rounded (ties away), saturated.
+  template <class R2, int E2>
+  [[gnu::always_inline]] static constexpr Rep convert(R2 r) {
+    constexpr int k = E2 - Exp;
+    if constexpr (k >= 0) {
+      return static_cast<Rep>(detail::saturate<Rep>(detail::aligned<k>(r)));
+    } else if constexpr (std::is_same_v<R2, std::int32_t> && k >= -31) {
+      // In 32 bits: |result| <= 2^30, inside every format (as shift_right_round).
+      constexpr std::uint32_t kHalf = std::uint32_t{1} << (-k - 1);
+      if (r >= 0) return static_cast<Rep>((static_cast<std::uint32_t>(r) + kHalf) >> -k);
+      return static_cast<Rep>((r + static_cast<std::int32_t>(kHalf - 1U)) >> -k);
+    } else {
+      return static_cast<Rep>(detail::saturate<Rep>(detail::shift_right_round(r, -k)));
+    }
+  }
+
+  Rep raw_;  // no initialiser: see the default constructor
 };
 
 template <class T>
@@ -198,34 +297,58 @@ inline constexpr bool is_fixed_v = is_fixed<T>::value;
 // --- arithmetic --------------------------------------------------------------------------
 
 template <class R1, int E1, class R2, int E2>
-constexpr auto operator*(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+[[gnu::always_inline]] constexpr auto operator*(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   static_assert(std::is_same_v<R1, std::int32_t> && std::is_same_v<R2, std::int32_t>,
                 "fixed-point product of a 64-bit intermediate: convert it to a named 32-bit format first");
-  return Fixed<std::int64_t, E1 + E2>::from_raw(static_cast<std::int64_t>(a.raw()) * b.raw());
+  // |a.raw * b.raw| <= (2^31 - 1)^2 < 2^63 - 1: exact.
+  return Fixed<std::int64_t, E1 + E2>::from_raw_exact(static_cast<std::int64_t>(a.raw()) * b.raw());
 }
 
 template <class R1, int E1, class R2, int E2>
-constexpr auto operator+(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+[[gnu::always_inline]] constexpr auto operator+(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   if constexpr (E1 == E2 && std::is_same_v<R1, std::int32_t> && std::is_same_v<R2, std::int32_t>) {
-    return Fixed<std::int32_t, E1>::from_raw(static_cast<std::int64_t>(a.raw()) + b.raw());
+    // Saturating in 32 bits: an overflow (both operands of a's sign) or INT32_MIN.
+    std::int32_t r = 0;
+    if (__builtin_add_overflow(a.raw(), b.raw(), &r) || r == std::numeric_limits<std::int32_t>::min()) {
+      return Fixed<std::int32_t, E1>::from_raw_exact(static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
+    }
+    return Fixed<std::int32_t, E1>::from_raw_exact(r);
   } else {
     constexpr int kE = detail::min_int(E1, E2);
-    return Fixed<std::int64_t, kE>::from_raw(
-        detail::add_sat(detail::shift_left_sat(a.raw(), E1 - kE), detail::shift_left_sat(b.raw(), E2 - kE)));
+    const std::int64_t x = detail::aligned<E1 - kE>(a.raw());
+    const std::int64_t y = detail::aligned<E2 - kE>(b.raw());
+    if constexpr (detail::kAlignedExact<E1 - kE, R1> && detail::kAlignedExact<E2 - kE, R2>) {
+      return Fixed<std::int64_t, kE>::from_raw_exact(x + y);  // |x|, |y| < 2^62
+    } else {
+      return Fixed<std::int64_t, kE>::from_raw_exact(detail::add_sat(x, y));
+    }
   }
 }
 
 template <class R1, int E1, class R2, int E2>
-constexpr auto operator-(Fixed<R1, E1> a, Fixed<R2, E2> b) {
-  return a + (-b);
+[[gnu::always_inline]] constexpr auto operator-(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  if constexpr (E1 == E2 && std::is_same_v<R1, std::int32_t> && std::is_same_v<R2, std::int32_t>) {
+    std::int32_t r = 0;
+    if (__builtin_sub_overflow(a.raw(), b.raw(), &r) || r == std::numeric_limits<std::int32_t>::min()) {
+      return Fixed<std::int32_t, E1>::from_raw_exact(static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
+    }
+    return Fixed<std::int32_t, E1>::from_raw_exact(r);
+  } else {
+    return a + (-b);
+  }
 }
 
 /// Exact three-way comparison across formats.
 template <class R1, int E1, class R2, int E2>
-constexpr int compare(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+[[gnu::always_inline]] constexpr int compare(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   std::int64_t x = a.raw();
   std::int64_t y = b.raw();
-  if constexpr (E1 != E2) {
+  if constexpr (E1 != E2 && detail::kAlignedExact<E1 - detail::min_int(E1, E2), R1> &&
+                detail::kAlignedExact<E2 - detail::min_int(E1, E2), R2>) {
+    constexpr int kE = detail::min_int(E1, E2);  // exact: no saturation, no flag
+    x = detail::aligned<E1 - kE>(a.raw());
+    y = detail::aligned<E2 - kE>(b.raw());
+  } else if constexpr (E1 != E2) {
     // Align without flagging: a saturated operand keeps its sign, so the order is right
     // unless both saturate (|values| beyond 2^63 LSBs of the finer format: not reached by
     // 32-bit operands whose exponents differ by less than 32).
@@ -263,6 +386,23 @@ constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   }
   // raw_T = round(a.raw * 2^(E1 - E2 - ET) / b.raw)
   constexpr int k = E1 - E2 - kET;
+  if constexpr (std::is_same_v<RT, std::int32_t> && std::is_same_v<R2, std::int32_t> &&
+                detail::kAlignedExact<k, R1>) {
+    // The firmware's case (int32 operands, k = 21..29): |a| * 2^k is exact in 62 bits and
+    // |b| fits 32 bits. A quotient of 2^32 or more saturates T anyway; below, one
+    // 64/32 division gives it and its remainder. The same value as div_round.
+    const std::uint64_t mn = static_cast<std::uint64_t>(detail::magnitude(a.raw())) << k;
+    const auto md = static_cast<std::uint32_t>(detail::magnitude(b.raw()));
+    const bool neg = (a.raw() < 0) != (b.raw() < 0);
+    const auto hi = static_cast<std::uint32_t>(mn >> 32);
+    if (hi >= md) return T::from_raw_exact(static_cast<RT>(detail::saturated<RT>(neg ? -1 : 1)));
+    std::uint32_t rem = 0;
+    const std::uint32_t q = detail::div_64_32(hi, static_cast<std::uint32_t>(mn), md, rem);
+    const std::uint64_t r = std::uint64_t{q} + ((rem >= md - rem) ? 1U : 0U);  // rem >= b / 2, ties away
+    if (r > static_cast<std::uint64_t>(T::kRawMax)) return T::from_raw_exact(static_cast<RT>(detail::saturated<RT>(neg ? -1 : 1)));
+    const auto r32 = static_cast<std::int32_t>(r);
+    return T::from_raw_exact(neg ? -r32 : r32);
+  }
   std::int64_t n = a.raw();
   std::int64_t d = b.raw();
   if constexpr (k > 0) {
@@ -286,7 +426,7 @@ template <class R, int E>
 constexpr bool isfinite(Fixed<R, E> /*x*/) { return true; }  // saturation is flagged instead
 
 // --- sine and cosine ---------------------------------------------------------------------
-// Argument: an int32 format in radians with |angle| < 2^(31 + E) (the format's range).
+// Argument: an int32 format in radians, Q2.29 or finer (E <= -29: |angle| < 4 rad).
 // Result: Q1.30 (Fixed<int32_t, -30>), sin and cos together.
 // Method: the angle is taken exactly to Q-60 (int64), reduced to |r| <= pi/4 by at most
 // a few subtractions of pi/2 (quadrant n), rounded to Q-30, and sin r, cos r come from
@@ -313,17 +453,36 @@ inline constexpr std::int64_t kInv110 = 19522579;
 inline constexpr std::int64_t kInv132 = 16268816;
 inline constexpr std::int64_t kOneQ30 = std::int64_t{1} << 30;
 
-constexpr std::int64_t mul_q30(std::int64_t a, std::int64_t b) { return shift_right_round(a * b, 30); }
-constexpr std::int64_t mul_q31(std::int64_t a, std::int64_t b) { return shift_right_round(a * b, 31); }
-/// 1 - (z / k) * t, all Q-30 (|z| <= 0.62, |t| <= 1).
-constexpr std::int64_t horner_step(std::int64_t z, std::int64_t inv_k, std::int64_t t) {
-  return kOneQ30 - mul_q30(mul_q31(z, inv_k), t);
+// The polynomial works on int32 values (|r| <= pi/4, 0 <= z <= 0.62 and the Horner
+// terms in (0, 1], all Q-30): each product is one 32x32 -> 64 multiply (SMULL/UMULL on a
+// Cortex-M3). The same arithmetic as rounding the exact int64 products (the unsigned
+// forms are shift_right_round for a product >= 0).
+/// round(a * b / 2^30), any signs.
+[[gnu::always_inline]] constexpr std::int32_t mul_q30(std::int32_t a, std::int32_t b) {
+  return static_cast<std::int32_t>(shift_right_round(static_cast<std::int64_t>(a) * b, 30));
+}
+/// round(a * b / 2^k) for a, b >= 0 (half rounds up, as ties away from zero).
+template <int K>
+[[gnu::always_inline]] constexpr std::int32_t mul_pos_round(std::uint32_t a, std::uint32_t b) {
+  const std::uint64_t p = static_cast<std::uint64_t>(a) * b + (std::uint64_t{1} << (K - 1));
+  // The shift from the two words: written as a 64-bit shift, GCC keeps the result's high
+  // word and multiplies the next product in 64 bits.
+  const auto lo = static_cast<std::uint32_t>(p);
+  const auto hi = static_cast<std::uint32_t>(p >> 32);
+  return static_cast<std::int32_t>((lo >> K) | (hi << (32 - K)));
+}
+/// 1 - (z / k) * t, all Q-30, z >= 0, 0 < t <= 1 (so every product is >= 0).
+[[gnu::always_inline]] constexpr std::int32_t horner_step(std::int32_t z, std::int64_t inv_k, std::int32_t t) {
+  const std::int32_t zk = mul_pos_round<31>(static_cast<std::uint32_t>(z), static_cast<std::uint32_t>(inv_k));
+  return static_cast<std::int32_t>(kOneQ30) - mul_pos_round<30>(static_cast<std::uint32_t>(zk), static_cast<std::uint32_t>(t));
 }
 }  // namespace detail
 
 template <class R, int E>
 constexpr void sincos(Fixed<R, E> angle, Trig& sin_out, Trig& cos_out) {
-  static_assert(std::is_same_v<R, std::int32_t> && E <= 0 && E >= -60, "sincos: a 32-bit angle format");
+  // The angle goes exactly to Q-60 in int64: 31 + 60 + E bits, so E <= -29 (|angle| < 4 rad).
+  static_assert(std::is_same_v<R, std::int32_t> && E <= -29 && E >= -60,
+                "sincos: a 32-bit angle format of at most 2 integer bits");
   std::int64_t x = static_cast<std::int64_t>(angle.raw()) * (std::int64_t{1} << (60 + E));  // exact Q-60
   int n = 0;
   while (x > detail::kQuarterPiQ60) {
@@ -334,25 +493,28 @@ constexpr void sincos(Fixed<R, E> angle, Trig& sin_out, Trig& cos_out) {
     x += detail::kHalfPiQ60;
     --n;
   }
-  const std::int64_t r = detail::shift_right_round(x, 30);  // Q-30, |r| <= pi/4
-  const std::int64_t z = detail::mul_q30(r, r);
-  std::int64_t s = detail::horner_step(z, detail::kInv110, detail::kOneQ30);
+  const auto r = static_cast<std::int32_t>(detail::shift_right_round(x, 30));  // Q-30, |r| <= pi/4
+  const std::int32_t z = detail::mul_pos_round<30>(static_cast<std::uint32_t>(r < 0 ? -r : r),
+                                                   static_cast<std::uint32_t>(r < 0 ? -r : r));  // r^2
+  constexpr auto kOne = static_cast<std::int32_t>(detail::kOneQ30);
+  std::int32_t s = detail::horner_step(z, detail::kInv110, kOne);
   s = detail::horner_step(z, detail::kInv72, s);
   s = detail::horner_step(z, detail::kInv42, s);
   s = detail::horner_step(z, detail::kInv20, s);
   s = detail::horner_step(z, detail::kInv6, s);
   s = detail::mul_q30(r, s);
-  std::int64_t c = detail::horner_step(z, detail::kInv132, detail::kOneQ30);
+  std::int32_t c = detail::horner_step(z, detail::kInv132, kOne);
   c = detail::horner_step(z, detail::kInv90, c);
   c = detail::horner_step(z, detail::kInv56, c);
   c = detail::horner_step(z, detail::kInv30, c);
   c = detail::horner_step(z, detail::kInv12, c);
   c = detail::horner_step(z, detail::kInv2, c);
+  // |s|, |c| <= 2^30: inside Q1.30, no saturation test.
   switch (n & 3) {
-    case 0: sin_out = Trig::from_raw(s); cos_out = Trig::from_raw(c); break;
-    case 1: sin_out = Trig::from_raw(c); cos_out = Trig::from_raw(-s); break;
-    case 2: sin_out = Trig::from_raw(-s); cos_out = Trig::from_raw(-c); break;
-    default: sin_out = Trig::from_raw(-c); cos_out = Trig::from_raw(s); break;
+    case 0: sin_out = Trig::from_raw_exact(s); cos_out = Trig::from_raw_exact(c); break;
+    case 1: sin_out = Trig::from_raw_exact(c); cos_out = Trig::from_raw_exact(-s); break;
+    case 2: sin_out = Trig::from_raw_exact(-s); cos_out = Trig::from_raw_exact(-c); break;
+    default: sin_out = Trig::from_raw_exact(-c); cos_out = Trig::from_raw_exact(s); break;
   }
 }
 template <class R, int E>

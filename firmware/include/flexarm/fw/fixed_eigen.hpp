@@ -22,7 +22,7 @@ struct NumTraits<flexarm::fx::Fixed<R, E>> : GenericNumTraits<flexarm::fx::Fixed
     IsComplex = 0,
     IsInteger = 0,
     IsSigned = 1,
-    RequireInitialization = 1,
+    RequireInitialization = 0,  // trivially default-constructible, like float
     ReadCost = 1,
     AddCost = 2,
     MulCost = 4,
