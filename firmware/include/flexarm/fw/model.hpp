@@ -144,21 +144,34 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   m.h_bm_dot_qd = Force_N<S>(0);
   C mass_moment_x = C(0);
   m.m_tot = Mass_kg<S>(0);
+  using I = Inertia_kgm2<S>;
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
     const Vec2<P> com = (joint[j] + b.com_m * e[j]).template cast<P>();
     const PA cw2 = PA(V(b.com_m * om[j]) * om[j]);
     const Vec2<PA> com_vp = (jvp[j] - cw2 * e[j]).template cast<PA>();
-    Mat23<P> jc = Mat23<P>::Zero();
-    for (int i = 0; i <= j; ++i) jc.col(i) = detail::perp<P>(com - joint[i]);
-    Row3<U> jw = Row3<U>::Zero();
-    for (int i = 0; i <= j; ++i) jw[i] = U(1);
-    const Mat32<C> mjc_t = (b.mass_kg * jc.transpose()).template cast<C>();
-    const Mat3<Inertia_kgm2<S>> rot =
-        ((b.inertia_com_kgm2 * jw.transpose()).template cast<Inertia_kgm2<S>>() * jw).template cast<Inertia_kgm2<S>>();
-    m.hm = (m.hm + ((mjc_t * jc).template cast<Inertia_kgm2<S>>() + rot)).template cast<Inertia_kgm2<S>>();
-    m.cm = (m.cm + mjc_t * com_vp).template cast<Torque_Nm<S>>();   // planar: no omega x I omega term
-    m.h_bm = (m.h_bm + b.mass_kg * jc.row(0)).template cast<C>();
+    // Link j's CoM Jacobian J_c (2 x 3) has nonzero columns i <= j only, its rotation
+    // row is jw = [1 .. 1 0 ..]: H_m += m J_c^T J_c + I jw^T jw, c_m += m J_c^T a_vp,
+    // h_bm += m J_c.row(0). Only the entries with i, k <= j are accumulated: every other
+    // term is an exact +0 that leaves its (+0) entry unchanged, and each accumulated
+    // entry has the same operations in the same order as the matrix form
+    // (m J_c^T J_c)(i,k) = (m jc0i) jc0k + (m jc1i) jc1k, (I jw_i) jw_k = I.
+    std::array<Vec2<P>, 3> jc;   // columns of J_c
+    std::array<Vec2<C>, 3> mjc;  // columns of m J_c (rows of m J_c^T)
+    for (int i = 0; i <= j; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      jc[k] = detail::perp<P>(com - joint[i]);
+      mjc[k] = (b.mass_kg * jc[k]).template cast<C>();
+    }
+    for (int i = 0; i <= j; ++i) {
+      const Vec2<C>& mi = mjc[static_cast<std::size_t>(i)];
+      for (int k = 0; k <= j; ++k) {
+        const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
+        m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
+      }
+      m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));   // planar: no omega x I omega term
+      m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
+    }
     m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
     m.m_tot = Mass_kg<S>(m.m_tot + b.mass_kg);
