@@ -112,23 +112,25 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   using U = Unit_1<S>;
   using V = TipVelocity_m_s<S>;
   using C = Coupling_kgm<S>;
-  ModelTerms<S> m{};
-  std::array<Angle_rad<S>, 3> th{};   // absolute angles
-  std::array<Rate_rad_s<S>, 3> om{};  // absolute angular speeds
-  std::array<Vec2<U>, 3> e{};         // link directions
+  // Every member is assigned below (no value-initialisation: it was a memset per call).
+  ModelTerms<S> m;
+  std::array<Rate_rad_s<S>, 3> om;  // absolute angular speeds
+  std::array<Vec2<U>, 3> e;         // link directions
   Angle_rad<S> a = Angle_rad<S>(0);
   Rate_rad_s<S> w = Rate_rad_s<S>(0);
+  // The loops are unrolled (GCC -O2 keeps them otherwise, with their index arithmetic).
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     a = Angle_rad<S>(a + q[j]);
     w = Rate_rad_s<S>(w + qd[j]);
-    th[j] = a;
     om[j] = w;
     e[j] = detail::dir<S>(a);
   }
-  std::array<Vec2<P>, 4> joint{};   // joint positions, joint[3] = tip
-  std::array<Vec2<PA>, 4> jvp{};    // velocity-product accelerations of those points
+  std::array<Vec2<P>, 4> joint;   // joint positions, joint[3] = tip
+  std::array<Vec2<PA>, 4> jvp;    // velocity-product accelerations of those points
   joint[0] = Vec2<P>::Zero();
   jvp[0] = Vec2<PA>::Zero();
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     joint[j + 1] = (joint[j] + p.length_m[j] * e[j]).template cast<P>();
     const PA lw2 = PA(V(p.length_m[j] * om[j]) * om[j]);
@@ -136,6 +138,7 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   }
   m.tip_m = joint[3];
   m.je_dot_qd = jvp[3];
+#pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<P>(joint[3] - joint[i]);
 
   m.hm.setZero();
@@ -145,6 +148,7 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   C mass_moment_x = C(0);
   m.m_tot = Mass_kg<S>(0);
   using I = Inertia_kgm2<S>;
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
     const Vec2<P> com = (joint[j] + b.com_m * e[j]).template cast<P>();
@@ -158,13 +162,16 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
     // (m J_c^T J_c)(i,k) = (m jc0i) jc0k + (m jc1i) jc1k, (I jw_i) jw_k = I.
     std::array<Vec2<P>, 3> jc;   // columns of J_c
     std::array<Vec2<C>, 3> mjc;  // columns of m J_c (rows of m J_c^T)
+#pragma GCC unroll 3
     for (int i = 0; i <= j; ++i) {
       const auto k = static_cast<std::size_t>(i);
       jc[k] = detail::perp<P>(com - joint[i]);
       mjc[k] = (b.mass_kg * jc[k]).template cast<C>();
     }
+#pragma GCC unroll 3
     for (int i = 0; i <= j; ++i) {
       const Vec2<C>& mi = mjc[static_cast<std::size_t>(i)];
+#pragma GCC unroll 3
       for (int k = 0; k <= j; ++k) {
         const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
         m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
