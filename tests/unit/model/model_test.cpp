@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <bit>
+#include <cstdint>
+#include <cstdlib>
 #include <random>
 #include <utility>
 
+#include "flexarm/fw/fixed_convert.hpp"
 #include "flexarm/fw/model.hpp"
 #include "model_rk4.hpp"
 
@@ -178,4 +182,141 @@ TEST(Model, FloatAgreesWithDouble) {
     EXPECT_NEAR((mf.cm.cast<double>() - md.cm).norm(), 0.0, 1e-5 * (1 + md.cm.norm()));
     EXPECT_NEAR(double(mf.det_a), md.det_a, 1e-8);
   }
+}
+
+namespace {
+/// compute_model's H_m, c_m and h_bm in the matrix form the hand loops replaced (3x3
+/// products over all columns of J_c): the loops must give the same bits.
+template <class S>
+void matrix_form(const fw::ArmParams<S>& p, const fw::Vec3<S>& q, const fw::Vec3<S>& qd, fw::Mat3<S>& hm,
+                 fw::Vec3<S>& cm, fw::Row3<S>& h_bm) {
+  const auto bodies = fw::link_bodies(p);
+  std::array<fw::Vec2<S>, 4> joint;
+  std::array<fw::Vec2<S>, 4> jvp;
+  std::array<fw::Vec2<S>, 3> e;
+  std::array<S, 3> om{};
+  joint[0].setZero();
+  jvp[0].setZero();
+  S a = S(0);
+  S w = S(0);
+  for (int j = 0; j < 3; ++j) {
+    a = a + q[j];
+    w = w + qd[j];
+    om[static_cast<std::size_t>(j)] = w;
+    e[static_cast<std::size_t>(j)] = fw::detail::dir<S>(a);
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    joint[j + 1] = joint[j] + p.length_m[static_cast<int>(j)] * e[j];
+    jvp[j + 1] = jvp[j] - ((p.length_m[static_cast<int>(j)] * om[j]) * om[j]) * e[j];
+  }
+  hm.setZero();
+  cm.setZero();
+  h_bm.setZero();
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto& b = bodies[j];
+    const fw::Vec2<S> com = joint[j] + b.com_m * e[j];
+    const fw::Vec2<S> com_vp = jvp[j] - ((b.com_m * om[j]) * om[j]) * e[j];
+    fw::Mat23<S> jc = fw::Mat23<S>::Zero();
+    for (std::size_t i = 0; i <= j; ++i) jc.col(static_cast<int>(i)) = fw::detail::perp<S>(com - joint[i]);
+    fw::Row3<S> jw = fw::Row3<S>::Zero();
+    for (std::size_t i = 0; i <= j; ++i) jw[static_cast<int>(i)] = S(1);
+    const fw::Mat32<S> mjc_t = b.mass_kg * jc.transpose();
+    const fw::Mat3<S> rot = (b.inertia_com_kgm2 * jw.transpose()) * jw;
+    hm = hm + ((mjc_t * jc) + rot);
+    cm = cm + mjc_t * com_vp;
+    h_bm = h_bm + b.mass_kg * jc.row(0);
+  }
+}
+
+template <class S>
+void expect_matrix_form_bits() {
+  const fw::ArmParams<S> p{};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ang(-3.0, 3.0);
+  std::uniform_real_distribution<double> spd(-3.0, 3.0);
+  for (int n = 0; n < 500; ++n) {
+    const fw::Vec3<S> q(S(ang(rng)), S(ang(rng)), S(ang(rng)));
+    const fw::Vec3<S> qd(S(spd(rng)), S(spd(rng)), S(spd(rng)));
+    fw::Mat3<S> hm;
+    fw::Vec3<S> cm;
+    fw::Row3<S> h_bm;
+    matrix_form(p, q, qd, hm, cm, h_bm);
+    const auto m = fw::compute_model(p, q, qd);
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(std::bit_cast<std::uint64_t>(static_cast<double>(m.hm(i, k))),
+                                            std::bit_cast<std::uint64_t>(static_cast<double>(hm(i, k))));
+      EXPECT_EQ(m.cm[i], cm[i]);
+      EXPECT_EQ(m.h_bm[i], h_bm[i]);
+    }
+  }
+}
+}  // namespace
+
+TEST(Model, HandLoopsGiveTheMatrixFormsBitsDouble) { expect_matrix_form_bits<double>(); }
+TEST(Model, HandLoopsGiveTheMatrixFormsBitsFloat) { expect_matrix_form_bits<float>(); }
+
+TEST(Model, ReciprocalDivisionIsTheDivisionInDoubleAndFloat) {
+  const auto d = fw::make_reciprocal(0.74);
+  const auto f = fw::make_reciprocal(0.74f);
+  for (double a : {-3.7, -1e-9, 0.0, 0.123456789, 2.5}) {
+    EXPECT_EQ(fw::divide<double>(a, d), a / 0.74);
+    EXPECT_EQ(fw::divide<float>(static_cast<float>(a), f), static_cast<float>(a) / 0.74f);
+  }
+}
+
+TEST(Model, FixedPointReciprocalDivisionWithinOneLsbOfTheQuotient) {
+  namespace fx = flexarm::fx;
+  using M = fw::Mass_kg<fw::FixedPoint>;
+  using C = fw::Coupling_kgm<fw::FixedPoint>;
+  using P = fw::Position_m<fw::FixedPoint>;
+  using F = fw::Force_N<fw::FixedPoint>;
+  using A = fw::BaseAccel_m_s2<fw::FixedPoint>;
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<std::int32_t> raw(-2147483647, 2147483647);
+  std::uniform_real_distribution<double> mass(0.05, 7.9);
+  int exact = 0;
+  int total = 0;
+  for (int n = 0; n < 200; ++n) {
+    const M m = M::from_raw(fx::from_double<M>(mass(rng)).raw());
+    const auto r = fw::make_reciprocal(m);
+    ASSERT_NE(r.mantissa, 0);
+    for (int i = 0; i < 200; ++i) {
+      // Dividends whose quotient stays inside the result format (no saturation).
+      const C c = C::from_raw(raw(rng) / 4);
+      const F f = F::from_raw(raw(rng) / 256);
+      fx::clear_status();
+      const P p1 = fw::divide<P>(c, r);
+      const P p0 = fx::quotient<P>(c, m);
+      const A a1 = fw::divide<A>(f, r);
+      const A a0 = fx::quotient<A>(f, m);
+      if (fx::status().overflow) continue;  // the quotient itself saturated: checked below
+      EXPECT_LE(std::llabs(static_cast<long long>(p1.raw()) - p0.raw()), 1);
+      EXPECT_LE(std::llabs(static_cast<long long>(a1.raw()) - a0.raw()), 1);
+      exact += (p1.raw() == p0.raw() ? 1 : 0) + (a1.raw() == a0.raw() ? 1 : 0);
+      total += 2;
+    }
+  }
+  EXPECT_GT(total, 10000);
+  EXPECT_GT(exact, total * 9 / 10);  // mostly the same rounding as the quotient
+}
+
+TEST(Model, FixedPointReciprocalDivisionFlagsSaturationAndZero) {
+  namespace fx = flexarm::fx;
+  using M = fw::Mass_kg<fw::FixedPoint>;
+  using P = fw::Position_m<fw::FixedPoint>;
+  using C = fw::Coupling_kgm<fw::FixedPoint>;
+  fx::clear_status();
+  const P big = fw::divide<P>(C::from_raw(2147483647), fw::make_reciprocal(M::from_raw(3)));
+  EXPECT_TRUE(fx::status().overflow);
+  EXPECT_EQ(big.raw(), P::kRawMax);
+  fx::clear_status();
+  const auto zero = fw::make_reciprocal(M::from_raw(0));
+  EXPECT_EQ(zero.mantissa, 0);
+  const P z = fw::divide<P>(C::from_raw(1000), zero);
+  EXPECT_TRUE(fx::status().div_by_zero);
+  EXPECT_EQ(z.raw(), fx::quotient<P>(C::from_raw(1000), M::from_raw(0)).raw());
+  fx::clear_status();
+  EXPECT_EQ(fw::divide<P>(C::from_raw(-123456), fw::make_reciprocal(M::from_raw(-2 << 28))).raw(),
+            fx::quotient<P>(C::from_raw(-123456), M::from_raw(-2 << 28)).raw());
+  EXPECT_FALSE(fx::status().overflow);
 }

@@ -196,10 +196,10 @@ bool eq18_reference(const ModelTerms<S>& m, TipAccel_m_s2<S> vdot_ey_ref, TipAcc
   using TA = TipAccel_m_s2<S>;
   Mat23<P> j;
   j.row(0) = m.je.row(1);
-  for (int i = 0; i < 3; ++i) j(1, i) = quotient<P>(m.h_bm[i], m.m_tot);
+  for (int i = 0; i < 3; ++i) j(1, i) = divide<P>(m.h_bm[i], m.inv_m_tot);
   Mat32<Pinv_1_m<S>> jp;
   if (!right_pinv<S>(j, jp)) return false;
-  const Vec2<TA> rhs(TA(vdot_ey_ref - m.je_dot_qd.y()), TA(vdot_cx_ref - quotient<TA>(m.h_bm_dot_qd, m.m_tot)));
+  const Vec2<TA> rhs(TA(vdot_ey_ref - m.je_dot_qd.y()), TA(vdot_cx_ref - divide<TA>(m.h_bm_dot_qd, m.inv_m_tot)));
   qdd = (jp * rhs).template cast<JointAccel_rad_s2<S>>();
   return true;
 }
@@ -210,7 +210,7 @@ bool eq18_reference(const ModelTerms<S>& m, TipAccel_m_s2<S> vdot_ey_ref, TipAcc
 template <class S>
 Ratio_1<S> com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv) {
   const Eigen::Matrix<Mass_kg<S>, 1, 2> ab = (m.h_bm * je_pinv).template cast<Mass_kg<S>>();
-  return quotient<Ratio_1<S>>(ab(0, 0), m.m_tot);
+  return divide<Ratio_1<S>>(ab(0, 0), m.inv_m_tot);
 }
 
 /// v_cx_bar sized for passage: the CoM speed that carries the planned tip speed.
@@ -276,7 +276,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   const BaseVelocity_m_s<S> vb = meas.base_velocity_m_s;
   const Vec2<P> tip = (m.tip_m + Vec2<P>(P(xb), P(0))).template cast<P>();
   const Vec2<V> tip_v = (m.je * meas.qd_rad_s + Vec2<V>(V(vb), V(0))).template cast<V>();
-  const CS vcx = quotient<CS>(m.coupling_momentum_Ns, m.m_tot);
+  const CS vcx = divide<CS>(m.coupling_momentum_Ns, m.inv_m_tot);
   const B beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3);
   const InvDetA_inv_kgm3<S> inv_det = inverse_det_a<S>(m.det_a);
   if (B(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;

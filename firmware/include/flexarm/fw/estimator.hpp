@@ -335,6 +335,7 @@ class BaseEstimator {
     gain_x_ = constexpr_from_double<Unit_1<S>>(d.gain[0]);
     gain_v_ = constexpr_from_double<EstGainV_1_s<S>>(d.gain[1]);
     hb_ = constexpr_from_double<Mass_kg<S>>(d.base_inertia_kg);
+    inv_hb_ = make_reciprocal(hb_);
     kb_ = constexpr_from_double<Stiffness_N_m<S>>(d.base_stiffness_N_m);
     db_ = constexpr_from_double<Damping_Ns_m<S>>(d.base_damping_Ns_m);
     return d.ok;
@@ -367,7 +368,7 @@ class BaseEstimator {
     } else if constexpr (kFixedFormulas<S>) {
       // Element by element, each product rounded to the state's format (the rows of Phi
       // and Gamma have different units, so no single matrix format holds them).
-      const BaseAccel_m_s2<S> u = quotient<BaseAccel_m_s2<S>>(-force_last_N, hb_);
+      const BaseAccel_m_s2<S> u = divide<BaseAccel_m_s2<S>>(-force_last_N, inv_hb_);
       const D x = D(D(D(x_ * phi00_) + D(v_ * phi01_)) + D(gamma0_ * u));
       const V v = V(V(V(x_ * phi10_) + V(v_ * phi11_)) + V(gamma1_ * u));
       x_ = x;
@@ -387,7 +388,7 @@ class BaseEstimator {
     BaseEstimate<S> e{};
     e.deflection_m = x_;
     e.velocity_m_s = v_;
-    e.accel_m_s2 = quotient<BaseAccel_m_s2<S>>(F(F(F(-F(kb_ * x_)) - F(db_ * v_)) - force_now_N), hb_);
+    e.accel_m_s2 = divide<BaseAccel_m_s2<S>>(F(F(F(-F(kb_ * x_)) - F(db_ * v_)) - force_now_N), inv_hb_);
     return e;
   }
 
@@ -424,6 +425,7 @@ class BaseEstimator {
   Deflection_m<S> x_ = Deflection_m<S>(0);
   BaseVelocity_m_s<S> v_ = BaseVelocity_m_s<S>(0);
   Mass_kg<S> hb_ = Mass_kg<S>(1);
+  Reciprocal<Mass_kg<S>> inv_hb_ = make_reciprocal(Mass_kg<S>(1));  ///< divisions by hb_
   Stiffness_N_m<S> kb_ = Stiffness_N_m<S>(0);
   Damping_Ns_m<S> db_ = Damping_Ns_m<S>(0);
   bool started_ = false;

@@ -32,13 +32,71 @@ constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
   return {m, c, Inertia_kgm2<S>(p.inertia_about_joint_kgm2[j] - Inertia_kgm2<S>(Coupling_kgm<S>(m * c) * c))};
 }
 
-/// The three link bodies: functions of the parameters only (a quotient each), so a cycle
-/// computes them once (Cycle's constructor) instead of in every compute_model call.
+/// A divisor known in advance (a parameter: the arm mass, H_b). Fixed point: its
+/// reciprocal as a 31-bit mantissa r = round(2^k / |d.raw|) in [2^30, 2^31] (one 64-bit
+/// division, when it is made), so that a / d is the exact product a.raw * r and one
+/// rounding shift instead of a 64-bit division per use: error <= 0.5 LSB of the result
+/// plus |a / d| * 2^-30 relative (docs/fixed-point.md "Precomputed reciprocals");
+/// saturation is flagged as in fx::quotient, a zero divisor takes fx::quotient's path.
+/// double and float: the divisor only, the division stays (bit-identical).
+template <class D>
+struct Reciprocal {
+  D divisor{};
+  std::int64_t mantissa = 0;  ///< fixed point: r (0: divide instead)
+  int shift = 0;              ///< fixed point: k
+};
+
+template <class D>
+constexpr Reciprocal<D> make_reciprocal(D d) {
+  Reciprocal<D> r{};
+  r.divisor = d;
+  if constexpr (fx::is_fixed_v<D>) {
+    static_assert(std::is_same_v<typename D::rep_type, std::int32_t>, "make_reciprocal: a 32-bit format");
+    const auto mag = static_cast<std::uint64_t>(d.raw() < 0 ? -static_cast<std::int64_t>(d.raw()) : d.raw());
+    if (mag == 0) return r;
+    int bits = 0;
+    while ((mag >> bits) != 0U) ++bits;  // 2^(bits-1) <= mag < 2^bits
+    const int k = bits + 30;             // 2^30 < 2^k / mag <= 2^31
+    const std::uint64_t q = ((std::uint64_t{1} << k) + mag / 2U) / mag;
+    r.mantissa = d.raw() < 0 ? -static_cast<std::int64_t>(q) : static_cast<std::int64_t>(q);
+    r.shift = k;
+  }
+  return r;
+}
+
+/// a / d as quantity T (d given by its Reciprocal): fixed point by the product above,
+/// double and float by the division (quotient).
+template <class T, class A, class D>
+constexpr T divide(A a, const Reciprocal<D>& d) {
+  if constexpr (fx::is_fixed_v<T>) {
+    static_assert(std::is_same_v<typename A::rep_type, std::int32_t>, "divide: a 32-bit dividend");
+    if (d.mantissa == 0) return fx::quotient<T>(a, d.divisor);
+    // raw_T = a.raw * 2^Ea / (d.raw * 2^Ed) * 2^-ET = a.raw * r * 2^(Ea - Ed - ET - k)
+    const int e = A::kExponent - D::kExponent - T::kExponent - d.shift;
+    return T::from_raw(fx::detail::saturate<typename T::rep_type>(
+        fx::detail::rescale(static_cast<std::int64_t>(a.raw()) * d.mantissa, e)));
+  } else {
+    return quotient<T>(a, d.divisor);
+  }
+}
+
+/// The three link bodies and the arm mass: functions of the parameters only (a quotient
+/// each), so a cycle computes them once (Cycle's constructor) instead of in every
+/// compute_model call.
 template <class S>
-using LinkBodies = std::array<LinkBody<S>, 3>;
+struct LinkBodies {
+  std::array<LinkBody<S>, 3> link{};
+  Mass_kg<S> m_tot = Mass_kg<S>(0);          ///< sum of the link masses, in link order
+  Reciprocal<Mass_kg<S>> inv_m_tot{};        ///< divisions by m_tot
+  constexpr const LinkBody<S>& operator[](std::size_t j) const { return link[j]; }
+};
 template <class S>
 constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
-  return {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
+  LinkBodies<S> b{};
+  b.link = {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
+  for (const LinkBody<S>& l : b.link) b.m_tot = Mass_kg<S>(b.m_tot + l.mass_kg);
+  b.inv_m_tot = make_reciprocal(b.m_tot);
+  return b;
 }
 
 template <class S>
@@ -65,6 +123,7 @@ struct ModelTerms {
   Vec3<Torque_Nm<S>> cm;                   ///< Coriolis/centrifugal c_m (independent of base motion)
   Mass_kg<S> hb;                           ///< H_b
   Mass_kg<S> m_tot;                        ///< arm mass
+  Reciprocal<Mass_kg<S>> inv_m_tot;        ///< divisions by m_tot (LinkBodies::inv_m_tot)
   DetA_kgm3<S> det_a;                      ///< det [J_e; h_bm]
   Vec3<Kernel_m2<S>> kernel;               ///< k = J_e.row(0) x J_e.row(1)
   Momentum_Ns<S> coupling_momentum_Ns;     ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
@@ -146,7 +205,6 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   m.h_bm.setZero();
   m.h_bm_dot_qd = Force_N<S>(0);
   C mass_moment_x = C(0);
-  m.m_tot = Mass_kg<S>(0);
   using I = Inertia_kgm2<S>;
 #pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
@@ -181,9 +239,10 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
     }
     m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
-    m.m_tot = Mass_kg<S>(m.m_tot + b.mass_kg);
   }
-  m.com_x_m = quotient<P>(mass_moment_x, m.m_tot);
+  m.m_tot = bodies.m_tot;   // the same sum, in the same order
+  m.inv_m_tot = bodies.inv_m_tot;
+  m.com_x_m = divide<P>(mass_moment_x, m.inv_m_tot);
   m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
   const Vec3<P> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
   const Vec3<P> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
