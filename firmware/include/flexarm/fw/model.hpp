@@ -7,7 +7,9 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 
 #include "flexarm/fw/params.hpp"
@@ -54,8 +56,7 @@ constexpr Reciprocal<D> make_reciprocal(D d) {
     static_assert(std::is_same_v<typename D::rep_type, std::int32_t>, "make_reciprocal: a 32-bit format");
     const auto mag = static_cast<std::uint64_t>(d.raw() < 0 ? -static_cast<std::int64_t>(d.raw()) : d.raw());
     if (mag == 0) return r;
-    int bits = 0;
-    while ((mag >> bits) != 0U) ++bits;  // 2^(bits-1) <= mag < 2^bits
+    const int bits = 64 - std::countl_zero(mag);  // 2^(bits-1) <= mag < 2^bits
     const int k = bits + 30;             // 2^30 < 2^k / mag <= 2^31
     const std::uint64_t q = ((std::uint64_t{1} << k) + mag / 2U) / mag;
     r.mantissa = d.raw() < 0 ? -static_cast<std::int64_t>(q) : static_cast<std::int64_t>(q);
@@ -300,8 +301,14 @@ bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
     return false;
   }
   Mat2<GI> gi;
-  gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
-      quotient<GI>(g(0, 0), det);
+  if constexpr (fx::is_fixed_v<GD>) {
+    // Fixed point: one 64-bit division (the reciprocal) instead of four (see Reciprocal).
+    const Reciprocal<GD> r = make_reciprocal(det);
+    gi << divide<GI>(g(1, 1), r), divide<GI>(-g(0, 1), r), divide<GI>(-g(1, 0), r), divide<GI>(g(0, 0), r);
+  } else {
+    gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
+        quotient<GI>(g(0, 0), det);
+  }
   out = (j.transpose() * gi).template cast<Pinv_1_m<S>>();
   return true;
 }
