@@ -7,7 +7,9 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 
 #include "flexarm/fw/params.hpp"
@@ -32,13 +34,70 @@ constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
   return {m, c, Inertia_kgm2<S>(p.inertia_about_joint_kgm2[j] - Inertia_kgm2<S>(Coupling_kgm<S>(m * c) * c))};
 }
 
-/// The three link bodies: functions of the parameters only (a quotient each), so a cycle
-/// computes them once (Cycle's constructor) instead of in every compute_model call.
+/// A divisor known in advance (a parameter: the arm mass, H_b). Fixed point: its
+/// reciprocal as a 31-bit mantissa r = round(2^k / |d.raw|) in [2^30, 2^31] (one 64-bit
+/// division, when it is made), so that a / d is the exact product a.raw * r and one
+/// rounding shift instead of a 64-bit division per use: error <= 0.5 LSB of the result
+/// plus |a / d| * 2^-30 relative (docs/fixed-point.md "Precomputed reciprocals");
+/// saturation is flagged as in fx::quotient, a zero divisor takes fx::quotient's path.
+/// double and float: the divisor only, the division stays (bit-identical).
+template <class D>
+struct Reciprocal {
+  D divisor{};
+  std::int64_t mantissa = 0;  ///< fixed point: r (0: divide instead)
+  int shift = 0;              ///< fixed point: k
+};
+
+template <class D>
+constexpr Reciprocal<D> make_reciprocal(D d) {
+  Reciprocal<D> r{};
+  r.divisor = d;
+  if constexpr (fx::is_fixed_v<D>) {
+    static_assert(std::is_same_v<typename D::rep_type, std::int32_t>, "make_reciprocal: a 32-bit format");
+    const auto mag = static_cast<std::uint64_t>(d.raw() < 0 ? -static_cast<std::int64_t>(d.raw()) : d.raw());
+    if (mag == 0) return r;
+    const int bits = 64 - std::countl_zero(mag);  // 2^(bits-1) <= mag < 2^bits
+    const int k = bits + 30;             // 2^30 < 2^k / mag <= 2^31
+    const std::uint64_t q = ((std::uint64_t{1} << k) + mag / 2U) / mag;
+    r.mantissa = d.raw() < 0 ? -static_cast<std::int64_t>(q) : static_cast<std::int64_t>(q);
+    r.shift = k;
+  }
+  return r;
+}
+
+/// a / d as quantity T (d given by its Reciprocal): fixed point by the product above,
+/// double and float by the division (quotient).
+template <class T, class A, class D>
+constexpr T divide(A a, const Reciprocal<D>& d) {
+  if constexpr (fx::is_fixed_v<T>) {
+    static_assert(std::is_same_v<typename A::rep_type, std::int32_t>, "divide: a 32-bit dividend");
+    if (d.mantissa == 0) return fx::quotient<T>(a, d.divisor);
+    // raw_T = a.raw * 2^Ea / (d.raw * 2^Ed) * 2^-ET = a.raw * r * 2^(Ea - Ed - ET - k)
+    const int e = A::kExponent - D::kExponent - T::kExponent - d.shift;
+    return T::from_raw(fx::detail::saturate<typename T::rep_type>(
+        fx::detail::rescale(static_cast<std::int64_t>(a.raw()) * d.mantissa, e)));
+  } else {
+    return quotient<T>(a, d.divisor);
+  }
+}
+
+/// The three link bodies and the arm mass: functions of the parameters only (a quotient
+/// each), so a cycle computes them once (Cycle's constructor) instead of in every
+/// compute_model call.
 template <class S>
-using LinkBodies = std::array<LinkBody<S>, 3>;
+struct LinkBodies {
+  std::array<LinkBody<S>, 3> link{};
+  Mass_kg<S> m_tot = Mass_kg<S>(0);          ///< sum of the link masses, in link order
+  Reciprocal<Mass_kg<S>> inv_m_tot{};        ///< divisions by m_tot
+  constexpr const LinkBody<S>& operator[](std::size_t j) const { return link[j]; }
+};
 template <class S>
 constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
-  return {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
+  LinkBodies<S> b{};
+  b.link = {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
+  for (const LinkBody<S>& l : b.link) b.m_tot = Mass_kg<S>(b.m_tot + l.mass_kg);
+  b.inv_m_tot = make_reciprocal(b.m_tot);
+  return b;
 }
 
 template <class S>
@@ -65,6 +124,7 @@ struct ModelTerms {
   Vec3<Torque_Nm<S>> cm;                   ///< Coriolis/centrifugal c_m (independent of base motion)
   Mass_kg<S> hb;                           ///< H_b
   Mass_kg<S> m_tot;                        ///< arm mass
+  Reciprocal<Mass_kg<S>> inv_m_tot;        ///< divisions by m_tot (LinkBodies::inv_m_tot)
   DetA_kgm3<S> det_a;                      ///< det [J_e; h_bm]
   Vec3<Kernel_m2<S>> kernel;               ///< k = J_e.row(0) x J_e.row(1)
   Momentum_Ns<S> coupling_momentum_Ns;     ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
@@ -112,23 +172,25 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   using U = Unit_1<S>;
   using V = TipVelocity_m_s<S>;
   using C = Coupling_kgm<S>;
-  ModelTerms<S> m{};
-  std::array<Angle_rad<S>, 3> th{};   // absolute angles
-  std::array<Rate_rad_s<S>, 3> om{};  // absolute angular speeds
-  std::array<Vec2<U>, 3> e{};         // link directions
+  // Every member is assigned below (no value-initialisation: it was a memset per call).
+  ModelTerms<S> m;
+  std::array<Rate_rad_s<S>, 3> om;  // absolute angular speeds
+  std::array<Vec2<U>, 3> e;         // link directions
   Angle_rad<S> a = Angle_rad<S>(0);
   Rate_rad_s<S> w = Rate_rad_s<S>(0);
+  // The loops are unrolled (GCC -O2 keeps them otherwise, with their index arithmetic).
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     a = Angle_rad<S>(a + q[j]);
     w = Rate_rad_s<S>(w + qd[j]);
-    th[j] = a;
     om[j] = w;
     e[j] = detail::dir<S>(a);
   }
-  std::array<Vec2<P>, 4> joint{};   // joint positions, joint[3] = tip
-  std::array<Vec2<PA>, 4> jvp{};    // velocity-product accelerations of those points
+  std::array<Vec2<P>, 4> joint;   // joint positions, joint[3] = tip
+  std::array<Vec2<PA>, 4> jvp;    // velocity-product accelerations of those points
   joint[0] = Vec2<P>::Zero();
   jvp[0] = Vec2<PA>::Zero();
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     joint[j + 1] = (joint[j] + p.length_m[j] * e[j]).template cast<P>();
     const PA lw2 = PA(V(p.length_m[j] * om[j]) * om[j]);
@@ -136,6 +198,7 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   }
   m.tip_m = joint[3];
   m.je_dot_qd = jvp[3];
+#pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<P>(joint[3] - joint[i]);
 
   m.hm.setZero();
@@ -143,27 +206,44 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   m.h_bm.setZero();
   m.h_bm_dot_qd = Force_N<S>(0);
   C mass_moment_x = C(0);
-  m.m_tot = Mass_kg<S>(0);
+  using I = Inertia_kgm2<S>;
+#pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
     const Vec2<P> com = (joint[j] + b.com_m * e[j]).template cast<P>();
     const PA cw2 = PA(V(b.com_m * om[j]) * om[j]);
     const Vec2<PA> com_vp = (jvp[j] - cw2 * e[j]).template cast<PA>();
-    Mat23<P> jc = Mat23<P>::Zero();
-    for (int i = 0; i <= j; ++i) jc.col(i) = detail::perp<P>(com - joint[i]);
-    Row3<U> jw = Row3<U>::Zero();
-    for (int i = 0; i <= j; ++i) jw[i] = U(1);
-    const Mat32<C> mjc_t = (b.mass_kg * jc.transpose()).template cast<C>();
-    const Mat3<Inertia_kgm2<S>> rot =
-        ((b.inertia_com_kgm2 * jw.transpose()).template cast<Inertia_kgm2<S>>() * jw).template cast<Inertia_kgm2<S>>();
-    m.hm = (m.hm + ((mjc_t * jc).template cast<Inertia_kgm2<S>>() + rot)).template cast<Inertia_kgm2<S>>();
-    m.cm = (m.cm + mjc_t * com_vp).template cast<Torque_Nm<S>>();   // planar: no omega x I omega term
-    m.h_bm = (m.h_bm + b.mass_kg * jc.row(0)).template cast<C>();
+    // Link j's CoM Jacobian J_c (2 x 3) has nonzero columns i <= j only, its rotation
+    // row is jw = [1 .. 1 0 ..]: H_m += m J_c^T J_c + I jw^T jw, c_m += m J_c^T a_vp,
+    // h_bm += m J_c.row(0). Only the entries with i, k <= j are accumulated: every other
+    // term is an exact +0 that leaves its (+0) entry unchanged, and each accumulated
+    // entry has the same operations in the same order as the matrix form
+    // (m J_c^T J_c)(i,k) = (m jc0i) jc0k + (m jc1i) jc1k, (I jw_i) jw_k = I.
+    std::array<Vec2<P>, 3> jc;   // columns of J_c
+    std::array<Vec2<C>, 3> mjc;  // columns of m J_c (rows of m J_c^T)
+#pragma GCC unroll 3
+    for (int i = 0; i <= j; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      jc[k] = detail::perp<P>(com - joint[i]);
+      mjc[k] = (b.mass_kg * jc[k]).template cast<C>();
+    }
+#pragma GCC unroll 3
+    for (int i = 0; i <= j; ++i) {
+      const Vec2<C>& mi = mjc[static_cast<std::size_t>(i)];
+#pragma GCC unroll 3
+      for (int k = 0; k <= j; ++k) {
+        const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
+        m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
+      }
+      m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));   // planar: no omega x I omega term
+      m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
+    }
     m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
-    m.m_tot = Mass_kg<S>(m.m_tot + b.mass_kg);
   }
-  m.com_x_m = quotient<P>(mass_moment_x, m.m_tot);
+  m.m_tot = bodies.m_tot;   // the same sum, in the same order
+  m.inv_m_tot = bodies.inv_m_tot;
+  m.com_x_m = divide<P>(mass_moment_x, m.inv_m_tot);
   m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
   const Vec3<P> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
   const Vec3<P> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
@@ -221,8 +301,14 @@ bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
     return false;
   }
   Mat2<GI> gi;
-  gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
-      quotient<GI>(g(0, 0), det);
+  if constexpr (fx::is_fixed_v<GD>) {
+    // Fixed point: one 64-bit division (the reciprocal) instead of four (see Reciprocal).
+    const Reciprocal<GD> r = make_reciprocal(det);
+    gi << divide<GI>(g(1, 1), r), divide<GI>(-g(0, 1), r), divide<GI>(-g(1, 0), r), divide<GI>(g(0, 0), r);
+  } else {
+    gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
+        quotient<GI>(g(0, 0), det);
+  }
   out = (j.transpose() * gi).template cast<Pinv_1_m<S>>();
   return true;
 }
