@@ -26,9 +26,12 @@ template class BaseEstimator<double>;
 template class JointObserver<double>;
 template class BaseEstimator<float>;
 template class JointObserver<float>;
+template class BasicCycle<double, hal::canopen::Master>;
 template class Cycle<double>;
 template class BaseEstimator<FixedPoint>;
 template class JointObserver<FixedPoint>;
+template class BasicCycle<FixedPoint, hal::canopen::Master>;
 template class Cycle<FixedPoint>;
+template class BasicCycle<float, hal::canopen::Master>;
 template class Cycle<float>;
 }  // namespace flexarm::fw

@@ -20,41 +20,6 @@ DecodeStatus check(const CanFrame& f, std::uint32_t id, std::uint8_t len) {
 }
 }  // namespace
 
-CobInfo classify(std::uint32_t id) {
-  if (id > cob::kMaxStdId) return {};
-  if (id == cob::kNmt) return {CobKind::kNmt, 0};
-  if (id == cob::kSync) return {CobKind::kSync, 0};
-  const std::uint32_t base = id & 0x780u;
-  const auto node = static_cast<NodeId>(id & 0x7Fu);
-  if (node == 0) return {};
-  switch (base) {
-    case cob::kEmcy: return {CobKind::kEmcy, node};
-    case cob::kTpdo1: return {CobKind::kTpdo1, node};
-    case cob::kRpdo1: return {CobKind::kRpdo1, node};
-    case cob::kTpdo2: return {CobKind::kTpdo2, node};
-    case cob::kRpdo2: return {CobKind::kRpdo2, node};
-    case cob::kTpdo3: return {CobKind::kTpdo3, node};
-    case cob::kRpdo3: return {CobKind::kRpdo3, node};
-    case cob::kTpdo4: return {CobKind::kTpdo4, node};
-    case cob::kRpdo4: return {CobKind::kRpdo4, node};
-    case cob::kSdoTx: return {CobKind::kSdoTx, node};
-    case cob::kSdoRx: return {CobKind::kSdoRx, node};
-    case cob::kHeartbeat: return {CobKind::kHeartbeat, node};
-    default: return {};
-  }
-}
-
-void count(RxStats& s, DecodeStatus st) {
-  switch (st) {
-    case DecodeStatus::kOk: ++s.accepted; break;
-    case DecodeStatus::kWrongId: ++s.wrong_id; break;
-    case DecodeStatus::kWrongLen: ++s.wrong_len; break;
-    case DecodeStatus::kRtr: ++s.rtr; break;
-    case DecodeStatus::kOutOfRange: ++s.out_of_range; break;
-    case DecodeStatus::kCount_: break;
-  }
-}
-
 // ---- NMT
 CanFrame encode_nmt(const NmtMessage& m) {
   CanFrame f = make(cob::kNmt, 2);

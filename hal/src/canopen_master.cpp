@@ -151,11 +151,15 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const 
 }
 
 // ---------------------------------------------------------------- master
-Master::Master(CanPort& port, const Clock& clock, std::uint64_t sync_period_ns)
-    : port_(port),
-      clock_(clock),
-      drives_{CanopenJointDrive{kDriveNodeIds[0]}, CanopenJointDrive{kDriveNodeIds[1]},
-              CanopenJointDrive{kDriveNodeIds[2]}} {
+namespace {
+template <std::size_t... I>
+std::array<CanopenJointDrive, sizeof...(I)> make_drives(std::index_sequence<I...> /*unused*/) {
+  return {CanopenJointDrive{kDriveNodeIds[I]}...};
+}
+}  // namespace
+
+Master::Master(CanPort& port, std::uint64_t sync_period_ns)
+    : port_(port), drives_(make_drives(std::make_index_sequence<kDriveCount>{})) {
   hb_.node = kMasterNodeId;
   sync_.period_ns = sync_period_ns;
 }
@@ -172,7 +176,6 @@ std::size_t Master::receive() {
   for (;;) {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
-      bool claimed = false;
       const CobInfo info = classify(buf[i].frame.id);
       const CobKind kind = info.kind;
       if (kind == CobKind::kSync) {
@@ -192,15 +195,8 @@ std::size_t Master::receive() {
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      // A device claims only frames of its own node id: offer the frame to that one
-      // (the others would refuse it at once).
-      for (auto& d : drives_) {
-        if (d.node() == info.node) {
-          claimed = d.on_frame(buf[i], info, window_);
-          break;
-        }
-      }
-      if (!claimed && gauge_.node() == info.node) claimed = gauge_.on_frame(buf[i], info, window_);
+      // A device claims only frames of its own node id: the node table says which one.
+      const bool claimed = dispatch(buf[i], info);
       if (claimed) ++node_frames_;
       else count(unknown_, DecodeStatus::kWrongId);
     }
@@ -210,20 +206,11 @@ std::size_t Master::receive() {
   return total;
 }
 
-std::size_t Master::send_cycle() {
-  const std::uint64_t now = clock_.now_ns();
-  auto& frames = tx_buf_;
-  std::size_t n = 0;
-  sync_sent_ = false;
-  if (sync_.poll_into(now, frames[n])) {
-    ++n;
-    window_.on_sync(sync_.counter, now);
-    sync_sent_ = true;
-  }
-  if (const auto h = hb_.poll(nmt_state_, now)) frames[n++] = *h;
-  for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), now);
-  last_batch_ = n;
-  return port_.send(std::span<const CanFrame>(frames.data(), n));
+bool Master::dispatch(const RxFrame& rx, const CobInfo& info) {
+  const std::uint8_t slot = kNodeSlot[info.node & 0x7Fu];
+  if (slot == 0) return false;
+  const NodeDef& n = kNodes[slot - 1];
+  return n.role == NodeRole::kDrive ? drives_[n.index].on_frame(rx, info, window_) : gauge_.on_frame(rx, info, window_);
 }
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {

@@ -45,11 +45,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)server.handle(f);
   static flexarm::hal::ManualClock clock;
   static flexarm::hal::MemoryCanPort<16> port{clock};
-  static co::Master master{port, clock};
+  static co::Master master{port};
   clock.advance_ns(100'000);
   port.inject(f);
   master.receive();
-  master.send_cycle();
+  master.send_sync(clock.now_ns());
+  master.send_commands(clock.now_ns());
   while (port.take_tx()) {
   }
   return 0;

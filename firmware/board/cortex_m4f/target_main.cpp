@@ -21,6 +21,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <span>
 #include <atomic>
 #include <new>
 
@@ -171,17 +173,21 @@ std::uint32_t stack_high_water_bytes() {
 // ---- output: frames are kept raw during the cycle and written after it --------------
 class SemihostingSink final : public hal::TxSink {
  public:
-  void transmitted(const hal::CanFrame& f) override {
-    if (n_ >= pending_.size()) {
-      ++lost_;
-      return;
+  void transmitted(const hal::CanFrame& f) override { transmitted_all({&f, 1}); }
+  /// The batch in one call (TraceCanPort::send), each frame kept raw until flush().
+  void transmitted_all(std::span<const hal::CanFrame> frames) override {
+    for (const auto& f : frames) {
+      if (n_ >= pending_.size()) {
+        ++lost_;
+        continue;
+      }
+      // Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
+      // controller's transmit mailbox would take them.
+      Sent& s = pending_[n_++];
+      s.id = static_cast<std::uint16_t>(f.id);
+      s.len = f.len;
+      std::memcpy(s.data.data(), f.data.data(), s.data.size());
     }
-    // Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
-    // controller's transmit mailbox would take them.
-    Sent& s = pending_[n_++];
-    s.id = static_cast<std::uint16_t>(f.id);
-    s.len = f.len;
-    for (std::size_t k = 0; k < s.data.size(); ++k) s.data[k] = f.data[k];
   }
   /// Hashes the pending frames (FNV-1a over id, len, data) and, if print, writes them.
   void flush(bool print) {

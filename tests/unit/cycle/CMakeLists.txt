@@ -2,6 +2,7 @@
 # CAN port with an injected clock (docs/hil.md). Nothing is timed by the wall clock.
 add_executable(flexarm_cycle_tests
   cycle_test.cpp
+  cycle_bus_test.cpp
   startup_test.cpp
   fault_test.cpp
   lockstep_test.cpp

@@ -1,4 +1,5 @@
-// The controller side over an in-memory port on a manual clock: cycle frames, feedback
+// The controller side over an in-memory port on a manual clock: cycle frames (the SYNC
+// batch, then the command batch), feedback
 // freshness, late PDOs, heartbeat loss, enable sequence, malformed frames counted.
 #include <gtest/gtest.h>
 
@@ -21,7 +22,7 @@ constexpr std::uint64_t kUs = 1'000;
 struct Bus : ::testing::Test {
   ManualClock clock;
   MemoryCanPort<256> port{clock};
-  co::Master master{port, clock};
+  co::Master master{port};
 
   std::vector<CanFrame> drain() {
     std::vector<CanFrame> v;
@@ -32,13 +33,18 @@ struct Bus : ::testing::Test {
     for (int n = 1; n <= 4; ++n) port.inject(co::encode_heartbeat({static_cast<co::NodeId>(n), s}));
   }
   void status(co::NodeId n, std::uint16_t sw) { port.inject(pdo::encode(n, pdo::Status{sw})); }
+  /// The cycle's two batches at one time: SYNC (+ heartbeat), then the drives' commands.
+  void cycle_batches() {
+    master.send_sync(clock.now_ns());
+    master.send_commands(clock.now_ns());
+  }
 };
 }  // namespace
 
 TEST_F(Bus, CycleFramesAndOrder) {
   clock.set_ns(1 * kMs);
   master.drive(0).set_target_torque(2500);  // 0.025 Nm
-  master.send_cycle();
+  cycle_batches();
   const auto f = drain();
   // SYNC, master boot-up, then per drive RPDO1 + first RPDO2.
   ASSERT_EQ(f.size(), 2u + 3u * 2u);
@@ -51,7 +57,7 @@ TEST_F(Bus, CycleFramesAndOrder) {
   EXPECT_EQ(f[2].data[1], 0x09);
   EXPECT_EQ(f[3].id, 0x301u);
   clock.advance_ns(1 * kMs);
-  master.send_cycle();
+  cycle_batches();
   const auto g = drain();
   ASSERT_EQ(g.size(), 4u);  // SYNC + 3 torque commands; controlwords unchanged
   EXPECT_EQ(g[0].data[0], 2);
@@ -59,7 +65,7 @@ TEST_F(Bus, CycleFramesAndOrder) {
 
 TEST_F(Bus, FeedbackFreshnessAndLatePdo) {
   clock.set_ns(10 * kMs);
-  master.send_cycle();  // SYNC at 10 ms
+  cycle_batches();  // SYNC at 10 ms
   drain();
   heartbeat_all(co::NmtState::kOperational);
   status(1, 0x0237);  // operation enabled
@@ -67,37 +73,37 @@ TEST_F(Bus, FeedbackFreshnessAndLatePdo) {
   port.inject(pdo::encode(1, pdo::Feedback{262144, 0, 100}));  // a quarter of 2^20 counts
   port.inject(pdo::encode(4, pdo::Deflection{2000}));
   master.receive();
-  auto s = master.drive(0).state(clock.now_ns());
+  auto s = master.drive(0).evaluate(clock.now_ns());
   EXPECT_TRUE(s.usable);
   // The raw bus integers, unconverted (the firmware converts them: fw/raw_units.hpp).
   EXPECT_EQ(s.position_counts, 262144);
   EXPECT_EQ(s.torque_permille, 100);  // 100 per mille of 10 mNm
   EXPECT_EQ(s.state, cia402::State::kOperationEnabled);
   EXPECT_EQ(s.feedback_t_ns, 10 * kMs + 200 * kUs);
-  EXPECT_EQ(master.gauge().state(clock.now_ns()).deflection_lsb, 2000);  // 2 um
-  EXPECT_TRUE(master.gauge().state(clock.now_ns()).usable);
+  EXPECT_EQ(master.gauge().evaluate(clock.now_ns()).deflection_lsb, 2000);  // 2 um
+  EXPECT_TRUE(master.gauge().evaluate(clock.now_ns()).usable);
   // Late: arrives 950 us after the SYNC -> discarded and counted.
   port.inject_at(pdo::encode(1, pdo::Feedback{0, 0, 0}), 10 * kMs + 950 * kUs);
   master.receive();
   EXPECT_EQ(master.drive(0).stats().late, 1u);
-  EXPECT_EQ(master.drive(0).state(clock.now_ns()).position_counts, 262144);
+  EXPECT_EQ(master.drive(0).evaluate(clock.now_ns()).position_counts, 262144);
   // No feedback for 3 ms + 1 ns: not usable any more.
-  EXPECT_TRUE(master.drive(0).state(10 * kMs + 3200 * kUs).usable);
-  EXPECT_FALSE(master.drive(0).state(10 * kMs + 3200 * kUs + 1).usable);
+  EXPECT_TRUE(master.drive(0).evaluate(10 * kMs + 3200 * kUs).usable);
+  EXPECT_FALSE(master.drive(0).evaluate(10 * kMs + 3200 * kUs + 1).usable);
 }
 
 TEST_F(Bus, HeartbeatLossAndPreOperational) {
   clock.set_ns(1 * kMs);
-  master.send_cycle();
+  cycle_batches();
   heartbeat_all(co::NmtState::kOperational);
   status(2, 0x0237);
   port.inject(pdo::encode(2, pdo::Feedback{}));
   master.receive();
-  EXPECT_TRUE(master.drive(1).state(clock.now_ns()).usable);
+  EXPECT_TRUE(master.drive(1).evaluate(clock.now_ns()).usable);
   // Node leaves operational silently (its heartbeat says pre-operational): not usable.
   port.inject(co::encode_heartbeat({2, co::NmtState::kPreOperational}));
   master.receive();
-  EXPECT_FALSE(master.drive(1).state(clock.now_ns()).usable);
+  EXPECT_FALSE(master.drive(1).evaluate(clock.now_ns()).usable);
   EXPECT_TRUE(master.drive(1).heartbeat().deadline.armed);
   EXPECT_TRUE(master.drive(1).heartbeat().lost(clock.now_ns() + 250 * kMs + 1));
 }
@@ -115,30 +121,30 @@ TEST_F(Bus, EnableSequenceAndFaultReset) {
   status(3, 0x0250);  // switch on disabled
   master.receive();
   d.enable();
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x06);
   status(3, 0x0231);  // ready to switch on
   master.receive();
   clock.advance_ns(kMs);
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x07);
   status(3, 0x0233);
   master.receive();
   clock.advance_ns(kMs);
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x0F);
   // Fault: the master holds 0x00 until asked, then one 0x80 edge.
   status(3, 0x0218);
   master.receive();
   clock.advance_ns(kMs);
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x00);
   d.fault_reset();
   clock.advance_ns(kMs);
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x80);
   clock.advance_ns(kMs);
-  master.send_cycle();
+  cycle_batches();
   EXPECT_EQ(last_cw(), 0x00);
   // EMCY is recorded.
   port.inject(co::encode_emcy({3, 0x8250, 0x11, {}}));
@@ -149,7 +155,7 @@ TEST_F(Bus, EnableSequenceAndFaultReset) {
 
 TEST_F(Bus, MalformedFramesCountedNeverApplied) {
   clock.set_ns(1 * kMs);
-  master.send_cycle();
+  cycle_batches();
   CanFrame short_fb = pdo::encode(1, pdo::Feedback{1000, 0, 0});
   short_fb.len = 6;
   port.inject(short_fb);
@@ -173,7 +179,7 @@ TEST_F(Bus, MalformedFramesCountedNeverApplied) {
   EXPECT_EQ(st.out_of_range, 1u);
   EXPECT_EQ(st.wrong_id, 1u);
   EXPECT_EQ(master.unknown().wrong_id, 1u);
-  EXPECT_FALSE(master.drive(0).state(clock.now_ns()).has_feedback);
+  EXPECT_FALSE(master.drive(0).evaluate(clock.now_ns()).has_feedback);
 }
 
 TEST(MemoryCanPort, RingCapacityAndCounters) {

@@ -87,11 +87,14 @@ TEST(RandomFrames, MasterCountsEverything) {
   Lcg r;
   flexarm::hal::ManualClock clock;
   flexarm::hal::MemoryCanPort<64> port{clock};
-  co::Master master{port, clock};
+  co::Master master{port};
   std::uint64_t injected = 0;
   for (int i = 0; i < 4000; ++i) {
     clock.advance_ns(50'000);
-    if (i % 20 == 0) master.send_cycle();
+    if (i % 20 == 0) {
+      master.send_sync(clock.now_ns());
+      master.send_commands(clock.now_ns());
+    }
     while (port.take_tx()) {}
     if (port.inject(random_frame(r))) ++injected;
     if (i % 8 == 0) master.receive();

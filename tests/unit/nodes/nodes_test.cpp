@@ -742,7 +742,7 @@ TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
   auto r = EmulatedBus::create(pport, BusConfig{});
   ASSERT_TRUE(r) << r.error;
   auto& bus = *r.bus;
-  hal::canopen::Master master(mport, clock);
+  hal::canopen::Master master(mport);
   auto shuttle = [&] {
     while (auto f = mport.take_tx()) pport.inject(*f);
     while (auto f = pport.take_tx()) mport.inject(*f);
@@ -753,17 +753,20 @@ TEST(Bus, HalMasterEnablesTheDrivesAndReadsThePlant) {
   for (std::size_t i = 0; i < 3; ++i) master.drive(i).enable();
   for (int k = 1; k <= 300; ++k) {
     clock.set_ns(static_cast<std::uint64_t>(k) * kMs);
-    master.receive();
-    for (std::size_t i = 0; i < 3; ++i) master.drive(i).set_target_torque(i == 0 ? 2000 : 0);  // 0.02 Nm
-    master.send_cycle();
+    // One cycle of the firmware's path: SYNC, the nodes answer, receive, commands.
+    master.send_sync(clock.now_ns());
     shuttle();
     bus.service(clock.now_ns());
+    shuttle();
+    master.receive();
+    for (std::size_t i = 0; i < 3; ++i) master.drive(i).set_target_torque(i == 0 ? 2000 : 0);  // 0.02 Nm
+    master.send_commands(clock.now_ns());
     shuttle();
   }
   master.receive();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(bus.drive(i).cia402_state(), c4::State::kOperationEnabled) << i;
-    const auto st = master.drive(i).state(clock.now_ns());
+    const auto st = master.drive(i).evaluate(clock.now_ns());
     EXPECT_TRUE(st.usable) << i;
     EXPECT_NEAR(units::counts_to_rad(st.position_counts), bus.last_sample().state.q_rad[i], units::kRadPerCount) << i;
   }

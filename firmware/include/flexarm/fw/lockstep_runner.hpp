@@ -34,7 +34,9 @@ class RestampPort final : public hal::CanPort {
   std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
   std::size_t receive(std::span<hal::RxFrame> out) override {
     const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
+    if (n == 0) return 0;
+    const std::uint64_t t = clock_.now_ns();  // one time for the whole burst: the clock does not move during a call
+    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = t;
     return n;
   }
   [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
@@ -75,11 +77,15 @@ template <class S, class Observer = NoCycleObserver>
 class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
-      : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {
+    init_period_s();
+  }
   /// With prepared observers (Cycle's second constructor).
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
                  const Estimators<S>& estimators)
-      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {
+    init_period_s();
+  }
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
 
@@ -172,9 +178,14 @@ class LockstepRunner {
       return (lhs << -kE) > raw_end * 1'000'000'000LL;
     } else {
       // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
-      const double period_s = static_cast<double>(cycle_.config().period_ns) / 1e9;
-      return hold_is_over(time_s<double>(t_ns), rc_.scenario_duration_s, plan, rc_.hold_s, period_s);
+      return hold_is_over(time_s<double>(t_ns), rc_.scenario_duration_s, plan, rc_.hold_s, period_s_);
     }
+  }
+
+  /// The period in seconds for the double stop test, once (the same division stop_due
+  /// made every cycle); not for the fixed-point family, whose image has no floating point.
+  void init_period_s() {
+    if constexpr (!kIsFixed<S>) period_s_ = static_cast<double>(cycle_.config().period_ns) / 1e9;
   }
 
   hal::ManualClock clock_;
@@ -183,6 +194,7 @@ class LockstepRunner {
   LockstepRunConfig rc_;
   LockstepRunResult res_{};
   std::uint64_t t_ = 0;  ///< the next cycle's slot
+  double period_s_ = 0;  ///< init_period_s()
 };
 
 /// The replay platform: a virtual wall clock; a frame is "readable" when the trace port

@@ -2,7 +2,8 @@
 //   0. (reset_communication) NMT reset communication to all nodes: every node answers
 //      with its boot-up message, so the sequence does not depend on whether the nodes
 //      booted before or after the master (CiA 302-style master boot);
-//   1. wait for boot-up (0x700+N, 0x00) or a heartbeat of every node 1..4 (after a reset:
+//   1. wait for boot-up (0x700+N, 0x00) or a heartbeat of every node of the node table
+//      (hal::canopen::kNodes; after a reset:
 //      a boot-up sent after it);
 //   2. configure each drive by SDO expedited writes, reading each value back:
 //        0x6060 = 10 (CST), 0x6072 max torque, 0x1016:01 heartbeat consumer of the master,
@@ -133,7 +134,7 @@ struct ConfigItem {
 class Startup {
  public:
   enum class Status : std::uint8_t { kBusy, kDone, kFailed };
-  static constexpr std::size_t kNodes = 4;
+  static constexpr std::size_t kNodes = hal::canopen::kNodeCount;  ///< the node table's, in its order
   static constexpr std::size_t kDriveItems = 5;
 
   Startup(hal::canopen::Master& master, const StartupParams& p)
@@ -173,7 +174,7 @@ class Startup {
         case Phase::kWaitBoot: {
           std::uint8_t missing = 0;
           for (std::size_t i = 0; i < kNodes && missing == 0; ++i) {
-            if (!seen(i)) missing = static_cast<std::uint8_t>(i + 1);
+            if (!seen(i)) missing = node_def(i).id;
           }
           if (missing != 0) {
             if (now_ns - t0_ns_ > p_.boot_timeout_ns) {
@@ -207,8 +208,11 @@ class Startup {
  private:
   enum class Phase : std::uint8_t { kWaitBoot, kConfigure, kNmtStart };
 
+  /// Node i of the table (hal::canopen::kNodes).
+  [[nodiscard]] static const hal::canopen::NodeDef& node_def(std::size_t i) { return hal::canopen::kNodes[i]; }
+  [[nodiscard]] static bool is_drive(std::size_t i) { return node_def(i).role == hal::canopen::NodeRole::kDrive; }
   [[nodiscard]] const hal::monitor::HeartbeatConsumer& heartbeat(std::size_t i) const {
-    return i < 3 ? m_.drive(i).heartbeat() : m_.gauge().heartbeat();
+    return is_drive(i) ? m_.drive(node_def(i).index).heartbeat() : m_.gauge().heartbeat();
   }
   [[nodiscard]] bool seen(std::size_t i) const {
     return p_.reset_communication ? heartbeat(i).boot_ups > boot_ups0_[i] : heartbeat(i).seen;
@@ -220,15 +224,16 @@ class Startup {
       const std::uint64_t n = heartbeat(i).boot_ups;
       const bool again = p_.reset_communication ? n > boot_ups0_[i] + 1
                                                 : phase_ != Phase::kWaitBoot && n != boot_ups_seen_[i];
-      if (again) return static_cast<std::uint8_t>(i + 1);
+      if (again) return node_def(i).id;
     }
     return 0;
   }
+  /// The SDO items of a node by its role: the drive items, or the gauge's one.
   [[nodiscard]] static std::size_t items_of(std::size_t node_index) {
-    return node_index < 3 ? kDriveItems : 1;
+    return is_drive(node_index) ? kDriveItems : 1;
   }
   [[nodiscard]] const ConfigItem& item(std::size_t node_index, std::size_t k) const {
-    if (node_index < 3) return drive_items_[k];
+    if (is_drive(node_index)) return drive_items_[k];
     return gauge_item_;
   }
   Status fail(const StartupError& e) {
@@ -245,7 +250,7 @@ class Startup {
       return true;
     }
     const ConfigItem& it = item(node_, item_);
-    const auto node = static_cast<std::uint8_t>(node_ + 1);
+    const std::uint8_t node = node_def(node_).id;
     if (!in_flight_) {
       const bool ok = reading_ ? m_.sdo_upload(node, it.index, it.sub, now_ns)
                                : m_.sdo_download(node, it.index, it.sub, it.value, it.size, now_ns);

@@ -12,6 +12,12 @@
 
 namespace flexarm::fw {
 
+/// Joints of the arm. The maths needs exactly three: the null-space kernel of J_e (2x3)
+/// is the cross product of its two rows (control_law.hpp), and Vec3/Mat3 below are the
+/// joint-space vectors and matrices. The bus has one drive per joint (fw/cycle_bus.hpp
+/// checks the node table against it).
+inline constexpr int kJoints = 3;
+
 template <class S> using Vec2 = Eigen::Matrix<S, 2, 1>;
 template <class S> using Vec3 = Eigen::Matrix<S, 3, 1>;
 template <class S> using Row3 = Eigen::Matrix<S, 1, 3>;

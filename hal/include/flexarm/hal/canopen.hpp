@@ -3,8 +3,11 @@
 // Heap-free, exception-free, OS-free. PDOs: pdo.hpp; SDO: sdo.hpp; CiA 402: cia402.hpp.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <utility>
 
 #include "flexarm/hal/can.hpp"
 
@@ -13,8 +16,79 @@ namespace flexarm::hal::canopen {
 // ---------------------------------------------------------------- nodes and COB-IDs
 using NodeId = std::uint8_t;  ///< 1..127 (CiA 301 7.2.8.1); 0 addresses all nodes in NMT
 
-inline constexpr NodeId kDriveNodeIds[3] = {1, 2, 3};  ///< joint 1..3 drives (CiA 402)
-inline constexpr NodeId kGaugeNodeId = 4;              ///< base strain gauge (CiA 301)
+/// What a node of the bus is; its PDOs follow from it (pdo::pdos_of, pdo.hpp).
+enum class NodeRole : std::uint8_t {
+  kDrive,  ///< a joint drive (CiA 402): TPDO1 feedback, TPDO2 statusword, RPDO1 torque, RPDO2 controlword
+  kGauge,  ///< the base strain gauge (CiA 301): TPDO1 deflection
+};
+/// One CAN node of the flexarm bus.
+struct NodeDef {
+  NodeId id;
+  NodeRole role;
+  std::uint8_t index;        ///< among the nodes of its role: drive i drives joint i
+  std::uint8_t arrival_bit;  ///< its bit in fw::CycleReport::arrived_mask (synchronous TPDO1 of this SYNC in)
+};
+/// THE node table: every node the master owns, configures at start-up and monitors. The
+/// counts, masks and ids below, the master's devices, the start-up configuration and the
+/// cycle's per-node checks are derived from it (docs/architecture.md "Where to add").
+inline constexpr NodeDef kNodes[] = {
+    {1, NodeRole::kDrive, 0, 0},  // joint 1
+    {2, NodeRole::kDrive, 1, 1},  // joint 2
+    {3, NodeRole::kDrive, 2, 2},  // joint 3
+    {4, NodeRole::kGauge, 0, 3},  // base strain gauge
+};
+inline constexpr std::size_t kNodeCount = sizeof kNodes / sizeof kNodes[0];
+
+constexpr std::size_t count_role(NodeRole r) {
+  std::size_t n = 0;
+  for (const NodeDef& d : kNodes) n += d.role == r ? 1u : 0u;
+  return n;
+}
+inline constexpr std::size_t kDriveCount = count_role(NodeRole::kDrive);
+inline constexpr std::size_t kGaugeCount = count_role(NodeRole::kGauge);
+/// The node id of the i-th node of a role (0 if there is none).
+constexpr NodeId node_id_of(NodeRole r, std::size_t i) {
+  for (const NodeDef& d : kNodes) {
+    if (d.role == r && d.index == i) return d.id;
+  }
+  return 0;
+}
+/// The arrival bits of all nodes: a cycle with all of them has every synchronous PDO.
+constexpr std::uint8_t arrival_mask_all() {
+  unsigned m = 0;
+  for (const NodeDef& d : kNodes) m |= 1u << d.arrival_bit;
+  return static_cast<std::uint8_t>(m);
+}
+inline constexpr std::uint8_t kAllArrivedMask = arrival_mask_all();
+/// The table is consistent: ids valid and distinct, indices 0..n-1 per role, one arrival bit each.
+constexpr bool node_table_ok() {
+  for (std::size_t a = 0; a < kNodeCount; ++a) {
+    if (kNodes[a].id < 1 || kNodes[a].id > 126 || kNodes[a].arrival_bit >= 8) return false;
+    if (kNodes[a].index >= count_role(kNodes[a].role)) return false;
+    for (std::size_t b = a + 1; b < kNodeCount; ++b) {
+      if (kNodes[a].id == kNodes[b].id || kNodes[a].arrival_bit == kNodes[b].arrival_bit) return false;
+      if (kNodes[a].role == kNodes[b].role && kNodes[a].index == kNodes[b].index) return false;
+    }
+  }
+  return true;
+}
+static_assert(node_table_ok(), "kNodes: ids 1..126 distinct, per-role indices 0..n-1, distinct arrival bits < 8");
+static_assert(kGaugeCount == 1, "the cycle's base estimator reads one gauge");
+
+template <std::size_t... I>
+constexpr std::array<NodeId, sizeof...(I)> drive_ids(std::index_sequence<I...> /*unused*/) {
+  return {node_id_of(NodeRole::kDrive, I)...};
+}
+inline constexpr std::array<NodeId, kDriveCount> kDriveNodeIds =
+    drive_ids(std::make_index_sequence<kDriveCount>{});  ///< joint 1..n drives (CiA 402)
+inline constexpr NodeId kGaugeNodeId = node_id_of(NodeRole::kGauge, 0);  ///< base strain gauge (CiA 301)
+/// Node id -> its position in kNodes plus one (0: not a node of the table); the
+/// master's receive path looks a frame's device up here.
+inline constexpr std::array<std::uint8_t, 128> kNodeSlot = [] {
+  std::array<std::uint8_t, 128> t{};
+  for (std::size_t k = 0; k < kNodeCount; ++k) t[kNodes[k].id] = static_cast<std::uint8_t>(k + 1);
+  return t;
+}();
 /// The controller's own node id: NMT master, SYNC producer, heartbeat producer 0x77F.
 inline constexpr NodeId kMasterNodeId = 127;
 
@@ -53,8 +127,30 @@ struct CobInfo {
   NodeId node = 0;  ///< 0 for NMT and SYNC
 };
 /// Classifies an 11-bit identifier. Ids outside the predefined set (or > 0x7FF, or node 0
-/// for node-addressed objects) give kUnknown.
-CobInfo classify(std::uint32_t id);
+/// for node-addressed objects) give kUnknown. Inline: the master classifies every frame.
+constexpr CobInfo classify(std::uint32_t id) {
+  if (id > cob::kMaxStdId) return {};
+  if (id == cob::kNmt) return {CobKind::kNmt, 0};
+  if (id == cob::kSync) return {CobKind::kSync, 0};
+  const std::uint32_t base = id & 0x780u;
+  const auto node = static_cast<NodeId>(id & 0x7Fu);
+  if (node == 0) return {};
+  switch (base) {
+    case cob::kEmcy: return {CobKind::kEmcy, node};
+    case cob::kTpdo1: return {CobKind::kTpdo1, node};
+    case cob::kRpdo1: return {CobKind::kRpdo1, node};
+    case cob::kTpdo2: return {CobKind::kTpdo2, node};
+    case cob::kRpdo2: return {CobKind::kRpdo2, node};
+    case cob::kTpdo3: return {CobKind::kTpdo3, node};
+    case cob::kRpdo3: return {CobKind::kRpdo3, node};
+    case cob::kTpdo4: return {CobKind::kTpdo4, node};
+    case cob::kRpdo4: return {CobKind::kRpdo4, node};
+    case cob::kSdoTx: return {CobKind::kSdoTx, node};
+    case cob::kSdoRx: return {CobKind::kSdoRx, node};
+    case cob::kHeartbeat: return {CobKind::kHeartbeat, node};
+    default: return {};
+  }
+}
 
 // ---------------------------------------------------------------- timing (one place)
 inline constexpr std::uint32_t kCyclePeriod_us = 1000;    ///< 0x1006, 1 kHz control cycle
@@ -96,7 +192,17 @@ struct RxStats {
     return wrong_id + wrong_len + rtr + out_of_range + late;
   }
 };
-void count(RxStats& s, DecodeStatus st);
+/// Inline: called for every received frame.
+constexpr void count(RxStats& s, DecodeStatus st) {
+  switch (st) {
+    case DecodeStatus::kOk: ++s.accepted; break;
+    case DecodeStatus::kWrongId: ++s.wrong_id; break;
+    case DecodeStatus::kWrongLen: ++s.wrong_len; break;
+    case DecodeStatus::kRtr: ++s.rtr; break;
+    case DecodeStatus::kOutOfRange: ++s.out_of_range; break;
+    case DecodeStatus::kCount_: break;
+  }
+}
 
 // ---------------------------------------------------------------- NMT (CiA 301 7.2.8.3.1)
 enum class NmtCommand : std::uint8_t {

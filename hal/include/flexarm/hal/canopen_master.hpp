@@ -1,13 +1,13 @@
-// The controller's side of the bus: JointDrive / StrainGauge over CANopen and the bus
-// master (NMT master, SYNC producer, heartbeat producer and consumer). One cycle:
+// The controller's side of the bus: the hal::JointDrive / hal::StrainGauge models over
+// CANopen (joint_drive.hpp) and the bus master (NMT master, SYNC producer, heartbeat
+// producer and consumer), whose devices are the node table (canopen::kNodes). One cycle:
 //   master.send_sync(t)        -- SYNC (when due on the 1 ms grid) + heartbeat (when due)
 //   master.receive()           -- drain the port, dispatch frames to the devices (and SDO
 //                                 responses to the SDO client)
 //   ... control law reads drive.state(now), gauge.state(now), sets target torques ...
 //   master.send_commands(t)    -- the 3 torque RPDOs + any controlword RPDO2, one batch
 // Commands sent right after SYNC's feedback are applied by the drives at the next SYNC
-// (actuation latency one period). send_cycle() = send_sync + send_commands in one batch
-// (SYNC and commands together: two periods of latency; kept for tests and tools).
+// (actuation latency one period). The master models fw::CycleBus (fw/cycle_bus.hpp).
 #pragma once
 
 #include <array>
@@ -31,22 +31,17 @@ inline constexpr std::uint64_t kFeedbackDeadline_ns = kRpdoDeadline_ms * kNsPerM
 /// Master resends an unchanged controlword while the drive has not reached the goal.
 inline constexpr std::uint64_t kControlwordRetry_ns = 10 * kNsPerMs;
 
-class CanopenJointDrive final : public JointDrive {
+/// A CiA 402 joint drive over CANopen (models hal::JointDrive).
+class CanopenJointDrive {
  public:
   explicit CanopenJointDrive(NodeId node);
 
-  // JointDrive. The overrides are inline on purpose: hal is compiled with -fno-rtti, so
-  // an out-of-line key function would leave host users (RTTI on, UBSan vptr checks)
-  // without the class's typeinfo.
-  [[nodiscard]] JointDriveState state(std::uint64_t now_ns) const override {
-    return evaluate(now_ns);
-  }
-  bool set_target_torque(std::int16_t torque_permille) override { return set_torque(torque_permille); }
-  void enable() override { sm_.goal = cia402::Goal::kEnabled; }
-  void disable() override { sm_.goal = cia402::Goal::kDisabled; }
-  void quick_stop() override { sm_.goal = cia402::Goal::kQuickStop; }
-  void set_halt(bool halt) override { sm_.halt = halt; }
-  void fault_reset() override { sm_.request_fault_reset(); }
+  bool set_target_torque(std::int16_t torque_permille) { return set_torque(torque_permille); }
+  void enable() { sm_.goal = cia402::Goal::kEnabled; }
+  void disable() { sm_.goal = cia402::Goal::kDisabled; }
+  void quick_stop() { sm_.goal = cia402::Goal::kQuickStop; }
+  void set_halt(bool halt) { sm_.halt = halt; }  ///< controlword bit 8; no state change
+  void fault_reset() { sm_.request_fault_reset(); }  ///< one rising edge of controlword bit 7 (15)
 
   /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
   bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
@@ -92,12 +87,10 @@ class CanopenJointDrive final : public JointDrive {
   std::uint64_t feedback_count_ = 0;
 };
 
-class CanopenStrainGauge final : public StrainGauge {
+/// The base strain gauge over CANopen (models hal::StrainGauge).
+class CanopenStrainGauge {
  public:
   explicit CanopenStrainGauge(NodeId node = kGaugeNodeId);
-  [[nodiscard]] StrainGaugeState state(std::uint64_t now_ns) const override {
-    return evaluate(now_ns);  // inline: see CanopenJointDrive
-  }
   [[nodiscard]] StrainGaugeState evaluate(std::uint64_t now_ns) const {
     StrainGaugeState s = st_;
     s.usable = s.has_sample && !s.sensor_fault && !deadline_.expired(now_ns) && hb_.operational(now_ns);
@@ -114,6 +107,7 @@ class CanopenStrainGauge final : public StrainGauge {
   void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
   /// Deflection TPDO1s accepted so far (lock-step: exactly one per SYNC).
   [[nodiscard]] std::uint64_t sample_count() const { return sample_count_; }
+  [[nodiscard]] std::uint64_t feedback_count() const { return sample_count_; }  ///< = sample_count (MonitoredNode)
   /// TPDO1s carrying the sensor-fault value (units::kInt32Invalid).
   [[nodiscard]] std::uint64_t sensor_faults() const { return sensor_faults_; }
   [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
@@ -131,27 +125,28 @@ class CanopenStrainGauge final : public StrainGauge {
   RxStats stats_{};
 };
 
-/// NMT master + SYNC producer + heartbeat producer; owns the three drives and the gauge.
+static_assert(JointDrive<CanopenJointDrive> && StrainGauge<CanopenStrainGauge>);
+
+/// NMT master + SYNC producer + heartbeat producer; owns the devices of the node table
+/// (kNodes: the drives and the gauge).
 class Master {
  public:
-  /// sync_period_ns: the SYNC producer's period (0x1006; fw::CycleConfig::period_ns).
-  Master(CanPort& port, const Clock& clock, std::uint64_t sync_period_ns = kCyclePeriod_ns);
+  /// sync_period_ns: the SYNC producer's period (0x1006; fw::CycleConfig::period_ns). The
+  /// master reads no clock: every call that needs the time takes it (t_ns, now_ns).
+  explicit Master(CanPort& port, std::uint64_t sync_period_ns = kCyclePeriod_ns);
   /// NMT "start remote node" to all nodes (call once the nodes booted / were configured).
   bool start_all();
   /// NMT command to one node (or 0 = all).
   bool nmt(NmtCommand c, NodeId node);
   /// Drains the port and dispatches every frame; returns how many were received.
   std::size_t receive();
-  /// Sends SYNC (if due), heartbeat (if due) and the drives' cycle frames. Returns the
-  /// number of frames accepted by the port.
-  std::size_t send_cycle();
   /// SYNC (if due at t_ns on the period grid) and the master heartbeat (if due), one
   /// batch. Returns frames accepted. sync_sent() tells whether a SYNC went out.
   std::size_t send_sync(std::uint64_t t_ns);
-  /// The drives' command frames (3 x RPDO1 + due RPDO2), one batch; frames accepted.
+  /// The drives' command frames (RPDO1 per drive + due RPDO2), one batch; frames accepted.
   std::size_t send_commands(std::uint64_t t_ns);
   [[nodiscard]] bool sync_sent() const { return sync_sent_; }
-  /// Frames built by the last send_sync / send_commands / send_cycle (the port may have
+  /// Frames built by the last send_sync / send_commands (the port may have
   /// accepted fewer: the return value).
   [[nodiscard]] std::size_t last_batch_size() const { return last_batch_; }
   /// Only the master heartbeat (boot-up first), when due: start-up before SYNC runs.
@@ -169,7 +164,10 @@ class Master {
   void sdo_poll(std::uint64_t now_ns);
   [[nodiscard]] const sdo::Client::Result& sdo_result() const { return sdo_.result(); }
   [[nodiscard]] CanPort& port() { return port_; }
-  /// Heartbeat consumer time of all four devices (lock-step runs use a generous one).
+  /// The port's bus state and counters (what the cycle's monitors read of the port).
+  [[nodiscard]] CanBusState bus_state() { return port_.bus_state(); }
+  [[nodiscard]] CanPortCounters port_counters() const { return port_.counters(); }
+  /// Heartbeat consumer time of all the devices (lock-step runs use a generous one).
   void set_heartbeat_timeout_ns(std::uint64_t ns) {
     for (auto& d : drives_) d.set_heartbeat_timeout_ns(ns);
     gauge_.set_heartbeat_timeout_ns(ns);
@@ -193,8 +191,10 @@ class Master {
 
  private:
   CanPort& port_;
-  const Clock& clock_;
-  std::array<CanopenJointDrive, 3> drives_;
+  /// Offers a frame of node `node` (1..127) to its device; true if it claimed it.
+  bool dispatch(const RxFrame& rx, const CobInfo& info);
+
+  std::array<CanopenJointDrive, kDriveCount> drives_;
   CanopenStrainGauge gauge_;
   SyncProducer sync_{};
   monitor::SyncWindow window_{};
@@ -212,7 +212,7 @@ class Master {
   // zero them (a CanFrame holds 64 data bytes: zeroing 16 RxFrames per receive() was
   // the largest single cost of the cycle on the target, docs/cross.md).
   std::array<RxFrame, 16> rx_buf_{};
-  std::array<CanFrame, 1 + 1 + 3 * 2> tx_buf_{};
+  std::array<CanFrame, 1 + 1 + kDriveCount * 2> tx_buf_{};  // SYNC, heartbeat | RPDO1 + RPDO2 per drive
 };
 
 }  // namespace flexarm::hal::canopen

@@ -15,7 +15,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
+#include "flexarm/hal/bytes.hpp"
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/od_index.hpp"
@@ -92,6 +94,15 @@ inline constexpr const Def* kDrivePdos[] = {&kDriveRpdo1, &kDriveRpdo2, &kDriveT
                                            &kDriveTpdo2};
 inline constexpr const Def* kGaugePdos[] = {&kGaugeTpdo1};
 
+/// The PDOs of a node of the table (canopen::kNodes), by its role.
+constexpr std::span<const Def* const> pdos_of(canopen::NodeRole r) {
+  return r == canopen::NodeRole::kDrive ? std::span<const Def* const>(kDrivePdos) : std::span<const Def* const>(kGaugePdos);
+}
+/// The synchronous TPDO a node answers every SYNC with (the cycle's arrival bit).
+constexpr const Def& sync_feedback_of(canopen::NodeRole r) {
+  return r == canopen::NodeRole::kDrive ? kDriveTpdo1 : kGaugeTpdo1;
+}
+
 /// Sum of mapped bits == 8 * DLC, for every PDO (checked at compile time below).
 constexpr bool consistent(const Def& d) {
   unsigned bits = 0;
@@ -134,16 +145,57 @@ CanFrame encode(NodeId node, const Feedback& m);
 CanFrame encode(NodeId node, const Status& m);
 CanFrame encode(NodeId node, const Deflection& m);
 /// The same frames as encode(), written into f in place (set_classical: f's bytes past 8
-/// are not touched). The master's command batch uses them.
-void encode_into(CanFrame& f, NodeId node, const TorqueCommand& m);
-void encode_into(CanFrame& f, NodeId node, const Control& m);
+/// are not touched). The master's command batch uses them; inline (every cycle, per drive).
+inline void encode_into(CanFrame& f, NodeId node, const TorqueCommand& m) {
+  set_classical(f, kDriveRpdo1.cob_id(node), kDriveRpdo1.dlc);
+  le::put_i16(f.data.data(), m.target_torque_permille);
+}
+inline void encode_into(CanFrame& f, NodeId node, const Control& m) {
+  set_classical(f, kDriveRpdo2.cob_id(node), kDriveRpdo2.dlc);
+  le::put_u16(f.data.data(), m.controlword);
+}
 
 /// Decoders: COB-ID must be the PDO's for this node, data frame, DLC exact. INT16 fields
-/// holding -32768 (reserved invalid, units.hpp) are kOutOfRange.
-DecodeStatus decode(const CanFrame& f, NodeId node, TorqueCommand& out);
-DecodeStatus decode(const CanFrame& f, NodeId node, Control& out);
-DecodeStatus decode(const CanFrame& f, NodeId node, Feedback& out);
-DecodeStatus decode(const CanFrame& f, NodeId node, Status& out);
-DecodeStatus decode(const CanFrame& f, NodeId node, Deflection& out);
+/// holding -32768 (reserved invalid, units.hpp) are kOutOfRange. Inline: the master
+/// decodes every synchronous PDO of every cycle with them.
+constexpr DecodeStatus check(const CanFrame& f, const Def& d, NodeId node) {
+  if (f.id != d.cob_id(node)) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;
+  if (f.len != d.dlc) return DecodeStatus::kWrongLen;
+  return DecodeStatus::kOk;
+}
+inline DecodeStatus decode(const CanFrame& f, NodeId node, TorqueCommand& out) {
+  if (const auto st = check(f, kDriveRpdo1, node); st != DecodeStatus::kOk) return st;
+  const std::int16_t t = le::get_i16(f.data.data());
+  if (t == units::kInt16Invalid) return DecodeStatus::kOutOfRange;
+  out.target_torque_permille = t;
+  return DecodeStatus::kOk;
+}
+inline DecodeStatus decode(const CanFrame& f, NodeId node, Control& out) {
+  if (const auto st = check(f, kDriveRpdo2, node); st != DecodeStatus::kOk) return st;
+  out.controlword = le::get_u16(f.data.data());
+  return DecodeStatus::kOk;
+}
+inline DecodeStatus decode(const CanFrame& f, NodeId node, Feedback& out) {
+  if (const auto st = check(f, kDriveTpdo1, node); st != DecodeStatus::kOk) return st;
+  const std::int16_t v = le::get_i16(&f.data[4]);
+  const std::int16_t t = le::get_i16(&f.data[6]);
+  if (v == units::kInt16Invalid || t == units::kInt16Invalid) return DecodeStatus::kOutOfRange;
+  out.position_counts = le::get_i32(f.data.data());
+  out.velocity_lsb = v;
+  out.torque_permille = t;
+  return DecodeStatus::kOk;
+}
+inline DecodeStatus decode(const CanFrame& f, NodeId node, Status& out) {
+  if (const auto st = check(f, kDriveTpdo2, node); st != DecodeStatus::kOk) return st;
+  out.statusword = le::get_u16(f.data.data());
+  return DecodeStatus::kOk;
+}
+inline DecodeStatus decode(const CanFrame& f, NodeId node, Deflection& out) {
+  if (const auto st = check(f, kGaugeTpdo1, node); st != DecodeStatus::kOk) return st;
+  out.deflection_lsb = le::get_i32(f.data.data());
+  // The gauge's "sensor fault" value (units::kInt32Invalid): not a deflection.
+  return out.deflection_lsb == units::kInt32Invalid ? DecodeStatus::kOutOfRange : DecodeStatus::kOk;
+}
 
 }  // namespace flexarm::hal::pdo

@@ -16,6 +16,7 @@
 // Every frame sent is handed to a TxSink (the replay's output) and counted.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -55,6 +56,11 @@ class TxSink {
   TxSink& operator=(TxSink&&) = delete;
   virtual ~TxSink() = default;
   virtual void transmitted(const CanFrame& f) = 0;
+  /// A whole batch, in order (TraceCanPort::send hands each batch over at once); a sink
+  /// that keeps frames raw overrides it to take them in one call.
+  virtual void transmitted_all(std::span<const CanFrame> frames) {
+    for (const auto& f : frames) transmitted(f);
+  }
 };
 
 class TraceCanPort final : public CanPort {
@@ -70,30 +76,38 @@ class TraceCanPort final : public CanPort {
       } else {
         ++tx_since_sync_;
       }
-      ++counters_.tx_frames;
-      sink_.transmitted(f);
     }
+    counters_.tx_frames += frames.size();
+    sink_.transmitted_all(frames);  // one call per batch, not per frame
     return frames.size();
   }
 
+  /// Whole groups at a time: within a group the key test of ready() cannot change (the
+  /// controller sends nothing during a receive), so it is made once per group.
   std::size_t receive(std::span<RxFrame> out) override {
     std::size_t n = 0;
     while (n < out.size() && ready()) {
-      const TraceFrame& t = frames_[frame_];
-      // A classical frame: id, flags, len and the 8 data bytes (zero past len: a
-      // TraceFrame's precondition); the CAN FD bytes 8..63 of out[n] are not touched
-      // (len says they are not part of the frame; no decoder reads past len).
-      RxFrame& r = out[n++];
-      r.frame.id = t.id;
-      r.frame.len = t.len;
-      r.frame.fd = false;
-      r.frame.rtr = false;
-      std::memcpy(r.frame.data.data(), t.data.data(), t.data.size());
-      r.t_ns = 0;  // the lock-step platform restamps with its simulated time
+      const std::size_t in_group = groups_[group_].count - in_group_;
+      const std::size_t take = std::min({in_group, out.size() - n, frames_.size() - frame_});
+      for (std::size_t k = 0; k < take; ++k) {
+        const TraceFrame& t = frames_[frame_ + k];
+        // A classical frame: id, flags, len and the 8 data bytes (zero past len: a
+        // TraceFrame's precondition); the CAN FD bytes 8..63 of out[n] are not touched
+        // (len says they are not part of the frame; no decoder reads past len).
+        RxFrame& r = out[n + k];
+        r.frame.id = t.id;
+        r.frame.len = t.len;
+        r.frame.fd = false;
+        r.frame.rtr = false;
+        std::memcpy(r.frame.data.data(), t.data.data(), t.data.size());
+        r.t_ns = 0;  // the lock-step platform restamps with its simulated time
+      }
       waited_ = false;
-      ++frame_;
-      ++counters_.rx_frames;
-      if (++in_group_ == groups_[group_].count) {
+      n += take;
+      frame_ += take;
+      counters_.rx_frames += take;
+      in_group_ += take;
+      if (in_group_ == groups_[group_].count) {
         ++group_;
         in_group_ = 0;
       }
