@@ -24,12 +24,6 @@ CanopenJointDrive::CanopenJointDrive(NodeId node) : node_(node), hb_(node, kHbTi
   feedback_deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-bool CanopenJointDrive::set_torque(std::int16_t torque_permille) {
-  const bool valid = torque_permille != units::kInt16Invalid;
-  target_.target_torque_permille = valid ? torque_permille : static_cast<std::int16_t>(-units::kInt16Max);
-  return valid;
-}
-
 bool CanopenJointDrive::on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window) {
   const CanFrame& f = rx.frame;
   if (info.node != node_) return false;
@@ -195,8 +189,14 @@ std::size_t Master::receive() {
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      // A device claims only frames of its own node id: the node table says which one.
-      const bool claimed = dispatch(buf[i], info);
+      // A device claims only frames of its own node id: the node table says which one
+      // (kNodeSlot: no search, no call to the devices that would refuse it).
+      bool claimed = false;
+      if (const std::uint8_t slot = kNodeSlot[info.node & 0x7Fu]; slot != 0) {
+        const NodeDef& nd = kNodes[slot - 1];
+        claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(buf[i], info, window_)
+                                              : gauge_.on_frame(buf[i], info, window_);
+      }
       if (claimed) ++node_frames_;
       else count(unknown_, DecodeStatus::kWrongId);
     }
@@ -206,12 +206,6 @@ std::size_t Master::receive() {
   return total;
 }
 
-bool Master::dispatch(const RxFrame& rx, const CobInfo& info) {
-  const std::uint8_t slot = kNodeSlot[info.node & 0x7Fu];
-  if (slot == 0) return false;
-  const NodeDef& n = kNodes[slot - 1];
-  return n.role == NodeRole::kDrive ? drives_[n.index].on_frame(rx, info, window_) : gauge_.on_frame(rx, info, window_);
-}
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {
   auto& frames = tx_buf_;

@@ -44,6 +44,7 @@ struct ModelDrive : ModelNode {
     s.usable = s.has_feedback && hb.operational(now) && s.state == hal::cia402::State::kOperationEnabled;
     return s;
   }
+  [[nodiscard]] const hal::JointDriveState& latest() const { return st; }
   bool set_target_torque(std::int16_t t) {
     torque = t;
     return true;
@@ -60,6 +61,7 @@ struct ModelGauge : ModelNode {
     s.usable = s.has_sample && hb.operational(now);
     return s;
   }
+  [[nodiscard]] const hal::StrainGaugeState& latest() const { return st; }
   [[nodiscard]] std::uint64_t sensor_faults() const { return 0; }
 };
 static_assert(hal::JointDrive<ModelDrive> && hal::StrainGauge<ModelGauge>);

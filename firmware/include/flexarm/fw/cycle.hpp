@@ -137,7 +137,7 @@ class BasicCycle {
     switch (phase_) {
       case CyclePhase::kEnabling: enabling(now); break;
       case CyclePhase::kRunning: running(now); break;
-      case CyclePhase::kStopping: stopping(now); break;
+      case CyclePhase::kStopping: stopping(); break;
       default: break;
     }
     obs_.section(CycleSection::kTransmit);
@@ -217,8 +217,7 @@ class BasicCycle {
   /// Drives have reached the safe state (quick stop active / switch on disabled / fault).
   [[nodiscard]] bool drives_safe() const {
     for (std::size_t i = 0; i < kDriveCount; ++i) {
-      const auto s = bus_.drive(i).evaluate(clock_.now_ns()).state;
-      if (s == hal::cia402::State::kOperationEnabled) return false;
+      if (bus_.drive(i).latest().state == hal::cia402::State::kOperationEnabled) return false;
     }
     return true;
   }
@@ -298,14 +297,14 @@ class BasicCycle {
     if (t_start_ns_ - phase_t0_ns_ > cfg_.enable_timeout_ns) enter_safe(FaultCause::kEnableTimeout, first_missing, now);
   }
 
-  void stopping(std::uint64_t now) {
+  void stopping() {
     if (!phase_t0_set_) {
       phase_t0_ns_ = t_start_ns_;
       phase_t0_set_ = true;
     }
     bool all = true;
     for (std::size_t i = 0; i < kDriveCount; ++i) {
-      const auto s = bus_.drive(i).evaluate(now).state;
+      const auto s = bus_.drive(i).latest().state;
       all = all && (s == hal::cia402::State::kSwitchOnDisabled || s == hal::cia402::State::kReadyToSwitchOn);
     }
     if (all || t_start_ns_ - phase_t0_ns_ > cfg_.disable_timeout_ns) {
@@ -321,7 +320,7 @@ class BasicCycle {
     Vec3<Angle_rad<S>> q_meas;
     Vec3<Rate_rad_s<S>> qd_meas;
     for (std::size_t i = 0; i < kDriveCount; ++i) {
-      const auto s = bus_.drive(i).evaluate(now);
+      const auto& s = bus_.drive(i).latest();
       q_meas[static_cast<int>(i)] = position_rad<Angle_rad<S>>(s.position_counts);
       qd_meas[static_cast<int>(i)] = velocity_rad_s<Rate_rad_s<S>>(s.velocity_lsb);
     }
@@ -329,7 +328,7 @@ class BasicCycle {
     rep_.qd_meas_rad_s = qd_meas;
     // The joint observer, the model at the estimated joint state, the base estimator.
     Measurement<S> m = est_.joints(rep_.arrived_mask, q_meas, qd_meas, cfg_.control.joint_speed_limit_rad_s);
-    const auto g = bus_.gauge().evaluate(now);
+    const auto& g = bus_.gauge().latest();
     const bool have_gauge = (rep_.arrived_mask & kGaugeArrivalBit) != 0;
     const Deflection_m<S> y = deflection_m<Deflection_m<S>>(g.deflection_lsb);
     rep_.gauge_m = y;

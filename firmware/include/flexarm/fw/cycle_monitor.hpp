@@ -76,8 +76,7 @@ class CycleMonitor {
   [[nodiscard]] static std::uint8_t arrived_mask(const Bus& bus, std::uint64_t sync_t_ns) {
     unsigned mask = 0;
     any_node([&](auto k) {
-      const auto& dev = node_device<k()>(bus);
-      const auto s = dev.evaluate(sync_t_ns);
+      const auto& s = node_device<k()>(bus).latest();
       if constexpr (kNodes[k()].role == NodeRole::kDrive) {
         if (s.has_feedback && s.feedback_t_ns >= sync_t_ns) mask |= kArrivalBit<k()>;
       } else {
@@ -143,7 +142,7 @@ class CycleMonitor {
               const std::uint16_t code = dev.last_emcy().error_code;
               if (code != hal::canopen::emcy_code::kNoError && !stopping) return found(FaultCause::kEmcy, node, code);
             }
-            const auto s = dev.evaluate(now);
+            const auto& s = dev.latest();  // state and feedback time: no `usable` needed
             if (s.state == hal::cia402::State::kFault || s.state == hal::cia402::State::kFaultReactionActive) {
               return found(FaultCause::kDriveFault, node);
             }
@@ -173,7 +172,7 @@ class CycleMonitor {
           return found(FaultCause::kGaugeSensorFault, node, emcy ? gauge.last_emcy().error_code : std::uint16_t{0});
         }
         if (running) {
-          const auto g = gauge.evaluate(now);
+          const auto& g = gauge.latest();
           if (!g.has_sample || hal::age_ns(g.t_ns, now) > cfg.feedback_deadline_ns) {
             return found(FaultCause::kGaugeStale, node);
           }

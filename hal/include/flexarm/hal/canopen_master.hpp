@@ -22,6 +22,7 @@
 #include "flexarm/hal/monitor.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
+#include "flexarm/hal/units.hpp"
 
 namespace flexarm::hal::canopen {
 
@@ -69,7 +70,14 @@ class CanopenJointDrive {
                s.state == cia402::State::kOperationEnabled;
     return s;
   }
-  bool set_torque(std::int16_t torque_permille);
+  /// The state as received (no copy, `usable` not evaluated): what the cycle's checks and
+  /// its measurement read, several times per cycle.
+  [[nodiscard]] const JointDriveState& latest() const { return st_; }
+  bool set_torque(std::int16_t torque_permille) {
+    const bool valid = torque_permille != units::kInt16Invalid;
+    target_.target_torque_permille = valid ? torque_permille : static_cast<std::int16_t>(-units::kInt16Max);
+    return valid;
+  }
 
  private:
   NodeId node_;
@@ -96,6 +104,7 @@ class CanopenStrainGauge {
     s.usable = s.has_sample && !s.sensor_fault && !deadline_.expired(now_ns) && hb_.operational(now_ns);
     return s;
   }
+  [[nodiscard]] const StrainGaugeState& latest() const { return st_; }  ///< as received (see CanopenJointDrive)
   bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
     return on_frame(rx, classify(rx.frame.id), window);
   }
@@ -191,9 +200,6 @@ class Master {
 
  private:
   CanPort& port_;
-  /// Offers a frame of node `node` (1..127) to its device; true if it claimed it.
-  bool dispatch(const RxFrame& rx, const CobInfo& info);
-
   std::array<CanopenJointDrive, kDriveCount> drives_;
   CanopenStrainGauge gauge_;
   SyncProducer sync_{};

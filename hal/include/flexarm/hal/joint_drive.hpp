@@ -65,6 +65,7 @@ concept MonitoredNode = requires(const N& n) {
 template <class D>
 concept JointDrive = MonitoredNode<D> && requires(D& d, const D& cd, std::uint64_t now_ns, std::int16_t torque) {
   { cd.evaluate(now_ns) } -> std::same_as<JointDriveState>;  ///< `usable` evaluated at now_ns
+  { cd.latest() } -> std::same_as<const JointDriveState&>;   ///< as received, `usable` not evaluated
   { d.set_target_torque(torque) } -> std::same_as<bool>;    ///< for the next SYNC (0x6071)
   d.enable();      ///< towards operation enabled (2, 3, 4)
   d.disable();     ///< disable voltage: switch on disabled (7, 9, 10, 12)
@@ -75,6 +76,7 @@ concept JointDrive = MonitoredNode<D> && requires(D& d, const D& cd, std::uint64
 template <class G>
 concept StrainGauge = MonitoredNode<G> && requires(const G& g, std::uint64_t now_ns) {
   { g.evaluate(now_ns) } -> std::same_as<StrainGaugeState>;
+  { g.latest() } -> std::same_as<const StrainGaugeState&>;  ///< as received, `usable` not evaluated
   { g.sensor_faults() } -> std::convertible_to<std::uint64_t>;
 };
 
