@@ -43,8 +43,8 @@ struct CycleConfig {
   std::uint64_t disable_timeout_ns = 500'000'000;
   bool fault_on_error_passive = true;
   /// Lock-step (docs/hil.md "Lock-step"): time is simulated and every SYNC is answered by
-  /// exactly one TPDO1 of each of the four nodes in the same cycle. A cycle that ends
-  /// without all four is a fault at once (no frame from any node: kPlantNotAnswering,
+  /// exactly one TPDO1 of each node of the table (hal::canopen::kNodes) in the same cycle.
+  /// A cycle that ends without all of them is a fault at once (no frame from any node: kPlantNotAnswering,
   /// else kPdoMissing / kGaugeStale naming the first silent node), and a second TPDO1 of
   /// a node in one cycle is kDuplicateNode.
   bool lockstep = false;
@@ -66,7 +66,7 @@ struct CycleReport {
   CyclePhase phase = CyclePhase::kIdle;
   std::uint64_t t_start_ns = 0;     ///< slot on the grid (SYNC time)
   std::uint64_t finish_ns = 0;      ///< clock at finish (after the command batch)
-  std::uint8_t arrived_mask = 0;    ///< bit i: node i+1's TPDO1 of this SYNC arrived
+  std::uint8_t arrived_mask = 0;    ///< bit kNodes[k].arrival_bit: node k's TPDO1 of this SYNC arrived
   bool all_arrived = false;
   bool sync_sent = false;
   bool law_ran = false;

@@ -4,8 +4,8 @@
 //   master.send_sync(t)        -- SYNC (when due on the 1 ms grid) + heartbeat (when due)
 //   master.receive()           -- drain the port, dispatch frames to the devices (and SDO
 //                                 responses to the SDO client)
-//   ... control law reads drive.state(now), gauge.state(now), sets target torques ...
-//   master.send_commands(t)    -- the 3 torque RPDOs + any controlword RPDO2, one batch
+//   ... the cycle reads drive.latest() / evaluate(now), gauge.latest(), sets target torques ...
+//   master.send_commands(t)    -- a torque RPDO1 per drive + any controlword RPDO2, one batch
 // Commands sent right after SYNC's feedback are applied by the drives at the next SYNC
 // (actuation latency one period). The master models fw::CycleBus (fw/cycle_bus.hpp).
 #pragma once
