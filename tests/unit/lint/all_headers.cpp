@@ -2,6 +2,12 @@
 // static analysis (explicit list; new headers are added here when their owner is ready
 // for lint). Also checks that each header is self-contained enough to be included first.
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/cycle.hpp"
+#include "flexarm/fw/cycle_bus.hpp"
+#include "flexarm/fw/cycle_config.hpp"
+#include "flexarm/fw/cycle_estimate.hpp"
+#include "flexarm/fw/cycle_fault.hpp"
+#include "flexarm/fw/cycle_monitor.hpp"
 #include "flexarm/fw/float_trig.hpp"
 #include "flexarm/fw/lockstep_runner.hpp"
 #include "flexarm/fw/model.hpp"
