@@ -24,12 +24,6 @@ CanopenJointDrive::CanopenJointDrive(NodeId node) : node_(node), hb_(node, kHbTi
   feedback_deadline_.timeout_ns = kFeedbackDeadline_ns;
 }
 
-bool CanopenJointDrive::set_torque(std::int16_t torque_permille) {
-  const bool valid = torque_permille != units::kInt16Invalid;
-  target_.target_torque_permille = valid ? torque_permille : static_cast<std::int16_t>(-units::kInt16Max);
-  return valid;
-}
-
 bool CanopenJointDrive::on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window) {
   const CanFrame& f = rx.frame;
   if (info.node != node_) return false;
@@ -151,11 +145,15 @@ bool CanopenStrainGauge::on_frame(const RxFrame& rx, const CobInfo& info, const 
 }
 
 // ---------------------------------------------------------------- master
-Master::Master(CanPort& port, const Clock& clock, std::uint64_t sync_period_ns)
-    : port_(port),
-      clock_(clock),
-      drives_{CanopenJointDrive{kDriveNodeIds[0]}, CanopenJointDrive{kDriveNodeIds[1]},
-              CanopenJointDrive{kDriveNodeIds[2]}} {
+namespace {
+template <std::size_t... I>
+std::array<CanopenJointDrive, sizeof...(I)> make_drives(std::index_sequence<I...> /*unused*/) {
+  return {CanopenJointDrive{kDriveNodeIds[I]}...};
+}
+}  // namespace
+
+Master::Master(CanPort& port, std::uint64_t sync_period_ns)
+    : port_(port), drives_(make_drives(std::make_index_sequence<kDriveCount>{})) {
   hb_.node = kMasterNodeId;
   sync_.period_ns = sync_period_ns;
 }
@@ -172,7 +170,6 @@ std::size_t Master::receive() {
   for (;;) {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
-      bool claimed = false;
       const CobInfo info = classify(buf[i].frame.id);
       const CobKind kind = info.kind;
       if (kind == CobKind::kSync) {
@@ -192,15 +189,14 @@ std::size_t Master::receive() {
         if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      // A device claims only frames of its own node id: offer the frame to that one
-      // (the others would refuse it at once).
-      for (auto& d : drives_) {
-        if (d.node() == info.node) {
-          claimed = d.on_frame(buf[i], info, window_);
-          break;
-        }
+      // A device claims only frames of its own node id: the node table says which one
+      // (kNodeSlot: no search, no call to the devices that would refuse it).
+      bool claimed = false;
+      if (const std::uint8_t slot = kNodeSlot[info.node & 0x7Fu]; slot != 0) {
+        const NodeDef& nd = kNodes[slot - 1];
+        claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(buf[i], info, window_)
+                                              : gauge_.on_frame(buf[i], info, window_);
       }
-      if (!claimed && gauge_.node() == info.node) claimed = gauge_.on_frame(buf[i], info, window_);
       if (claimed) ++node_frames_;
       else count(unknown_, DecodeStatus::kWrongId);
     }
@@ -210,21 +206,6 @@ std::size_t Master::receive() {
   return total;
 }
 
-std::size_t Master::send_cycle() {
-  const std::uint64_t now = clock_.now_ns();
-  auto& frames = tx_buf_;
-  std::size_t n = 0;
-  sync_sent_ = false;
-  if (sync_.poll_into(now, frames[n])) {
-    ++n;
-    window_.on_sync(sync_.counter, now);
-    sync_sent_ = true;
-  }
-  if (const auto h = hb_.poll(nmt_state_, now)) frames[n++] = *h;
-  for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), now);
-  last_batch_ = n;
-  return port_.send(std::span<const CanFrame>(frames.data(), n));
-}
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {
   auto& frames = tx_buf_;
