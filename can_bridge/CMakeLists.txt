@@ -1,6 +1,6 @@
 # can_bridge: host-side bridges between the hal CanPort interface and real buses.
 #   flexarm_socketcan  SocketCAN (Linux raw PF_CAN socket) implementation of hal::CanPort.
-#   ctl_loop/          library flexarm_ctl_loop: the OS-free controller loop of flexarm-ctl
+#   ctl_loop/          library flexarm_ctl_loop: flexarm-ctl's host adapter of the firmware controller loop
 #   ctl/               executable flexarm-ctl (Linux; guards itself)
 #   protocol/          EDS and DBC files (no build)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")

@@ -264,14 +264,6 @@ std::string drop_privileges(const std::string& user) {
   return {};
 }
 
-template <class T>
-T percentile(std::vector<T> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(i, v.size() - 1)];
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -418,7 +410,7 @@ int main(int argc, char** argv) {
 
   // ---------------------------------------------------------------- outputs
   const sim::RunResult& res = loop.run;
-  const std::vector<std::uint64_t>& latency = loop.latency_ns;
+  const fw::LogHistogram& latency = loop.latency_ns;
   int rc = log_error.empty() ? 0 : 1;
   try {
     sim::write_outputs(out_dir, res);
@@ -426,19 +418,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());
     rc = 1;
   }
-  const std::uint64_t p50 = percentile(latency, 0.5), p99 = percentile(latency, 0.99),
-                      pmax = latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end());
-  auto us_stats = [](const std::vector<std::uint64_t>& v) {
-    return nlohmann::json{{"p50", static_cast<double>(percentile(v, 0.5)) * 1e-3},
-                          {"p99", static_cast<double>(percentile(v, 0.99)) * 1e-3},
-                          {"p999", static_cast<double>(percentile(v, 0.999)) * 1e-3},
-                          {"max", v.empty() ? 0.0 : static_cast<double>(*std::max_element(v.begin(), v.end())) * 1e-3},
-                          {"n", v.size()}};
+  // Percentiles from the loop's fixed-size histograms (fw::LogHistogram: exact below
+  // 64 ns / 64 calls, above that at most 1/32 below the value; max and mean exact).
+  const std::uint64_t p50 = latency.percentile(0.5), p99 = latency.percentile(0.99), pmax = latency.max();
+  auto us_stats = [](const fw::LogHistogram& h) {
+    return nlohmann::json{{"p50", static_cast<double>(h.percentile(0.5)) * 1e-3},
+                          {"p99", static_cast<double>(h.percentile(0.99)) * 1e-3},
+                          {"p999", static_cast<double>(h.percentile(0.999)) * 1e-3},
+                          {"max", static_cast<double>(h.max()) * 1e-3},
+                          {"n", h.count()}};
   };
-  const std::vector<std::uint32_t>& calls = loop.syscalls_per_cycle;
-  double calls_mean = 0.0;
-  for (std::uint32_t c : calls) calls_mean += c;
-  if (!calls.empty()) calls_mean /= static_cast<double>(calls.size());
+  const fw::LogHistogram& calls = loop.syscalls_per_cycle;
+  const double calls_mean = calls.mean();
   {
     nlohmann::json j;
     j["interface"] = ifname;
@@ -460,10 +451,10 @@ int main(int argc, char** argv) {
     j["sync_to_command_us"] = us_stats(latency);
     j["compute_us"] = us_stats(loop.compute_ns);
     j["syscalls_per_cycle"] = {{"mean", calls_mean},
-                               {"p50", percentile(calls, 0.5)},
-                               {"p99", percentile(calls, 0.99)},
-                               {"max", calls.empty() ? 0U : *std::max_element(calls.begin(), calls.end())},
-                               {"cycles", calls.size()},
+                               {"p50", calls.percentile(0.5)},
+                               {"p99", calls.percentile(0.99)},
+                               {"max", calls.max()},
+                               {"cycles", calls.count()},
                                {"counted", "cycles outside the safe phase, wake-up to commands sent: clock_nanosleep, ppoll, "
                                            "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);

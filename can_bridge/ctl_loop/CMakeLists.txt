@@ -1,5 +1,7 @@
-# flexarm_ctl_loop: the controller loop (fw::Startup + fw::Cycle<S> + recorder) behind a
-# small Platform interface (wait for frames, wall clock, sleep, stop request); OS-free,
+# flexarm_ctl_loop: the host adapter of the firmware controller loop (fw::LockstepRunner,
+# firmware/include/flexarm/fw/lockstep_runner.hpp): the loop's configuration from
+# sim::SimConfig and the recorder, behind a small Platform interface (wait for frames,
+# wall clock, sleep, stop request); OS-free,
 # used by flexarm-ctl (SocketCAN, can_bridge/ctl) and by flexarm-sim --transport canopen
 # (in-process, tools/simlib_canopen). Library folder; depends on firmware, hal and
 # flexarm_simlib (scenario configuration and recorder). docs/hil.md "Controller side".

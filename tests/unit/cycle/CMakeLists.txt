@@ -5,6 +5,7 @@ add_executable(flexarm_cycle_tests
   startup_test.cpp
   fault_test.cpp
   lockstep_test.cpp
+  controller_loop_test.cpp
   estimator_test.cpp
   raw_units_test.cpp)
 target_link_libraries(flexarm_cycle_tests PRIVATE flexarm_firmware flexarm_simlib

@@ -2,6 +2,7 @@
 // static analysis (explicit list; new headers are added here when their owner is ready
 // for lint). Also checks that each header is self-contained enough to be included first.
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/controller_loop.hpp"
 #include "flexarm/fw/float_trig.hpp"
 #include "flexarm/fw/lockstep_runner.hpp"
 #include "flexarm/fw/model.hpp"

@@ -56,6 +56,34 @@ class InProcessPlatform final : public ctl::Platform {
   std::uint64_t w_ = 0;
 };
 
+/// Pairs every recorded sample with the plant's truth of that SYNC.
+class TruthPairing final : public ctl::SampleObserver {
+ public:
+  TruthPairing(const pn::EmulatedBus& bus, CanopenResult& res, bool keep) : bus_(bus), res_(res), keep_(keep) {}
+  void sample(const Sample& x) override {
+    const pn::TruthSample& ts = bus_.last_sample();
+    if (first_) {
+      res_.run_start_sync = ts.index;
+      first_ = false;
+    }
+    if (!keep_) return;
+    TruthRow r;
+    r.t_s = x.t_s;
+    r.base_x_m = ts.state.base_x_m;
+    r.base_v_m_s = ts.state.base_v_m_s;
+    r.base_a_m_s2 = ts.base_a_m_s2;
+    r.q_rad = ts.state.q_rad;
+    r.qd_rad_s = ts.state.qd_rad_s;
+    res_.truth.push_back(r);
+  }
+
+ private:
+  const pn::EmulatedBus& bus_;
+  CanopenResult& res_;
+  bool keep_;
+  bool first_ = true;
+};
+
 }  // namespace
 
 CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
@@ -88,24 +116,8 @@ CanopenResult run_canopen(const SimConfig& cfg, const CanopenOptions& opt) {
   lc.lockstep = true;
   lc.plant_name = "mujoco behind emulated CANopen nodes (in-process, lock-step)";
   lc.transport_name = std::string(transport_name(TransportKind::kCanopen));
-  bool first = true;
-  ctl::LoopResult loop = ctl::run_controller(*ctl_port, platform, cfg, lc,
-                                             [&](const Sample& x) {
-                                               const pn::TruthSample& ts = bus.last_sample();
-                                               if (first) {
-                                                 res.run_start_sync = ts.index;
-                                                 first = false;
-                                               }
-                                               if (!opt.keep_truth) return;
-                                               TruthRow r;
-                                               r.t_s = x.t_s;
-                                               r.base_x_m = ts.state.base_x_m;
-                                               r.base_v_m_s = ts.state.base_v_m_s;
-                                               r.base_a_m_s2 = ts.base_a_m_s2;
-                                               r.q_rad = ts.state.q_rad;
-                                               r.qd_rad_s = ts.state.qd_rad_s;
-                                               res.truth.push_back(r);
-                                             });
+  TruthPairing pairing(bus, res, opt.keep_truth);
+  ctl::LoopResult loop = ctl::run_controller(*ctl_port, platform, cfg, lc, &pairing);
   const std::string truth_error = bus.close_truth();
   res.cycles = loop.cycles;
   res.run_cycles = loop.run_cycles;

@@ -1,22 +1,27 @@
-// The lock-step controller loop of flexarm-ctl (can_bridge/ctl/ctl_loop.cpp,
-// run_controller_as with LoopConfig::lockstep) without the host parts (recorder, vectors,
-// std::function, heap): start-up on simulated time, fw::Cycle<S> on the 1 ms grid until the
-// motion + hold is over (stop, disable) or a fault (safe phase), NMT enter pre-operational.
-// Used by the trace replays (host: tools/trace_replay, board: firmware/board/*/replay_main.cpp)
-// so that both run the same sequence of Cycle calls as flexarm-ctl did when it recorded
-// the trace. docs/cross.md "The whole cycle on two boards".
+// The controller loop, the one for every platform: start-up (fw::Startup), fw::Cycle<S>
+// on the period grid until the motion + hold is over (stop, disable) or a fault (safe
+// phase), NMT enter pre-operational. Lock-step (LockstepRunConfig::lockstep, simulated
+// time: cycle k at t0 + k period) or real time on the platform's wall clock (the collect
+// deadline of the cycle). No heap, no std::function, no OS: the host parts of a run
+// (scenario configuration, recorder, metrics) are the caller's, through on_cycle.
+// Used by the board images (firmware/board/cortex_m4f/target_main.cpp), flexarm-trace-replay
+// (tools/trace_replay), flexarm-ctl and flexarm-sim --transport canopen (both through
+// ctl::run_controller, can_bridge/ctl_loop), so that all run the same sequence of Cycle
+// calls. docs/cross.md "The whole cycle on two boards", docs/hil.md "Controller side".
 //
-// Platform (template): wall_ns() -> uint64 and wait_readable(timeout_ns) -> bool, as
-// ctl::Platform (a replay's wall clock is virtual: waiting for a frame the trace does not
-// have lets the whole timeout pass, as InProcessPlatform does); optionally
-// cycle_start(t_ns), called before every cycle (a board waits there for its SysTick slot;
-// it does not change simulated time or anything the cycle sees).
+// Platform (template): fw::LoopPlatform (controller_loop.hpp): wall_ns(),
+// wait_readable(timeout_ns), sleep_until(abs_ns); optionally stop_requested(),
+// kernel_calls(), cycle_start(t_ns) (called before every cycle: a board waits there for
+// its SysTick slot; it does not change simulated time or anything the cycle sees).
+// A replay's wall clock is virtual: waiting for a frame the trace does not have lets the
+// whole timeout pass.
 #pragma once
 
 #include <algorithm>
 #include <cstdint>
 #include <span>
 
+#include "flexarm/fw/controller_loop.hpp"
 #include "flexarm/fw/cycle.hpp"
 #include "flexarm/fw/run_end.hpp"
 #include "flexarm/fw/scalar.hpp"
@@ -26,28 +31,16 @@
 
 namespace flexarm::fw {
 
-/// Lock-step: received frames get the simulated time, so every monitor runs on one time
-/// base (the runner here and flexarm-ctl's lock-step loop, ctl_loop.cpp).
-class RestampPort final : public hal::CanPort {
- public:
-  RestampPort(hal::CanPort& inner, const hal::Clock& clock) : inner_(inner), clock_(clock) {}
-  std::size_t send(std::span<const hal::CanFrame> frames) override { return inner_.send(frames); }
-  std::size_t receive(std::span<hal::RxFrame> out) override {
-    const std::size_t n = inner_.receive(out);
-    for (std::size_t i = 0; i < n; ++i) out[i].t_ns = clock_.now_ns();
-    return n;
-  }
-  [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
-  [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
-
- private:
-  hal::CanPort& inner_;
-  const hal::Clock& clock_;
-};
-
 struct LockstepRunConfig {
+  /// Lock-step (simulated time, received frames restamped with it; each cycle waits for
+  /// its feedback up to plant_timeout_ns of wall time in all) or real time (the platform's
+  /// wall clock, the cycle's collect deadline; flexarm-ctl --mode realtime).
+  bool lockstep = true;
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
-  std::uint64_t safe_wait_ns = 20'000'000ULL;         ///< ctl_loop.cpp kSafeWait_ns
+  /// Safe phase: wall-clock wait per cycle for the drives' answers (nothing is recorded
+  /// any more, so this is not a lock-step bound: a slow answer only ends the phase
+  /// sooner). With fw::kSafeMaxCycles it bounds the safe phase: <= 50 x 20 ms of waiting.
+  std::uint64_t safe_wait_ns = 20'000'000ULL;
   double scenario_duration_s = 3.5;                   ///< SimConfig scenario.duration_s
   double hold_s = 1.0;                                ///< SimConfig hold_s
   /// The same two in ns, for the fixed-point family (its stop test is integer: no floating
@@ -63,10 +56,12 @@ struct LockstepRunConfig {
 
 struct LockstepRunResult {
   bool started = false;
-  StartupError startup_error{};
-  std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, incomplete_cycles = 0, safe_cycles = 0;
+  bool interrupted = false;  ///< stop requested during start-up (then nothing ran)
+  StartupError startup_error{};  ///< !started && !interrupted
+  std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0, safe_cycles = 0;
   bool faulted = false;
   CycleFault fault{};
+  LogHistogram latency_ns;  ///< CycleTiming::latency_ns of every cycle
 };
 
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
@@ -82,9 +77,14 @@ class LockstepRunner {
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
+  [[nodiscard]] const Cycle<S, Observer>& cycle() const { return cycle_; }
+  /// The clock the cycle runs on (simulated time, or the wall clock in real time).
+  [[nodiscard]] const hal::Clock& clock() const { return clock_; }
+  /// What the loop measured in the last cycle (valid in on_cycle and after step()).
+  [[nodiscard]] const CycleTiming& last_timing() const { return timing_; }
 
   /// The whole run. on_cycle(const CycleReport<S>&) after every cycle.
-  template <class Platform, class OnCycle>
+  template <LoopPlatform Platform, class OnCycle>
   LockstepRunResult run(Platform& platform, OnCycle&& on_cycle) {
     if (!start(platform)) return res_;
     while (step(platform, on_cycle)) {
@@ -92,49 +92,95 @@ class LockstepRunner {
     return stop();
   }
 
-  /// Start-up on simulated time (NMT, SDO configuration, boot-ups), then enable(): true
-  /// if the start-up succeeded.
-  template <class Platform>
+  /// Start-up (NMT, SDO configuration, boot-ups), then enable(): true if the start-up
+  /// succeeded. Lock-step: one simulated millisecond per step; each step waits for the
+  /// answer the sequencer is waiting for (boot-up, SDO response) up to the plant timeout.
+  /// Only when nothing came that long does simulated time jump by the wall time that
+  /// passed, so the sequencer's own timeouts (SDO 50 ms, boot 5 s) name the silent node.
+  template <LoopPlatform Platform>
   bool start(Platform& platform) {
     res_ = LockstepRunResult{};
+    if (!rc_.lockstep) clock_.use_wall_clock(platform);
     auto& master = cycle_.master();
     Startup startup(master, rc_.startup);
     Startup::Status ss = Startup::Status::kBusy;
     for (;;) {
-      master.send_heartbeat(clock_.now_ns());
+      master.send_heartbeat(clock_.now_ns());  // boot-up, then heartbeats; SYNC starts with the cycle
       master.receive();
       ss = startup.poll(clock_.now_ns());
-      if (ss != Startup::Status::kBusy) break;
-      if (!platform.wait_readable(rc_.plant_timeout_ns)) clock_.advance_ns(rc_.plant_timeout_ns);
-      clock_.advance_ns(hal::canopen::kNsPerMs);
+      if (ss != Startup::Status::kBusy || stop_requested(platform)) break;
+      if (rc_.lockstep) {
+        if (!platform.wait_readable(rc_.plant_timeout_ns)) clock_.advance_ns(rc_.plant_timeout_ns);
+        clock_.advance_ns(hal::canopen::kNsPerMs);
+      } else {
+        platform.wait_readable(hal::canopen::kNsPerMs);
+        clock_.refresh();
+      }
     }
     if (ss != Startup::Status::kDone) {
-      res_.startup_error = startup.error();
+      if (stop_requested(platform)) res_.interrupted = true;
+      else res_.startup_error = startup.error();
       return false;
     }
     res_.started = true;
     const std::uint64_t period = cycle_.config().period_ns;
-    t_ = ((clock_.now_ns() / period) + 1) * period;
+    t_ = rc_.lockstep ? ((clock_.now_ns() / period) + 1) * period : ((platform.wall_ns() / period) + 2) * period;
     cycle_.enable();
     return true;
   }
 
-  /// One cycle at the next slot of the grid (after start()); on_cycle(report) after it.
-  /// False once the run is over (stopped, or the safe phase complete): then stop().
-  template <class Platform, class OnCycle>
+  /// One cycle at the next slot of the grid (after start()); on_cycle(report) after it
+  /// (the observer: any callable; last_timing() has the cycle's measurements). False once
+  /// the run is over (stopped, or the safe phase complete): then stop().
+  template <LoopPlatform Platform, std::invocable<const CycleReport<S>&> OnCycle>
   bool step(Platform& platform, OnCycle&& on_cycle) {
     const std::uint64_t t = t_;
+    if (stop_requested(platform) && !cycle_.faulted()) cycle_.external_fault(FaultCause::kStopRequested);
+    const std::uint64_t calls0 = kernel_calls(platform);
+    const std::uint64_t rx0 = restamp_.newest_rx_ns();
     if constexpr (requires { platform.cycle_start(t); }) platform.cycle_start(t);
-    clock_.set_ns(t);
-    const std::uint64_t w_sync = platform.wall_ns();
+    if (rc_.lockstep) {
+      clock_.set_ns(t);
+    } else {
+      platform.sleep_until(t);
+      clock_.at_least(t);
+    }
+    // Real time: latency from the slot (no clock read at the wake-up).
+    const std::uint64_t w_sync = rc_.lockstep ? platform.wall_ns() : t;
+    // Lock-step: the whole cycle waits for the plant at most plant_timeout_ns of wall
+    // clock (a bound only a dead plant reaches); the cycle itself decides what an
+    // incomplete cycle means (CycleConfig::lockstep). In the safe phase each cycle waits
+    // at most safe_wait_ns for the drives' answer.
     const std::uint64_t bound = cycle_.phase() == CyclePhase::kSafe ? rc_.safe_wait_ns : rc_.plant_timeout_ns;
-    const auto& rep = cycle_.run_once(t, [&](std::uint64_t) {
-      const std::uint64_t spent = platform.wall_ns() - w_sync;
-      if (spent >= bound) return false;
-      platform.wait_readable(bound - spent);
+    const auto& rep = cycle_.run_once(t, [&](std::uint64_t deadline) {
+      const std::uint64_t now = rc_.lockstep ? platform.wall_ns() : clock_.now_ns();
+      if (stop_requested(platform)) {
+        if (!cycle_.faulted()) cycle_.external_fault(FaultCause::kStopRequested);
+        return false;
+      }
+      if (rc_.lockstep) {
+        const std::uint64_t spent = now - w_sync;
+        if (spent >= bound) return false;
+        platform.wait_readable(bound - spent);
+        return true;
+      }
+      if (now >= deadline) return false;
+      // A wait that timed out ended at the deadline or later: that is the time now.
+      if (!platform.wait_readable(deadline - now)) clock_.at_least(deadline);
       return true;
     });
+    const std::uint64_t w_end = rc_.lockstep ? platform.wall_ns() : clock_.now_ns();
+    timing_ = CycleTiming{};
+    timing_.latency_ns = w_end - w_sync;
+    timing_.counted = rep.phase != CyclePhase::kSafe;
+    if (timing_.counted) {
+      timing_.kernel_calls = kernel_calls(platform) - calls0;
+      const std::uint64_t rx = restamp_.newest_rx_ns();
+      timing_.has_compute = !rc_.lockstep && rx > rx0 && w_end >= rx;
+      if (timing_.has_compute) timing_.compute_ns = w_end - rx;
+    }
     on_cycle(rep);
+    res_.latency_ns.add(timing_.latency_ns);
     if (rep.law_ran && stop_due(rep.t_start_ns - cycle_.run_t0_ns())) cycle_.request_stop();
     if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) return false;
     t_ = cycle_.next_start_ns();
@@ -147,6 +193,7 @@ class LockstepRunner {
     res_.cycles = cycle_.cycles();
     res_.run_cycles = cycle_.run_cycles();
     res_.overruns = cycle_.overruns();
+    res_.skipped_slots = cycle_.skipped_slots();
     res_.incomplete_cycles = cycle_.incomplete_cycles();
     res_.safe_cycles = cycle_.safe_cycles();
     res_.faulted = cycle_.faulted();
@@ -155,7 +202,7 @@ class LockstepRunner {
   }
 
  private:
-  /// ctl_loop.cpp's stop test: t > max(scenario duration, plan end) + hold + half a period (fw::hold_is_over).
+  /// The stop test: t > max(scenario duration, plan end) + hold + half a period (fw::hold_is_over).
   [[nodiscard]] bool stop_due(std::uint64_t t_ns) const {
     const auto& plan = cycle_.controller().plan;
     if constexpr (kIsFixed<S>) {
@@ -171,18 +218,19 @@ class LockstepRunner {
       // lhs ns > raw_end * 2^E s  <=>  lhs * 2^-E > raw_end * 1e9
       return (lhs << -kE) > raw_end * 1'000'000'000LL;
     } else {
-      // As ctl_loop.cpp: the recorded time in double from the cycle's clock.
+      // The recorded time in double from the cycle's clock (ctl::run_controller records it).
       const double period_s = static_cast<double>(cycle_.config().period_ns) / 1e9;
       return hold_is_over(time_s<double>(t_ns), rc_.scenario_duration_s, plan, rc_.hold_s, period_s);
     }
   }
 
-  hal::ManualClock clock_;
-  RestampPort restamp_;
+  LoopClock clock_;    ///< simulated time; real time: the platform's wall clock (start())
+  LoopPort restamp_;   ///< lock-step: restamps received frames with clock_
   Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
   LockstepRunResult res_{};
   std::uint64_t t_ = 0;  ///< the next cycle's slot
+  CycleTiming timing_{};
 };
 
 /// The replay platform: a virtual wall clock; a frame is "readable" when the trace port
@@ -198,6 +246,7 @@ class TraceReplayPlatform {
     w_ += timeout_ns;
     return port_.ready();
   }
+  void sleep_until(std::uint64_t abs_ns) { w_ = std::max(w_, abs_ns); }
 
  private:
   Port& port_;

@@ -1,9 +1,12 @@
-// The controller loop of flexarm-ctl as a library: start-up (fw::Startup), the 1 kHz cycle
-// (fw::Cycle<S>, S = double, float or fw::FixedPoint by SimConfig::scalar; estimator, control law), stop /
-// safe state and the flexarm-sim
-// recorder (sim::RunRecorder), against any hal::CanPort. What the loop needs from the
-// platform is the small Platform interface: how to wait for frames, the wall clock,
-// sleeping until a wall time, whether a stop was requested. Implementations:
+// The host side of flexarm-ctl's controller loop: the loop itself is the firmware's
+// (fw::LockstepRunner, firmware/include/flexarm/fw/lockstep_runner.hpp: start-up, the 1 kHz
+// cycle fw::Cycle<S>, S = double, float or fw::FixedPoint by SimConfig::scalar, stop / safe
+// state); this library adapts it to a run of the simulator's configuration
+// (sim::SimConfig -> fw::CycleConfig, fw::LockstepRunConfig) and records it with the
+// flexarm-sim recorder (sim::RunRecorder), against any hal::CanPort. What the loop needs
+// from the platform is the small Platform interface (an fw::LoopPlatform): how to wait for
+// frames, the wall clock, sleeping until a wall time, whether a stop was requested.
+// Implementations:
 //   - flexarm-ctl (can_bridge/ctl/main.cpp): SocketCAN, ppoll, clock_nanosleep, signals;
 //   - flexarm-sim --transport canopen (tools/simlib_canopen/src/canopen_run.cpp): in-process,
 //     "waiting" runs the emulated plant (EmulatedBus) and the wall clock is virtual.
@@ -13,10 +16,9 @@
 
 #include <array>
 #include <cstdint>
-#include <functional>
 #include <string>
-#include <vector>
 
+#include "flexarm/fw/controller_loop.hpp"
 #include "flexarm/fw/cycle.hpp"
 #include "flexarm/fw/startup.hpp"
 #include "flexarm/hal/can.hpp"
@@ -103,15 +105,12 @@ struct LoopResult {
   bool interrupted = false;   ///< stop requested during start-up
   fw::StartupError startup_error{};  ///< !started && !interrupted
   sim::RunResult run;         ///< samples + summary (base state = the estimate)
-  /// Per cycle: lock-step: wall clock before the SYNC send to after the commands; real
-  /// time: from the cycle's slot (its SYNC's planned time) to after the commands.
-  std::vector<std::uint64_t> latency_ns;
-  /// Per cycle outside the safe phase (enabling, running, stopping): Platform::kernel_calls()
-  /// made in it (wake-up to commands sent).
-  std::vector<std::uint32_t> syscalls_per_cycle;
-  /// Real time, per such cycle with feedback: newest kernel receive stamp of the cycle
-  /// to after the commands (waking up, receiving, estimator, control law, sending).
-  std::vector<std::uint64_t> compute_ns;
+  /// fw::CycleTiming of every cycle, as fixed-size histograms: latency_ns of every cycle;
+  /// kernel_calls and compute_ns of the cycles outside the safe phase (compute: real time,
+  /// the cycles with feedback).
+  fw::LogHistogram latency_ns;
+  fw::LogHistogram syscalls_per_cycle;
+  fw::LogHistogram compute_ns;
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0;
   std::uint64_t safe_cycles = 0;  ///< cycles in the safe phase (fault cycle included)
   bool faulted = false;
@@ -128,16 +127,25 @@ struct LoopResult {
   std::uint64_t rx_unknown = 0;
 };
 
-/// Called after every cycle whose control law ran, with the recorded sample (in-process
-/// runs use it to pair the plant's truth with the sample).
-using SampleHook = std::function<void(const sim::Sample&)>;
+/// Told of every cycle whose control law ran, with the recorded sample (in-process runs
+/// use it to pair the plant's truth with the sample).
+class SampleObserver {
+ public:
+  SampleObserver() = default;
+  SampleObserver(const SampleObserver&) = delete;
+  SampleObserver& operator=(const SampleObserver&) = delete;
+  SampleObserver(SampleObserver&&) = delete;
+  SampleObserver& operator=(SampleObserver&&) = delete;
+  virtual ~SampleObserver() = default;
+  virtual void sample(const sim::Sample& x) = 0;
+};
 
 /// Start-up, cycles until the motion + hold is over (then stop and disable) or a fault
 /// (then the safe state until the drives confirm), NMT enter pre-operational. The port
 /// is used as given (in lock-step, received frames are restamped with the simulated time).
 /// The controller runs in cfg.scalar (fw::Cycle<double> or fw::Cycle<float>).
 LoopResult run_controller(hal::CanPort& port, Platform& platform, const sim::SimConfig& cfg, const LoopConfig& lc,
-                          const SampleHook& hook = {});
+                          SampleObserver* observer = nullptr);
 
 /// "node N: cause (detail)" for a cycle fault, as flexarm-ctl prints it.
 std::string fault_text(const fw::CycleFault& f, const std::string& ifname = {});

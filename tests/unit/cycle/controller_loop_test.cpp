@@ -1,0 +1,141 @@
+// The controller loop's own parts (firmware/include/flexarm/fw/controller_loop.hpp): the
+// fixed-size histogram that replaced the per-cycle latency vectors, the clock that reads
+// the platform's wall clock once per cycle in real time, and the port that restamps
+// received frames in lock-step. The loop as a whole runs in the sim tests (safe_state,
+// period: flexarm-sim --transport canopen), the trace replays and the HIL tests.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "flexarm/fw/controller_loop.hpp"
+#include "flexarm/hal/memory_can_port.hpp"
+
+using namespace flexarm;
+
+namespace {
+
+/// The nearest-rank percentile the vectors were reduced with before (flexarm-ctl).
+std::uint64_t sorted_percentile(std::vector<std::uint64_t> v, double p) {
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+struct CountingWall {
+  std::uint64_t t = 0;
+  mutable int reads = 0;
+  [[nodiscard]] std::uint64_t wall_ns() const {
+    ++reads;
+    return t;
+  }
+  bool wait_readable(std::uint64_t /*timeout_ns*/) { return false; }
+  void sleep_until(std::uint64_t abs_ns) { t = std::max(t, abs_ns); }
+};
+static_assert(fw::LoopPlatform<CountingWall>);
+
+}  // namespace
+
+TEST(LogHistogram, BucketsCoverEveryValueInOrder) {
+  using H = fw::LogHistogram;
+  for (std::uint64_t v = 0; v < H::kExact; ++v) EXPECT_EQ(H::lower(H::index(v)), v);
+  for (std::size_t i = 1; i < H::kBins; ++i) {
+    ASSERT_LT(H::lower(i - 1), H::lower(i)) << i;
+    EXPECT_EQ(H::index(H::lower(i)), i) << i;      // the lower end is in its own bucket
+    EXPECT_EQ(H::index(H::lower(i) - 1), i - 1) << i;  // and the value below it in the one before
+  }
+  EXPECT_EQ(H::index(~std::uint64_t{0}), H::kBins - 1);
+}
+
+TEST(LogHistogram, PercentilesWithinOneBucketOfTheSortedValues) {
+  std::mt19937_64 rng(7);
+  std::lognormal_distribution<double> dist(11.0, 1.0);  // ~60 us, a long tail
+  std::vector<std::uint64_t> v;
+  fw::LogHistogram h;
+  for (int i = 0; i < 5000; ++i) {
+    const auto x = static_cast<std::uint64_t>(dist(rng));
+    v.push_back(x);
+    h.add(x);
+  }
+  EXPECT_EQ(h.count(), v.size());
+  EXPECT_EQ(h.max(), *std::max_element(v.begin(), v.end()));
+  double sum = 0;
+  for (auto x : v) sum += static_cast<double>(x);
+  EXPECT_NEAR(h.mean(), sum / static_cast<double>(v.size()), 1e-6 * h.mean());
+  for (const double p : {0.0, 0.5, 0.9, 0.99, 0.999, 1.0}) {
+    const std::uint64_t exact = sorted_percentile(v, p);
+    const std::uint64_t got = h.percentile(p);
+    EXPECT_LE(got, exact) << p;
+    EXPECT_EQ(fw::LogHistogram::index(got), fw::LogHistogram::index(exact)) << p;
+  }
+}
+
+TEST(LogHistogram, SmallCountsAreExact) {
+  // System calls per cycle: small integers, so the percentiles equal the sorted ones.
+  std::vector<std::uint64_t> v{3, 5, 5, 7, 4, 12, 3, 5, 63, 5};
+  fw::LogHistogram h;
+  for (auto x : v) h.add(x);
+  for (const double p : {0.5, 0.99}) EXPECT_EQ(h.percentile(p), sorted_percentile(v, p)) << p;
+  EXPECT_EQ(fw::LogHistogram{}.percentile(0.5), 0U);
+}
+
+TEST(LoopClock, LockStepIsSetByTheLoop) {
+  fw::LoopClock c;
+  EXPECT_FALSE(c.real_time());
+  c.set_ns(5000);
+  c.advance_ns(10);
+  EXPECT_EQ(c.now_ns(), 5010U);
+}
+
+TEST(LoopClock, RealTimeReadsTheWallClockOncePerRefresh) {
+  CountingWall w;
+  w.t = 100;
+  fw::LoopClock c;
+  c.use_wall_clock(w);
+  EXPECT_TRUE(c.real_time());
+  EXPECT_EQ(c.now_ns(), 100U);
+  w.t = 900;
+  EXPECT_EQ(c.now_ns(), 100U);  // no read until refresh()
+  c.at_least(400);               // a receive stamp or the slot: a lower bound
+  EXPECT_EQ(c.now_ns(), 400U);
+  EXPECT_EQ(w.reads, 1);
+  c.refresh();
+  EXPECT_EQ(c.now_ns(), 900U);
+  EXPECT_EQ(w.reads, 2);
+}
+
+TEST(LoopPort, LockStepRestampsRealTimeKeepsTheNewestStamp) {
+  hal::ManualClock unused;
+  hal::MemoryCanPort<16> inner(unused);
+  fw::LoopClock c;
+  fw::LoopPort port(inner, c);
+  hal::CanFrame f{};
+  f.id = 0x181;
+  f.len = 8;
+  std::array<hal::RxFrame, 4> rx{};
+
+  c.set_ns(7000);
+  inner.inject_at(f, 123);
+  ASSERT_EQ(port.receive(rx), 1U);
+  EXPECT_EQ(rx[0].t_ns, 7000U);  // the simulated time
+  EXPECT_EQ(port.newest_rx_ns(), 0U);
+
+  CountingWall w;
+  w.t = 10'000;
+  c.use_wall_clock(w);
+  EXPECT_EQ(c.now_ns(), 10'000U);
+  inner.inject_at(f, 12'000);
+  inner.inject_at(f, 11'000);
+  ASSERT_EQ(port.receive(rx), 2U);
+  EXPECT_EQ(rx[0].t_ns, 12'000U);  // the kernel's stamps are kept
+  EXPECT_EQ(port.newest_rx_ns(), 12'000U);
+  EXPECT_EQ(c.now_ns(), 12'000U);  // and advance the clock
+  w.t = 20'000;
+  hal::CanFrame cmd{};
+  cmd.id = hal::canopen::cob::kRpdo1 + 1;
+  cmd.len = 8;
+  ASSERT_EQ(port.send(std::span<const hal::CanFrame>(&cmd, 1)), 1U);
+  EXPECT_EQ(c.now_ns(), 20'000U);  // a command batch refreshes the clock
+}
