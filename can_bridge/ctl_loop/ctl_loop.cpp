@@ -128,7 +128,7 @@ LoopResult run_controller_as(hal::CanPort& port, Platform& platform, const sim::
     rec.set_fault(fault_text(r.fault, lc.ifname), static_cast<double>(r.fault.t_ns - cycle.run_t0_ns()) * 1e-9);
   }
   res.run = rec.finish(cycle.controller(), static_cast<double>(platform.wall_ns() - wall0) * 1e-9);
-  res.latency_ns = r.latency_ns;
+  res.latency_ns = runner->latency();
   res.cycles = r.cycles;
   res.run_cycles = r.run_cycles;
   res.overruns = r.overruns;

@@ -61,7 +61,6 @@ struct LockstepRunResult {
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0, safe_cycles = 0;
   bool faulted = false;
   CycleFault fault{};
-  LogHistogram latency_ns;  ///< CycleTiming::latency_ns of every cycle
 };
 
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
@@ -82,6 +81,9 @@ class LockstepRunner {
   [[nodiscard]] const hal::Clock& clock() const { return clock_; }
   /// What the loop measured in the last cycle (valid in on_cycle and after step()).
   [[nodiscard]] const CycleTiming& last_timing() const { return timing_; }
+  /// CycleTiming::latency_ns of every cycle since start() (kept here, not in the result:
+  /// a result is small enough to return on a board's stack).
+  [[nodiscard]] const LogHistogram& latency() const { return latency_; }
 
   /// The whole run. on_cycle(const CycleReport<S>&) after every cycle.
   template <LoopPlatform Platform, class OnCycle>
@@ -100,6 +102,7 @@ class LockstepRunner {
   template <LoopPlatform Platform>
   bool start(Platform& platform) {
     res_ = LockstepRunResult{};
+    latency_ = LogHistogram{};
     if (!rc_.lockstep) clock_.use_wall_clock(platform);
     auto& master = cycle_.master();
     Startup startup(master, rc_.startup);
@@ -180,7 +183,7 @@ class LockstepRunner {
       if (timing_.has_compute) timing_.compute_ns = w_end - rx;
     }
     on_cycle(rep);
-    res_.latency_ns.add(timing_.latency_ns);
+    latency_.add(timing_.latency_ns);
     if (rep.law_ran && stop_due(rep.t_start_ns - cycle_.run_t0_ns())) cycle_.request_stop();
     if (cycle_.phase() == CyclePhase::kStopped || cycle_.safe_complete()) return false;
     t_ = cycle_.next_start_ns();
@@ -231,6 +234,7 @@ class LockstepRunner {
   LockstepRunResult res_{};
   std::uint64_t t_ = 0;  ///< the next cycle's slot
   CycleTiming timing_{};
+  LogHistogram latency_{};
 };
 
 /// The replay platform: a virtual wall clock; a frame is "readable" when the trace port
