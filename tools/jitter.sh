@@ -58,13 +58,11 @@ cyclictest -q -m -t 1 -p 80 -i 1000 -D "$seconds" -h 100000 >"$out/cyclictest.hi
 candump -L "$if" >"$out/bus.log" 2>"$out/candump.stderr" &
 cpid=$!
 pargs=(); [ "$deadlines" = slow-host ] && pargs=(--sync-window off)  # the plant side of slow-host
-"$plant" --if "$if" --mode realtime "${pargs[@]}" -q >"$out/plant.stdout" 2>"$out/plant.stderr" &
-ppid=$!
-sleep 1
 rc=0
-"$ctl" fig7-com --if "$if" --mode realtime --deadlines "$deadlines" --out "$out/ctl" \
+"$here/hil-launch.sh" --plant-stdout "$out/plant.stdout" --plant-stderr "$out/plant.stderr" \
+  "$plant" --if "$if" --mode realtime "${pargs[@]}" -- \
+  "$ctl" fig7-com --if "$if" --mode realtime --deadlines "$deadlines" --out "$out/ctl" \
   --set scenario.duration_s="$duration" --set scenario.hold_s="$hold" >"$out/ctl.stdout" 2>"$out/ctl.stderr" || rc=$?
-kill -TERM "$ppid" 2>/dev/null || true; wait "$ppid" || true
 sleep 0.2; kill -TERM "$cpid" 2>/dev/null || true; wait "$cpid" || true
 { echo "ctl_exit=$rc"; echo "load_after=$(cut -d' ' -f1-3 /proc/loadavg)"; } >>"$out/env.txt"
 [ -s "$out/ctl/ctl.json" ] || { echo "jitter.sh: flexarm-ctl wrote no ctl.json (exit $rc): $(tail -2 "$out/ctl.stderr")" >&2; exit 1; }

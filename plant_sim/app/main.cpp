@@ -292,11 +292,6 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
 
-  if (!quiet) {
-    std::fprintf(stderr, "flexarm-plant: %s, %s, q0 %s deg, nodes 1-4%s%s\n",
-                 ifname.c_str(), mode.c_str(), q0_text.c_str(),
-                 truth.empty() ? "" : ", truth ", truth.c_str());
-  }
   const std::uint64_t t0 = can_bridge::monotonic_ns();
   const auto max_ns = static_cast<std::uint64_t>(max_time_s * 1e9);
   // The nodes power up now: frames queued while the model was loading were sent before
@@ -307,6 +302,13 @@ int main(int argc, char** argv) {
     while (port.receive(before) > 0) {}
   }
   bus.poll(t0);  // boot-up messages
+  // The start-up line is the readiness signal (tools/hil-launch.sh): written after the
+  // boot-ups, so every frame a controller sends from now on reaches the nodes.
+  if (!quiet) {
+    std::fprintf(stderr, "flexarm-plant: %s, %s, q0 %s deg, nodes 1-4%s%s\n",
+                 ifname.c_str(), mode.c_str(), q0_text.c_str(),
+                 truth.empty() ? "" : ", truth ", truth.c_str());
+  }
   const std::string rt_warn = cfg.mode == StepMode::kRealTime ? realtime_setup() : std::string();
   if (!rt_warn.empty() && !quiet) std::fprintf(stderr, "flexarm-plant: warning: %s\n", rt_warn.c_str());
   // One system call per wake-up waits for frames and takes them in (recvmmsg with

@@ -9,12 +9,13 @@ shift 3; [ $# -gt 0 ] && shift
 rm -rf "$out"; mkdir -p "$out"
 # Dead-peer bounds far above any stall of a living process (a guest on a loaded host was
 # seen stalling 6.1 s): 60 s for the controller's wait, 61 s of master silence for the plant.
-"$plant" --if vcan0 --mode lockstep -q --master-silence-ms 61000 --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
-ppid=$!
-sleep 0.3
-"$ctl" "$scen" --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" "$@" >"$out/ctl.stdout" 2>"$out/ctl.stderr"
+# The launcher (tools/hil-launch.sh) starts the controller once the plant is ready.
+"$(dirname "$0")/../../tools/hil-launch.sh" --plant-stdout "$out/plant.stdout" --plant-stderr "$out/plant.stderr" \
+  --plant-rc "$out/plant.rc" \
+  "$plant" --if vcan0 --mode lockstep --master-silence-ms 61000 --truth "$out/truth.csv" -- \
+  "$ctl" "$scen" --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" "$@" >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
-kill -TERM $ppid 2>/dev/null; wait $ppid; prc=$?
+prc=$(cat "$out/plant.rc" 2>/dev/null || echo 125)
 cat "$out/ctl.stdout"; cat "$out/ctl.stderr" >&2; cat "$out/plant.stdout"
 fail=0
 [ $rc -eq 0 ] || { echo "FAIL: flexarm-ctl exit status $rc" >&2; fail=1; }

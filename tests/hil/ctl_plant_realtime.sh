@@ -11,13 +11,11 @@ set -u
 ctl=$1; plant=$2; out=$3; shift 3
 rm -rf "$out"; mkdir -p "$out"
 cut -d' ' -f1-3 /proc/loadavg >"$out/load_before"
-"$plant" --if vcan0 --mode realtime -q --truth "$out/truth.csv" >"$out/plant.stdout" 2>"$out/plant.stderr" &
-ppid=$!
-sleep 1
-"$ctl" fig7-com --if vcan0 --mode realtime --out "$out" --set scenario.duration_s=0.5 --set scenario.hold_s=0 "$@" \
+"$(dirname "$0")/../../tools/hil-launch.sh" --plant-stdout "$out/plant.stdout" --plant-stderr "$out/plant.stderr" \
+  "$plant" --if vcan0 --mode realtime --truth "$out/truth.csv" -- \
+  "$ctl" fig7-com --if vcan0 --mode realtime --out "$out" --set scenario.duration_s=0.5 --set scenario.hold_s=0 "$@" \
   >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
-kill -TERM $ppid 2>/dev/null; wait $ppid
 cut -d' ' -f1-3 /proc/loadavg >"$out/load_after"
 tail -2 "$out/ctl.stdout"; cat "$out/ctl.stderr" >&2; cat "$out/plant.stdout"
 fail=0

@@ -191,23 +191,25 @@ follow() {
 }
 
 # ---------------------------------------------------------------- a run
-# start_plant NAME [ARGS...]: flexarm-plant (lock-step) ready on the bus: its start-up
-# line is written after the model is loaded and the socket bound. REPLY = pid.
+# start_plant NAME [ARGS...]: flexarm-plant (lock-step) ready on the bus (the launcher's
+# readiness test, tools/hil-launch.sh: its start-up line, written after the boot-ups).
+# REPLY = pid.
+. "$(dirname "$0")/../../tools/hil-launch.sh"
 start_plant() {
-  local name=$1 l lim=$((SECONDS + 90)) pid
+  local name=$1 pid
   shift
   : >"$run/$name.stderr"
   local silence=(--master-silence-ms "$SILENCE_MS")
   [[ " $* " == *" --master-silence-ms "* ]] && silence=()
   bg "$name" "$run/$name.stdout" "$run/$name.stderr" "$plant" --if "$IF" --mode lockstep "${silence[@]}" "$@"
   pid=$REPLY
-  while :; do
-    l=; read -r l <"$run/$name.stderr"
-    [[ $l == "flexarm-plant: $IF, lockstep"* ]] && break
-    if ! alive "$pid"; then reap "$pid"; fail "$name exited ($REPLY) before it was ready: $l"; return 1; fi
-    [ $SECONDS -lt $lim ] || { fail "$name not ready after 90 s"; return 1; }
-    nap 0.05
-  done
+  if ! hil_wait_plant_ready "$pid" "$run/$name.stderr" 90; then
+    local why=$REPLY
+    if alive "$pid"; then sig KILL "$pid"; fi
+    reap "$pid"
+    fail "$name (exit $REPLY): $why"
+    return 1
+  fi
   REPLY=$pid
 }
 

@@ -17,7 +17,8 @@ sleep 0.5
 "$plant" --if "$if_" --mode lockstep --master-silence-ms 200 --truth "$out/plant_smoke_truth.csv" \
   >"$out/plant_smoke.stdout" 2>"$out/plant_smoke.stderr" &
 pid=$!
-for _ in $(seq 100); do grep -q " 704#00\$" "$log" && break; sleep 0.2; done
+. "$(dirname "$0")/../../tools/hil-launch.sh"
+hil_wait_plant_ready "$pid" "$out/plant_smoke.stderr" 90 || fail "$REPLY"
 cansend "$if_" 601#4076600000000000      # SDO upload 0x6076:00 from node 1
 sleep 0.3
 cansend "$if_" 000#0100                  # NMT start all

@@ -19,10 +19,12 @@ ctl=$1; plant=$2; out=$3
 CTL_MAX=${CTL_MAX:-6}; PLANT_MAX=${PLANT_MAX:-4}
 command -v strace >/dev/null || { echo "FAIL: strace missing (tools/setup.sh installs it)" >&2; exit 1; }
 rm -rf "$out"; mkdir -p "$out"
-strace -f -qq -xx -o "$out/plant.strace" "$plant" --if vcan0 --mode lockstep -q --master-silence-ms 61000 \
+strace -f -qq -xx -o "$out/plant.strace" "$plant" --if vcan0 --mode lockstep --master-silence-ms 61000 \
   >"$out/plant.stdout" 2>"$out/plant.stderr" &
 ppid=$!
-sleep 1
+# $ppid is strace, so not tools/hil-launch.sh itself (it would stop strace): its readiness test.
+. "$(dirname "$0")/../../tools/hil-launch.sh"
+hil_wait_plant_ready "$ppid" "$out/plant.stderr" 90 || exit 1
 strace -f -qq -xx -o "$out/ctl.strace" "$ctl" fig7-com --if vcan0 --mode lockstep --timeout-ms 60000 --out "$out" \
   --set scenario.duration_s=0.5 --set scenario.hold_s=0 >"$out/ctl.stdout" 2>"$out/ctl.stderr"
 rc=$?
