@@ -20,23 +20,12 @@ done
 for fig in fig3 fig4 fig6 fig7 fig7-com fig7-anticipate; do
   for p in "$out/$fig-robust"/fig_*.png; do cp "$p" "$root/docs/figures/$fig-$(basename "$p")"; done
 done
-/usr/bin/python3 - "$out" <<'PY'
-import json, sys, os
-out = sys.argv[1]
-paper_m = "paper's method"
-method = {"fig7": paper_m, "fig7-com": "extension (c = 0.3)", "fig7-anticipate": "extension (c = 1)"}
-print("| run | method | profile | peak defl. [um] | RMS defl. [um] | peak base acc. [m/s^2] | t_in [s] | t_out [s] | det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault |")
-print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|")
-for profile in ("robust", "paper"):
-    for fig in ("fig3", "fig4", "fig6", "fig7", "fig7-com", "fig7-anticipate"):
-        s = json.load(open(os.path.join(out, f"{fig}-{profile}", "summary.json")))
-        f = lambda v, k=1.0, fmt="%.2f": "-" if v is None else fmt % (v * k)
-        tq = "/".join("%.1f" % (t * 1e3) for t in s["peak_torque_Nm"])
-        print(f"| {fig} | {method.get(fig, paper_m)} | {profile} | {f(s['peak_base_deflection_m'],1e6)} | {f(s['rms_base_deflection_m'],1e6)} | "
-              f"{f(s['peak_base_accel_m_s2'],1,'%.2e')} | {f(s['t_in_s'],1,'%.3f')} | {f(s['t_out_s'],1,'%.3f')} | "
-              f"{s['det_a_sign_changes']} | {f(s['max_tip_y_error_m'],1e9,'%.1f')} | {f(s['final_tip_error_m'],1e9,'%.1g')} | "
-              f"{tq} | {s['motion_time_s']:.2f} | {s['fault'] or '-'} |")
-PY
+# The Markdown table: the one formatter of a run's summary (flexarm-sim summary, recorder.cpp).
+runs=()
+for profile in robust paper; do
+  for fig in fig3 fig4 fig6 fig7 fig7-com fig7-anticipate; do runs+=("$out/$fig-$profile"); done
+done
+"$sim" summary --format markdown "${runs[@]}"
 lengths=0.016,0.02,0.024,0.028,0.032,0.036,0.04,0.05,0.06,0.08,0.1,0.125,0.15,0.175,0.2
 "$sim" sweep --scenario fig7-com --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-robust"
 "$sim" sweep --scenario fig7 --lengths "$lengths" --durations 3.5,9 --out "$out/sweep-paper-method"

@@ -44,29 +44,8 @@ fi
 if [[ -f $out/summary.json ]]; then
   /usr/bin/python3 "$root/tools/plot_run.py" "$out" --panels abcde >/dev/null 2>&1 ||
     echo "run-demo: plotting failed (python3-matplotlib missing?); data are in $out" >&2
-  /usr/bin/python3 - "$out/summary.json" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1]))
-def f(v, k=1.0, fmt="%.3f"):
-    return "-" if v is None else fmt % (v * k)
-rows = [
-    ("scenario / profile", f"{s['scenario']} / {s['profile']} ({s['strategy']})"),
-    ("plant", s["plant"]),
-    ("peak base deflection", f(s["peak_base_deflection_m"], 1e6, "%.2f um")),
-    ("RMS base deflection", f(s["rms_base_deflection_m"], 1e6, "%.2f um")),
-    ("neighbourhood [t_in, t_out]", f"[{f(s['t_in_s'])}, {f(s['t_out_s'])}] s"),
-    ("det A sign changes", str(s["det_a_sign_changes"])),
-    ("max tip y error", f(s["max_tip_y_error_m"], 1e9, "%.1f nm")),
-    ("final tip error", f(s["final_tip_error_m"], 1e9, "%.1f nm")),
-    ("peak torque", " / ".join("%.1f" % (t * 1e3) for t in s["peak_torque_Nm"]) + " mNm"),
-    ("motion time", f(s["motion_time_s"], 1, "%.2f s")),
-    ("fault", s["fault"] or "none"),
-]
-w = max(len(k) for k, _ in rows)
-print()
-for k, v in rows:
-    print(f"  {k:<{w}}  {v}")
-PY
+  # The demo's rows: the one formatter of a run's summary (flexarm-sim summary, recorder.cpp).
+  "$build/tools/flexarm_sim/flexarm-sim" summary --format rows "$out"
 fi
 echo
 echo "  outputs:  $out"

@@ -106,6 +106,31 @@ TEST(SimRun, SummaryHasEveryField) {
   EXPECT_GE(r.summary.peak_base_deflection_m, r.summary.rms_base_deflection_m);
 }
 
+// flexarm-sim summary reads summary.json back: every view of the summary (text, the
+// demo's rows, the Markdown table) is the same from the file as from the run.
+TEST(SimRun, SummaryReadBackGivesTheSameViews) {
+  const RunResult r = run_scenario(short_fig7(PlantKind::kModel));
+  ASSERT_TRUE(r.ok());
+  const Summary back = summary_from_json(nlohmann::json::parse(summary_json(r.summary).dump(2)));
+  std::ostringstream a, b;
+  print_summary(a, r.summary);
+  print_summary_rows(a, r.summary);
+  print_summary_markdown(a, {r.summary, r.summary});
+  print_summary(b, back);
+  print_summary_rows(b, back);
+  print_summary_markdown(b, {back, back});
+  EXPECT_EQ(a.str(), b.str());
+  EXPECT_NE(a.str().find("| fig7-com | extension (c = 0.3) | robust | "), std::string::npos) << a.str();
+  nlohmann::json broken = summary_json(r.summary);
+  broken.erase("peak_torque_Nm");
+  try {
+    (void)summary_from_json(broken);
+    ADD_FAILURE() << "no error for a missing field";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("peak_torque_Nm"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SimRun, CsvHasHeaderAndOneRowPerCycle) {
   SimConfig c = short_fig7(PlantKind::kModel);
   c.scenario.strategy = fw::Strategy::kVibrationSuppressionOff;  // no re-plan: fixed length

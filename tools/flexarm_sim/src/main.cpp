@@ -4,6 +4,7 @@
 //   flexarm-sim sweep --lengths LIST --durations LIST [--strategy momentum] [--scenario NAME|FILE]
 //   flexarm-sim sweep --monte-carlo N [--seed S] [--shard K/N] [--draw I] [--scenario NAME|FILE]
 //   flexarm-sim sweep-merge SHARD_DIR... --out DIR
+//   flexarm-sim summary RUN_DIR... [--format text|rows|markdown]
 // Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration
 // (nothing runs), 3 the run ended on a controller fault (outputs are still written).
 #include <CLI/CLI.hpp>
@@ -96,6 +97,36 @@ int write_mc_outputs(const std::string& dir, const nlohmann::json& meta, const s
     return 1;
   }
   if (!quiet) std::cout << md.str() << "\nwrote " << dir << "/montecarlo.md, montecarlo.csv and montecarlo.json\n";
+  return 0;
+}
+
+/// flexarm-sim summary RUN... --format text|rows|markdown: the one formatter of a run's
+/// summary (recorder.hpp) on finished runs. Exit 1 naming the file if one cannot be read.
+int print_summaries(const std::vector<std::string>& paths, const std::string& format) {
+  std::vector<Summary> runs;
+  for (const std::string& p : paths) {
+    const std::filesystem::path file =
+        std::filesystem::is_directory(p) ? std::filesystem::path(p) / "summary.json" : std::filesystem::path(p);
+    std::ifstream in(file);
+    if (!in) {
+      std::cerr << "flexarm-sim: error: summary: cannot read " << file.string() << '\n';
+      return 1;
+    }
+    try {
+      runs.push_back(summary_from_json(nlohmann::json::parse(in)));
+    } catch (const std::exception& e) {
+      std::cerr << "flexarm-sim: error: summary: " << file.string() << ": " << e.what() << '\n';
+      return 1;
+    }
+  }
+  if (format == "markdown") {
+    print_summary_markdown(std::cout, runs);
+    return 0;
+  }
+  for (const Summary& s : runs) {
+    if (format == "rows") print_summary_rows(std::cout, s);
+    else print_summary(std::cout, s);
+  }
   return 0;
 }
 
@@ -194,6 +225,16 @@ int main(int argc, char** argv) {
   std::vector<std::string> merge_dirs;
   merge->add_option("dirs", merge_dirs, "Shard output directories (each with montecarlo.csv/json)")->required();
 
+  CLI::App* summary = app.add_subcommand("summary", "Print the summary of finished runs from their summary.json");
+  std::vector<std::string> summary_paths;
+  std::string summary_format = "text";
+  summary->add_option("runs", summary_paths, "Run output directories (or their summary.json files)")->required();
+  summary->add_option("--format", summary_format,
+                      "text: flexarm-sim's own summary; rows: the demo's key quantities (tools/run-demo.sh); "
+                      "markdown: docs/results.md's table, one row per run (tools/make-results.sh)")
+      ->check(CLI::IsMember({"text", "rows", "markdown"}))
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -204,6 +245,8 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;
   }
+
+  if (summary->parsed()) return print_summaries(summary_paths, summary_format);
 
   if (merge->parsed()) {
     if (out_dir.empty()) {

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdarg>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -177,6 +179,136 @@ void print_summary(std::ostream& os, const Summary& s) {
   print_line(os, "  motion time       %.3f s   final CoM speed %.3e m/s", s.motion_time_s, s.final_com_speed_m_s);
   if (s.fault) print_line(os, "  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
   else print_line(os, "  fault             none");
+}
+
+namespace {
+
+/// printf into a string (the attribute checks every caller's literal format).
+[[gnu::format(printf, 1, 2)]] std::string text(const char* fmt, ...) {
+  char buf[256];
+  std::va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  return buf;
+}
+/// "%.3f" of a time, "-" when there is none.
+std::string time_text(const std::optional<double>& t_s) { return t_s ? text("%.3f", *t_s) : std::string("-"); }
+
+/// The peak torques in mNm, "%.1f" each, joined by sep.
+std::string torques_mNm(const Summary& s, const char* sep) {
+  std::string t;
+  for (std::size_t i = 0; i < s.peak_torque_Nm.size(); ++i) {
+    if (i > 0) t += sep;
+    t += text("%.1f", s.peak_torque_Nm[i] * 1e3);
+  }
+  return t;
+}
+
+/// The method column of docs/results.md: the shipped Fig. 7 variants by name.
+std::string method_text(const std::string& scenario) {
+  if (scenario == "fig7-com") return "extension (c = 0.3)";
+  if (scenario == "fig7-anticipate") return "extension (c = 1)";
+  return "paper's method";
+}
+
+template <class T>
+T field(const nlohmann::json& j, const char* name) {
+  if (!j.contains(name)) throw std::runtime_error(std::string("summary.json: no field '") + name + "'");
+  try {
+    return j.at(name).get<T>();
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("summary.json: field '") + name + "': " + e.what());
+  }
+}
+std::optional<double> opt_field(const nlohmann::json& j, const char* name) {
+  if (!j.contains(name) || j.at(name).is_null()) return std::nullopt;
+  return field<double>(j, name);
+}
+
+}  // namespace
+
+Summary summary_from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw std::runtime_error("summary.json: not a JSON object");
+  Summary s;
+  s.scenario = field<std::string>(j, "scenario");
+  s.profile = field<std::string>(j, "profile");
+  s.strategy = field<std::string>(j, "strategy");
+  s.plant = field<std::string>(j, "plant");
+  s.transport = field<std::string>(j, "transport");
+  s.scalar = field<std::string>(j, "scalar");
+  s.duration_s = field<double>(j, "duration_s");
+  s.path_length_m = field<double>(j, "path_length_m");
+  s.hold_s = field<double>(j, "hold_s");
+  s.simulated_s = field<double>(j, "simulated_s");
+  s.cycles = field<std::int64_t>(j, "cycles");
+  s.wall_s = field<double>(j, "wall_s");
+  s.peak_base_deflection_m = field<double>(j, "peak_base_deflection_m");
+  s.rms_base_deflection_m = field<double>(j, "rms_base_deflection_m");
+  s.peak_base_accel_m_s2 = field<double>(j, "peak_base_accel_m_s2");
+  s.t_in_s = opt_field(j, "t_in_s");
+  s.t_out_s = opt_field(j, "t_out_s");
+  for (const auto& iv : field<nlohmann::json>(j, "neighbourhood_intervals")) {
+    Interval i;
+    i.t_in_s = field<double>(iv, "t_in_s");
+    i.t_out_s = opt_field(iv, "t_out_s").value_or(-1.0);
+    s.neighbourhood.push_back(i);
+  }
+  s.det_a_sign_changes = field<int>(j, "det_a_sign_changes");
+  s.max_tip_y_error_m = field<double>(j, "max_tip_y_error_m");
+  s.final_tip_error_m = field<double>(j, "final_tip_error_m");
+  s.peak_torque_Nm = field<Joint3>(j, "peak_torque_Nm");
+  s.peak_torque_rate_Nm_s = field<Joint3>(j, "peak_torque_rate_Nm_s");
+  s.motion_time_s = field<double>(j, "motion_time_s");
+  s.final_com_speed_m_s = field<double>(j, "final_com_speed_m_s");
+  if (j.contains("fold_anticipation")) {  // written only with a fold plan, with these
+    s.fold_anticipation = field<std::vector<double>>(j, "fold_anticipation");
+    const auto per = field<std::vector<int>>(j, "sign_changes_per_neighbourhood");
+    if (per.size() != s.neighbourhood.size()) {
+      throw std::runtime_error("summary.json: sign_changes_per_neighbourhood does not match neighbourhood_intervals");
+    }
+    for (std::size_t i = 0; i < per.size(); ++i) s.neighbourhood[i].sign_changes = per[i];
+    s.sign_changes_outside = field<int>(j, "sign_changes_outside");
+  }
+  if (j.contains("fault") && !j.at("fault").is_null()) s.fault = field<std::string>(j, "fault");
+  s.fault_time_s = opt_field(j, "fault_time_s");
+  return s;
+}
+
+void print_summary_rows(std::ostream& os, const Summary& s) {
+  const std::vector<std::pair<std::string, std::string>> rows = {
+      {"scenario / profile", s.scenario + " / " + s.profile + " (" + s.strategy + ")"},
+      {"plant", s.plant},
+      {"peak base deflection", text("%.2f um", s.peak_base_deflection_m * 1e6)},
+      {"RMS base deflection", text("%.2f um", s.rms_base_deflection_m * 1e6)},
+      {"neighbourhood [t_in, t_out]", text("[%s, %s] s", time_text(s.t_in_s).c_str(), time_text(s.t_out_s).c_str())},
+      {"det A sign changes", std::to_string(s.det_a_sign_changes)},
+      {"max tip y error", text("%.1f nm", s.max_tip_y_error_m * 1e9)},
+      {"final tip error", text("%.1f nm", s.final_tip_error_m * 1e9)},
+      {"peak torque", torques_mNm(s, " / ") + " mNm"},
+      {"motion time", text("%.2f s", s.motion_time_s)},
+      {"fault", s.fault.value_or("").empty() ? std::string("none") : *s.fault},
+  };
+  std::size_t w = 0;
+  for (const auto& r : rows) w = std::max(w, r.first.size());
+  os << '\n';
+  for (const auto& [k, v] : rows) os << "  " << k << std::string(w - k.size(), ' ') << "  " << v << '\n';
+}
+
+void print_summary_markdown(std::ostream& os, const std::vector<Summary>& runs) {
+  os << "| run | method | profile | peak defl. [um] | RMS defl. [um] | peak base acc. [m/s^2] | t_in [s] | t_out [s] | "
+        "det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault |\n"
+     << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n";
+  for (const Summary& s : runs) {
+    const std::string fault = s.fault.value_or("");
+    os << "| " << s.scenario << " | " << method_text(s.scenario) << " | " << s.profile << " | "
+       << text("%.2f", s.peak_base_deflection_m * 1e6) << " | " << text("%.2f", s.rms_base_deflection_m * 1e6) << " | "
+       << text("%.2e", s.peak_base_accel_m_s2) << " | " << time_text(s.t_in_s) << " | " << time_text(s.t_out_s) << " | "
+       << s.det_a_sign_changes << " | " << text("%.1f", s.max_tip_y_error_m * 1e9) << " | "
+       << text("%.1g", s.final_tip_error_m * 1e9) << " | " << torques_mNm(s, "/") << " | "
+       << text("%.2f", s.motion_time_s) << " | " << (fault.empty() ? "-" : fault)
+       << " |\n";
+  }
 }
 
 void open_timeseries(const std::string& dir, OutputFile& f) {
