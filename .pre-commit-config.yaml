@@ -19,11 +19,11 @@ repos:
         language: system
         types_or: [c++]
       - id: embedded
-        name: embedded rules (firmware/, hal/)
+        name: embedded rules (firmware/, hal/, plant_sim/canopen_slave/)
         entry: bash tools/lint/embedded-rules.sh
         language: system
         pass_filenames: false
-        files: ^(firmware|hal)/
+        files: ^(firmware|hal|plant_sim/canopen_slave)/
       - id: layering
         name: dependency direction (cmake/Layering.cmake)
         entry: cmake --preset release

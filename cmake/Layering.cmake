@@ -14,7 +14,7 @@
 set(FLEXARM_LAYERS
   "hal=0"
   "firmware=1"
-  "plant_sim=2"          # MuJoCo plant, emulated nodes: hal (+ output files)
+  "plant_sim=2"          # MuJoCo plant, the CANopen slave side (canopen_slave), emulated nodes: hal (+ output files)
   "tools/output_file=2"  # host output files (temporary name + rename, no symlinks)
   "tools/simlib=3"       # scenarios, run loop, recorder: firmware (+ the MuJoCo plant)
   "can_bridge=4"         # SocketCAN port, the controller loop: hal, firmware, simlib

@@ -4,7 +4,6 @@ add_library(flexarm_hal STATIC
   src/canopen.cpp
   src/canopen_master.cpp
   src/cia402.cpp
-  src/object_dictionary.cpp
   src/pdo.cpp
   src/sdo.cpp
   src/units.cpp)

@@ -25,6 +25,7 @@ target_link_libraries(flexarm_plant
   PUBLIC flexarm_hal Eigen3::Eigen
   PRIVATE mujoco::mujoco flexarm_warnings)
 
+add_subdirectory(canopen_slave)
 add_subdirectory(nodes)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")  # flexarm-plant: SocketCAN (can_bridge)
   add_subdirectory(app)

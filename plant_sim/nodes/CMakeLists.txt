@@ -7,5 +7,5 @@ add_library(flexarm_plant_nodes STATIC
   src/sensor_model.cpp)
 target_include_directories(flexarm_plant_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(flexarm_plant_nodes
-  PUBLIC flexarm_plant flexarm_hal
+  PUBLIC flexarm_plant flexarm_canopen_slave flexarm_hal
   PRIVATE flexarm_output_file flexarm_warnings)

@@ -5,7 +5,8 @@
 
 #include "flexarm/hal/canopen_master.hpp"
 #include "flexarm/hal/memory_can_port.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/sdo.hpp"
 
 namespace co = flexarm::hal::canopen;
@@ -40,8 +41,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)pdo::decode(f, node, st);
   (void)pdo::decode(f, node, dfl);
   (void)flexarm::hal::sdo::decode(f, node, true, sm);
-  static flexarm::hal::od::Dictionary dict{flexarm::hal::od::drive_entries(), 1};
-  static flexarm::hal::sdo::Server server{dict};
+  static flexarm::slave::od::Dictionary dict{flexarm::slave::od::drive_entries(), 1};
+  static flexarm::slave::SdoServer server{dict};
   (void)server.handle(f);
   static flexarm::hal::ManualClock clock;
   static flexarm::hal::MemoryCanPort<16> port{clock};

@@ -8,7 +8,7 @@ endif()
 find_package(benchmark REQUIRED)
 
 add_executable(flexarm-bench bench_main.cpp)
-target_link_libraries(flexarm-bench PRIVATE flexarm_firmware flexarm_hal benchmark::benchmark flexarm_warnings)
+target_link_libraries(flexarm-bench PRIVATE flexarm_firmware flexarm_hal flexarm_canopen_slave benchmark::benchmark flexarm_warnings)
 
 add_executable(flexarm-step-count step_count.cpp)
 target_link_libraries(flexarm-step-count PRIVATE flexarm_firmware flexarm_warnings)

@@ -8,12 +8,14 @@
 #include "bench_states.hpp"
 #include "flexarm/fw/control_law.hpp"
 #include "flexarm/fw/model.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
 
 namespace fw = flexarm::fw;
 namespace hal = flexarm::hal;
+namespace slave = flexarm::slave;
 using flexarm::bench::Region;
 
 namespace {
@@ -109,8 +111,8 @@ BENCHMARK(BM_PdoEncodeDecode);
 // decode, object-dictionary lookup/limit checks and the response encode.
 void BM_SdoServer(benchmark::State& state, bool download) {
   constexpr hal::canopen::NodeId kNode = 2;
-  hal::od::Dictionary dict{hal::od::drive_entries(), kNode};
-  hal::sdo::Server server{dict};
+  slave::od::Dictionary dict{slave::od::drive_entries(), kNode};
+  slave::SdoServer server{dict};
   hal::sdo::Message req{};
   if (download) {
     req = {hal::sdo::Kind::kDownloadRequest, 0x1017, 0, 2, 100};

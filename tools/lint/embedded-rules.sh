@@ -5,7 +5,7 @@
 # comment is fine); every offending line is printed as file:line: rule: source, and the
 # script exits 1 if there is any.
 #
-#   tools/lint/embedded-rules.sh                 check firmware/ and hal/ of this repo
+#   tools/lint/embedded-rules.sh                 check firmware/, hal/ and plant_sim/canopen_slave/ of this repo
 #   tools/lint/embedded-rules.sh DIR|FILE ...    check these instead (used by the self-test)
 #   tools/lint/embedded-rules.sh --self-test     check the checker on temporary files
 #
@@ -138,6 +138,6 @@ EOF
 
 case "${1:-}" in
   --self-test) self_test ;;
-  "") check "$root/firmware" "$root/hal" && echo "embedded-rules: OK" ;;
+  "") check "$root/firmware" "$root/hal" "$root/plant_sim/canopen_slave" && echo "embedded-rules: OK" ;;
   *) check "$@" && echo "embedded-rules: OK" ;;
 esac

@@ -20,14 +20,14 @@ constexpr std::uint8_t kErrCommunication = 0x10;  // 0x1001 bit 4
 }  // namespace
 
 // ------------------------------------------------------------------ NodeCore
-NodeCore::NodeCore(hal::CanPort& port, NodeId node, std::span<const hal::od::Entry> entries)
+NodeCore::NodeCore(hal::CanPort& port, NodeId node, std::span<const slave::od::Entry> entries)
     : port_(port), node_(node), entries_(entries), dict_(entries, node), sdo_(dict_) {
   hb_.node = node;
 }
 
 void NodeCore::reset_dictionary(bool communication_only) {
   if (!communication_only) {
-    dict_ = hal::od::Dictionary(entries_, node_);
+    dict_ = slave::od::Dictionary(entries_, node_);
     return;
   }
   for (const auto& e : entries_) {
@@ -144,7 +144,7 @@ void NodeCore::send_emcy(std::uint16_t code, std::uint8_t error_register) {
 
 // ------------------------------------------------------------------ EmulatedDrive
 EmulatedDrive::EmulatedDrive(hal::CanPort& port, NodeId node, const NodeOptions& options)
-    : opt_(options), core_(port, node, hal::od::drive_entries()) {
+    : opt_(options), core_(port, node, slave::od::drive_entries()) {
   reset_application();
 }
 
@@ -452,7 +452,7 @@ void EmulatedDrive::poll(std::uint64_t now_ns) {
 
 // ------------------------------------------------------------------ EmulatedGauge
 EmulatedGauge::EmulatedGauge(hal::CanPort& port, NodeId node)
-    : core_(port, node, hal::od::gauge_entries()) {}
+    : core_(port, node, slave::od::gauge_entries()) {}
 
 void EmulatedGauge::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
   (void)now_ns;

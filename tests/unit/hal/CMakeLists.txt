@@ -9,7 +9,7 @@ add_executable(flexarm_hal_tests
   budget_test.cpp
   device_files_test.cpp
   random_frames_test.cpp)
-target_link_libraries(flexarm_hal_tests PRIVATE flexarm_hal GTest::gtest_main flexarm_warnings)
+target_link_libraries(flexarm_hal_tests PRIVATE flexarm_hal flexarm_canopen_slave GTest::gtest_main flexarm_warnings)
 target_compile_definitions(flexarm_hal_tests PRIVATE
   FLEXARM_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/can_bridge/protocol")
 gtest_discover_tests(flexarm_hal_tests TEST_PREFIX "hal." DISCOVERY_TIMEOUT 60)

@@ -13,10 +13,10 @@
 
 #include "eds_ini.hpp"
 #include "flexarm/hal/canopen.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
 #include "flexarm/hal/pdo.hpp"
 
-namespace od = flexarm::hal::od;
+namespace od = flexarm::slave::od;
 namespace pdo = flexarm::hal::pdo;
 namespace co = flexarm::hal::canopen;
 

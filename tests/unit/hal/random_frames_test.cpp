@@ -7,13 +7,14 @@
 
 #include "flexarm/hal/canopen_master.hpp"
 #include "flexarm/hal/memory_can_port.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/sdo.hpp"
 
 namespace co = flexarm::hal::canopen;
 namespace pdo = flexarm::hal::pdo;
 namespace sdo = flexarm::hal::sdo;
-namespace od = flexarm::hal::od;
+namespace od = flexarm::slave::od;
 using flexarm::hal::CanFrame;
 
 namespace {
@@ -43,7 +44,7 @@ CanFrame random_frame(Lcg& r) {
 TEST(RandomFrames, DecodersNeverCrashAndReencodeExactly) {
   Lcg r;
   od::Dictionary dict{od::drive_entries(), 2};
-  sdo::Server server{dict};
+  flexarm::slave::SdoServer server{dict};
   sdo::Client client{};
   std::uint64_t ok = 0, rejected = 0;
   for (int i = 0; i < 5000; ++i) {

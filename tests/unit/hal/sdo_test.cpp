@@ -4,12 +4,13 @@
 #include <initializer_list>
 
 #include "golden_frame.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/sdo.hpp"
 
 namespace co = flexarm::hal::canopen;
 namespace sdo = flexarm::hal::sdo;
-namespace od = flexarm::hal::od;
+namespace od = flexarm::slave::od;
 using flexarm::hal::CanFrame;
 
 namespace {
@@ -17,7 +18,7 @@ using flexarm::test::frame;
 
 struct DriveServer : ::testing::Test {
   od::Dictionary dict{od::drive_entries(), 2};
-  sdo::Server server{dict};
+  flexarm::slave::SdoServer server{dict};
   std::optional<CanFrame> ask(std::initializer_list<int> bytes) {
     return server.handle(frame(0x602, bytes));
   }
@@ -148,7 +149,7 @@ TEST_F(DriveServer, IgnoresMalformedAndForeign) {
 
 TEST(SdoClient, UploadDownloadAgainstServer) {
   od::Dictionary dict{od::gauge_entries(), 4};
-  sdo::Server server{dict};
+  flexarm::slave::SdoServer server{dict};
   sdo::Client client{};
   auto req = client.upload(4, 0x1A00, 1, 0);
   ASSERT_TRUE(req.has_value());

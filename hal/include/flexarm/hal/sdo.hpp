@@ -1,5 +1,6 @@
-// SDO expedited transfers (CiA 301 7.2.4.3): frame codec, abort codes, a server over an
-// od::Dictionary and a client with a timeout on the injected time. Segmented and block
+// SDO expedited transfers (CiA 301 7.2.4.3): frame codec, abort codes and the master's
+// client with a timeout on the injected time (the server, slave side, is
+// flexarm/canopen_slave/sdo_server.hpp). Segmented and block
 // transfers are not used on this bus (every object is <= 4 bytes): both sides abort
 // them with 0x05040001.
 #pragma once
@@ -9,7 +10,6 @@
 
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
 
 namespace flexarm::hal::sdo {
 
@@ -57,20 +57,6 @@ CanFrame encode(canopen::NodeId node, bool to_server, const Message& m);
 /// initiate, segment and block command specifiers give kOutOfRange.
 canopen::DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server,
                              Message& out);
-
-/// SDO server of one node.
-class Server {
- public:
-  explicit Server(od::Dictionary& dict) : dict_(dict) {}
-  /// The response to a received frame, if it is a request to this server. Malformed
-  /// requests are counted; unknown command specifiers are answered with an abort.
-  std::optional<CanFrame> handle(const CanFrame& rx);
-  [[nodiscard]] const canopen::RxStats& stats() const { return stats_; }
-
- private:
-  od::Dictionary& dict_;
-  canopen::RxStats stats_{};
-};
 
 /// SDO client for one transfer at a time, timeout on the time arguments.
 class Client {

@@ -17,7 +17,8 @@
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/hal/monitor.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
 
@@ -59,7 +60,7 @@ struct NodeCounters {
 /// NMT slave, heartbeat producer (0x1017), SDO server and EMCY producer of one node.
 class NodeCore {
  public:
-  NodeCore(hal::CanPort& port, NodeId node, std::span<const hal::od::Entry> entries);
+  NodeCore(hal::CanPort& port, NodeId node, std::span<const slave::od::Entry> entries);
   NodeCore(const NodeCore&) = delete;
   NodeCore& operator=(const NodeCore&) = delete;
   NodeCore(NodeCore&&) = delete;
@@ -97,8 +98,8 @@ class NodeCore {
   [[nodiscard]] NmtState nmt() const { return nmt_; }
   [[nodiscard]] bool booted() const { return hb_.booted; }
   [[nodiscard]] bool operational() const { return booted() && nmt_ == NmtState::kOperational; }
-  hal::od::Dictionary& dict() { return dict_; }
-  [[nodiscard]] const hal::od::Dictionary& dict() const { return dict_; }
+  slave::od::Dictionary& dict() { return dict_; }
+  [[nodiscard]] const slave::od::Dictionary& dict() const { return dict_; }
   NodeCounters& counters() { return counters_; }
   [[nodiscard]] const NodeCounters& counters() const { return counters_; }
   [[nodiscard]] const hal::canopen::Emcy& last_emcy() const { return last_emcy_; }
@@ -109,9 +110,9 @@ class NodeCore {
   [[nodiscard]] bool emcy_allowed() const;  ///< booted and pre-operational / operational
   hal::CanPort& port_;
   NodeId node_;
-  std::span<const hal::od::Entry> entries_;
-  hal::od::Dictionary dict_;
-  hal::sdo::Server sdo_;
+  std::span<const slave::od::Entry> entries_;
+  slave::od::Dictionary dict_;
+  slave::SdoServer sdo_;
   hal::monitor::HeartbeatProducer hb_{};
   NmtState nmt_ = NmtState::kBootUp;  ///< initialising until the boot-up is sent
   hal::canopen::Emcy last_emcy_{};

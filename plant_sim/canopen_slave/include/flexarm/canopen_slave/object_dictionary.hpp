@@ -1,4 +1,5 @@
-// A fixed, table-driven object dictionary (CiA 301 7.4) for the SDO server: the drive's
+// A fixed, table-driven object dictionary (CiA 301 7.4) for the SDO server of an emulated
+// node (slave side: plant_sim/nodes and tests use it; the master has none): the drive's
 // and the gauge's entries, with types, access, limits and defaults. No heap: the values
 // live in a fixed array inside the dictionary object. The tables are the single source
 // the EDS files are checked against.
@@ -11,7 +12,9 @@
 
 #include "flexarm/hal/canopen.hpp"
 
-namespace flexarm::hal::od {
+namespace flexarm::slave::od {
+
+namespace canopen = hal::canopen;
 
 /// CiA 301 Table 44 data type indices (as written in EDS DataType=).
 enum class DataType : std::uint8_t {
@@ -76,4 +79,4 @@ class Dictionary {
   canopen::NodeId node_;
 };
 
-}  // namespace flexarm::hal::od
+}  // namespace flexarm::slave::od

@@ -1,4 +1,5 @@
-#include "flexarm/hal/object_dictionary.hpp"
+// The drive's and the gauge's object dictionaries (see object_dictionary.hpp).
+#include "flexarm/canopen_slave/object_dictionary.hpp"
 
 #include "flexarm/hal/cia402.hpp"
 #include "flexarm/hal/pdo.hpp"
@@ -6,7 +7,13 @@
 #include "flexarm/hal/units.hpp"
 #include "flexarm/hal/od_index.hpp"
 
-namespace flexarm::hal::od {
+namespace flexarm::slave::od {
+
+namespace cia402 = hal::cia402;
+namespace obj = hal::obj;
+namespace pdo = hal::pdo;
+namespace sdo = hal::sdo;
+namespace units = hal::units;
 
 namespace {
 using T = DataType;
@@ -213,4 +220,4 @@ std::int64_t Dictionary::get(std::uint16_t index, std::uint8_t sub) const {
   return i < 0 ? 0 : values_[static_cast<std::size_t>(i)];
 }
 
-}  // namespace flexarm::hal::od
+}  // namespace flexarm::slave::od
