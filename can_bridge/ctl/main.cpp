@@ -264,9 +264,7 @@ std::string drop_privileges(const std::string& user) {
   return {};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"flexarm-ctl: the flexarm firmware cycle on a SocketCAN interface"};
   const char* env_if = std::getenv("FLEXARM_CAN_IF");
   std::string ifname = env_if != nullptr ? env_if : "";
@@ -420,7 +418,9 @@ int main(int argc, char** argv) {
   }
   // Percentiles from the loop's fixed-size histograms (fw::LogHistogram: exact below
   // 64 ns / 64 calls, above that at most 1/32 below the value; max and mean exact).
-  const std::uint64_t p50 = latency.percentile(0.5), p99 = latency.percentile(0.99), pmax = latency.max();
+  const std::uint64_t p50 = latency.percentile(0.5);
+  const std::uint64_t p99 = latency.percentile(0.99);
+  const std::uint64_t pmax = latency.max();
   auto us_stats = [](const fw::LogHistogram& h) {
     return nlohmann::json{{"p50", static_cast<double>(h.percentile(0.5)) * 1e-3},
                           {"p99", static_cast<double>(h.percentile(0.99)) * 1e-3},
@@ -501,4 +501,19 @@ int main(int argc, char** argv) {
     return loop.safe_confirmed() ? 3 : 4;
   }
   return rc;
+}
+
+}  // namespace
+
+// An exception that escaped (out of memory, a library's error) is a run-time error with
+// its message, exit 1, not std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "flexarm-ctl: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "flexarm-ctl: error: unknown exception\n");
+  }
+  return 1;
 }

@@ -176,8 +176,10 @@ std::array<DriveSafeState, 3> safe_state_of(const std::array<hal::JointDriveStat
 }
 
 std::string safe_state_text(const std::array<DriveSafeState, 3>& safe) {
-  std::string yes, no;
-  int n_yes = 0, n_no = 0;
+  std::string yes;
+  std::string no;
+  int n_yes = 0;
+  int n_no = 0;
   for (std::size_t i = 0; i < 3; ++i) {
     const std::string n = std::to_string(i + 1);
     if (safe[i].confirmed) {

@@ -296,7 +296,8 @@ std::string SocketCanPort::setup_socket(int* error_code) {
 }
 
 void SocketCanPort::refresh_clock_offset() {
-  timespec mono{}, real{};
+  timespec mono{};
+  timespec real{};
   clock_gettime(CLOCK_MONOTONIC, &mono);
   clock_gettime(CLOCK_REALTIME, &real);
   kernel_calls_ += 2;

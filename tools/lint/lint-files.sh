@@ -1,8 +1,35 @@
-# Sourced by tools/lint/{cppcheck,clang-tidy}.sh: the explicit list of translation units
-# under static analysis (paths relative to the repository root). A new source file is
-# analysed only once it is added here, so work in progress elsewhere cannot break lint.
-# tests/unit/lint/all_headers.cpp includes every firmware/, hal/ and canopen_slave header under lint.
+# Sourced by tools/lint/{cppcheck,clang-tidy}.sh and clang-tidy-changed.sh.
 # shellcheck shell=bash
+
+# lint_tus BUILD_DIR PROFILE: the first-party translation units of the compile database
+# BUILD_DIR/compile_commands.json (files inside the repository, outside any build tree),
+# relative to the repository root, sorted; derived, not listed by hand, so every
+# first-party .cpp the build compiles is analysed. PROFILE:
+#   embedded  firmware/, hal/, plant_sim/canopen_slave/ and tests/unit/lint/all_headers.cpp
+#             (which includes every firmware/hal header): the repository's .clang-tidy
+#   host      every other one (can_bridge, plant_sim, tools, tests): clang-tidy-host.yaml
+lint_tus() {
+  /usr/bin/python3 - "$1" "$2" "$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)" <<'PY'
+import json, os, sys
+build, profile, root = sys.argv[1], sys.argv[2], os.path.realpath(sys.argv[3])
+db = json.load(open(os.path.join(build, "compile_commands.json")))
+builds = {os.path.realpath(build)}
+out = set()
+for c in db:
+    f = os.path.realpath(os.path.join(c.get("directory", ""), c["file"]))
+    if not f.startswith(root + os.sep) or any(f.startswith(b + os.sep) for b in builds):
+        continue
+    rel = os.path.relpath(f, root)
+    if rel.startswith("build/") or not rel.endswith(".cpp"):
+        continue
+    embedded = rel.startswith(("firmware/", "hal/", "plant_sim/canopen_slave/")) or rel == "tests/unit/lint/all_headers.cpp"
+    if (profile == "embedded") == embedded:
+        out.add(rel)
+print("\n".join(sorted(out)))
+PY
+}
+
+# The translation units cppcheck analyses (explicit; clang-tidy uses lint_tus).
 lint_firmware_hal_tus=(
   firmware/src/instantiations.cpp
   hal/src/canopen.cpp

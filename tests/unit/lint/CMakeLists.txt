@@ -9,7 +9,7 @@
 # dialect and the project warnings (so each header is also checked to compile in the
 # embedded dialect); clang-tidy and cppcheck analyse it through compile_commands.json.
 add_library(flexarm_lint_headers OBJECT all_headers.cpp)
-target_link_libraries(flexarm_lint_headers PRIVATE flexarm_firmware flexarm_embedded flexarm_warnings)
+target_link_libraries(flexarm_lint_headers PRIVATE flexarm_firmware flexarm_canopen_slave flexarm_embedded flexarm_warnings)
 
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   return()
@@ -38,6 +38,14 @@ foreach(_t IN ITEMS cppcheck clang-tidy)
 endforeach()
 # clang-tidy parses every TU like a compiler: give it both cores to itself.
 set_tests_properties(lint.clang_tidy PROPERTIES PROCESSORS 2)
+# clang-tidy's host profile on every other first-party TU (can_bridge, plant_sim, tools,
+# tests: about 70): label lint_all, not lint, so that the CI's lint stage stays at the
+# embedded set; run it on its own (ctest -L lint_all), the pre-commit hook checks the
+# changed files in their profile (docs/architecture.md "Static analysis").
+if(FLEXARM_CLANG_TIDY)
+  add_test(NAME lint.clang_tidy_host COMMAND bash ${_lint}/clang-tidy.sh ${CMAKE_BINARY_DIR} host)
+  set_tests_properties(lint.clang_tidy_host PROPERTIES LABELS lint_all PROCESSORS 2 TIMEOUT 7200)
+endif()
 
 # Doxygen: the /// comments of the public headers build without a warning
 # (cmake/Doxygen.cmake: WARN_AS_ERROR = FAIL_ON_WARNINGS). Skipped (77) without doxygen.
