@@ -2,6 +2,7 @@
 // static analysis (explicit list; new headers are added here when their owner is ready
 // for lint). Also checks that each header is self-contained enough to be included first.
 #include "flexarm/fw/control_law.hpp"
+#include "flexarm/fw/controller_loop.hpp"
 #include "flexarm/fw/cycle.hpp"
 #include "flexarm/fw/cycle_bus.hpp"
 #include "flexarm/fw/cycle_config.hpp"
@@ -27,7 +28,8 @@
 #include "flexarm/hal/joint_drive.hpp"
 #include "flexarm/hal/memory_can_port.hpp"
 #include "flexarm/hal/monitor.hpp"
-#include "flexarm/hal/object_dictionary.hpp"
+#include "flexarm/canopen_slave/object_dictionary.hpp"
+#include "flexarm/canopen_slave/sdo_server.hpp"
 #include "flexarm/hal/pdo.hpp"
 #include "flexarm/hal/sdo.hpp"
 #include "flexarm/hal/trace_can_port.hpp"
