@@ -247,6 +247,9 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
   m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
   const Vec3<P> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
   const Vec3<P> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
+  // The null-space kernel of the 2x3 task Jacobian is the cross product of its rows:
+  // that is what ties the law to three joints (fw::kJoints, one drive each: cycle_bus.hpp).
+  static_assert(kJoints == 3, "the kernel of J_e as the cross product of its two rows needs three joints");
   m.kernel = r0.cross(r1).template cast<Kernel_m2<S>>();
   m.det_a = DetA_kgm3<S>(m.h_bm.dot(m.kernel.transpose()));
   m.coupling_momentum_Ns = Momentum_Ns<S>(m.h_bm.dot(qd.transpose()));

@@ -13,7 +13,7 @@
 namespace flexarm::fw {
 
 /// Joints of the arm. The maths needs exactly three: the null-space kernel of J_e (2x3)
-/// is the cross product of its two rows (control_law.hpp), and Vec3/Mat3 below are the
+/// is the cross product of its two rows (compute_model in model.hpp, where a static_assert checks it), and Vec3/Mat3 below are the
 /// joint-space vectors and matrices. The bus has one drive per joint (fw/cycle_bus.hpp
 /// checks the node table against it).
 inline constexpr int kJoints = 3;
