@@ -57,7 +57,6 @@ using namespace flexarm;
 volatile std::sig_atomic_t g_signal = 0;
 void on_signal(int s) { g_signal = s; }
 
-
 /// Records every frame sent and received in candump -l format (CLOCK_REALTIME stamps).
 /// No system call per frame: received frames carry their kernel stamp, sent ones the
 /// newest time the platform knows (the slot it woke for, a receive stamp, its clock
@@ -195,9 +194,7 @@ class SocketCanPlatform final : public ctl::Platform {
     log_.at_least(abs_ns);
   }
   [[nodiscard]] bool stop_requested() const override { return g_signal != 0; }
-  [[nodiscard]] std::uint64_t kernel_calls() const override {
-    return calls_ + sock_.kernel_calls() + log_.writes();
-  }
+  [[nodiscard]] std::uint64_t kernel_calls() const override { return calls_ + sock_.kernel_calls() + log_.writes(); }
 
  private:
   can_bridge::SocketCanPort& sock_;
@@ -278,28 +275,34 @@ int run(int argc, char** argv) {
   std::string user;
   std::string deadlines = "cia";
   bool quiet = false;
-  app.add_option("scenario", scenario_arg, "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7, fig7-com, fig7-anticipate)");
+  app.add_option("scenario", scenario_arg,
+                 "Scenario TOML file or shipped name (fig3, fig4, fig6, fig7, fig7-com, fig7-anticipate)");
   app.add_option("--if", ifname, "CAN interface (default $FLEXARM_CAN_IF)");
-  app.add_option("--mode", mode, "lockstep: cycle as fast as the plant answers, simulated time = cycle x 1 ms; "
-                                 "realtime: 1 kHz on CLOCK_MONOTONIC")
+  app.add_option("--mode", mode,
+                 "lockstep: cycle as fast as the plant answers, simulated time = cycle x 1 ms; "
+                 "realtime: 1 kHz on CLOCK_MONOTONIC")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--profile", profile, "Base controller parameters")
       ->check(CLI::IsMember({"robust", "paper"}))
       ->capture_default_str();
   app.add_option("--set", sets, "Override NAME=VALUE (repeatable), as flexarm-sim --set");
-  app.add_option("--scalar", scalar, "Controller scalar type: double (default), float or fixed, as flexarm-sim --scalar");
+  app.add_option("--scalar", scalar,
+                 "Controller scalar type: double (default), float or fixed, as flexarm-sim --scalar");
   app.add_option("--out", out_dir, "Output directory (default out/ctl-<scenario>-<profile>)");
-  app.add_option("--timeout-ms", timeout_ms, "Lock-step: wall-clock bound of one cycle's wait for the plant's "
-                                             "feedback (nothing at all: 'plant not answering', some: the silent "
-                                             "node's 'PDO missing'); only a dead plant reaches it")
+  app.add_option("--timeout-ms", timeout_ms,
+                 "Lock-step: wall-clock bound of one cycle's wait for the plant's "
+                 "feedback (nothing at all: 'plant not answering', some: the silent "
+                 "node's 'PDO missing'); only a dead plant reaches it")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
-  app.add_option("--user", user, "Run as this user after the real-time set-up (started as root); without it, "
-                                 "root keeps only CAP_SYS_NICE and CAP_IPC_LOCK (docs/hil.md \"Privileges\")");
-  app.add_option("--deadlines", deadlines, "Deadline profile: cia (docs/can-protocol.md: heartbeat 250 ms, RPDO1 and "
-                                           "feedback 3 ms) or slow-host (2000 ms, 100 ms, 100 ms: only for a "
-                                           "host that cannot keep 1 kHz, with flexarm-plant --sync-window off)")
+  app.add_option("--user", user,
+                 "Run as this user after the real-time set-up (started as root); without it, "
+                 "root keeps only CAP_SYS_NICE and CAP_IPC_LOCK (docs/hil.md \"Privileges\")");
+  app.add_option("--deadlines", deadlines,
+                 "Deadline profile: cia (docs/can-protocol.md: heartbeat 250 ms, RPDO1 and "
+                 "feedback 3 ms) or slow-host (2000 ms, 100 ms, 100 ms: only for a "
+                 "host that cannot keep 1 kHz, with flexarm-plant --sync-window off)")
       ->check(CLI::IsMember({"cia", "slow-host"}))
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No summary on stdout");
@@ -382,7 +385,7 @@ int run(int argc, char** argv) {
     return 1;
   }
 
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
@@ -396,7 +399,9 @@ int run(int argc, char** argv) {
   lc.plant_name = "CAN " + ifname + " (flexarm-ctl " + mode + ")";
   lc.transport_name = "can";
   lc.ifname = ifname;
-  if (!quiet) std::fprintf(stderr, "flexarm-ctl: %s, %s, scenario %s: waiting for nodes 1-4\n", ifname.c_str(), mode.c_str(), cfg.scenario_name.c_str());
+  if (!quiet)
+    std::fprintf(stderr, "flexarm-ctl: %s, %s, scenario %s: waiting for nodes 1-4\n", ifname.c_str(), mode.c_str(),
+                 cfg.scenario_name.c_str());
   ctl::LoopResult loop = ctl::run_controller(port, platform, cfg, lc);
   const std::string log_error = port.close_log();
   if (!log_error.empty()) std::fprintf(stderr, "flexarm-ctl: error: %s\n", log_error.c_str());
@@ -444,8 +449,10 @@ int run(int argc, char** argv) {
     j["rx_overflow_frames"] = sock.counters().rx_overflow;
     // Kernel filters: what the counting socket saw; user-space filters: the port's count.
     std::optional<std::uint64_t> filtered;
-    if (!sock.kernel_filtering()) filtered = sock.counters().rx_filtered;
-    else if (drop_counter) filtered = drop_counter->count();
+    if (!sock.kernel_filtering())
+      filtered = sock.counters().rx_filtered;
+    else if (drop_counter)
+      filtered = drop_counter->count();
     j["rx_filtered_frames"] = filtered ? nlohmann::json(*filtered) : nlohmann::json(nullptr);
     j["link_down_events"] = sock.counters().link_down_events;
     j["sync_to_command_us"] = us_stats(latency);
@@ -455,15 +462,17 @@ int run(int argc, char** argv) {
                                {"p99", calls.percentile(0.99)},
                                {"max", calls.max()},
                                {"cycles", calls.count()},
-                               {"counted", "cycles outside the safe phase, wake-up to commands sent: clock_nanosleep, ppoll, "
-                                           "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
+                               {"counted",
+                                "cycles outside the safe phase, wake-up to commands sent: clock_nanosleep, ppoll, "
+                                "recvmmsg, sendmmsg, ioctl, write (candump.log) and clock reads"}};
     j["fault"] = loop.faulted ? nlohmann::json(ctl::fault_text(loop.fault, ifname)) : nlohmann::json(nullptr);
     j["fault_node"] = loop.fault.node;
     if (loop.faulted) {
       nlohmann::json drives = nlohmann::json::array();
       for (std::size_t i = 0; i < 3; ++i) {
         const auto& d = loop.safe[i];
-        drives.push_back({{"node", i + 1}, {"confirmed", d.confirmed},
+        drives.push_back({{"node", i + 1},
+                          {"confirmed", d.confirmed},
                           {"last_state", hal::cia402::name(d.last_state)},
                           {"reported_after_fault", d.reported_after_fault}});
       }
@@ -485,9 +494,8 @@ int run(int argc, char** argv) {
   std::printf("flexarm-ctl: %" PRIu64 " cycles (%" PRIu64 " running), %" PRIu64 " overruns, %" PRIu64
               " incomplete; SYNC-to-command latency p50 %.1f us, p99 %.1f us, max %.1f us (CLOCK_MONOTONIC); "
               "%.2f system calls per cycle\n",
-              loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles,
-              static_cast<double>(p50) * 1e-3, static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3,
-              calls_mean);
+              loop.cycles, loop.run_cycles, loop.overruns, loop.incomplete_cycles, static_cast<double>(p50) * 1e-3,
+              static_cast<double>(p99) * 1e-3, static_cast<double>(pmax) * 1e-3, calls_mean);
   const std::string safe_text = loop.faulted ? ctl::safe_state_text(loop.safe) : std::string();
   if (g_signal != 0) {
     std::fprintf(stderr, "flexarm-ctl: stopped by signal %d: safe state (zero torque, quick stop) %s\n",

@@ -34,8 +34,7 @@ fw::StartupParams startup_params(const sim::SimConfig& cfg) {
   return sp;
 }
 
-template <class S>
-fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
+template <class S> fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep) {
   fw::CycleConfig<S> cc{};
   cc.arm = fw::convert_params<S>(cfg.arm);
   cc.control = fw::convert_params<S>(cfg.control);
@@ -188,13 +187,15 @@ std::string safe_state_text(const std::array<DriveSafeState, 3>& safe) {
     } else {
       ++n_no;
       const bool none = safe[i].last_state == hal::cia402::State::kUnknown;
-      no += (no.empty() ? "" : ", ") + n + (none ? " (no statusword)" : std::string(" (last statusword: ") +
-                                                                          hal::cia402::name(safe[i].last_state) + ")");
+      no += (no.empty() ? "" : ", ") + n +
+            (none ? " (no statusword)"
+                  : std::string(" (last statusword: ") + hal::cia402::name(safe[i].last_state) + ")");
     }
   }
   std::string s;
   if (n_yes > 0) s = std::string(n_yes > 1 ? "confirmed by drives " : "confirmed by drive ") + yes;
-  if (n_no > 0) s += (s.empty() ? "" : "; ") + std::string(n_no > 1 ? "NOT confirmed by drives " : "NOT confirmed by drive ") + no;
+  if (n_no > 0)
+    s += (s.empty() ? "" : "; ") + std::string(n_no > 1 ? "NOT confirmed by drives " : "NOT confirmed by drive ") + no;
   return s;
 }
 

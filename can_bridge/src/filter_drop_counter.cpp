@@ -19,7 +19,8 @@ std::unique_ptr<FilterDropCounter> FilterDropCounter::open(const char* ifname,
                                                            const std::vector<CanIdFilter>& not_counted,
                                                            std::string* error) {
   auto fail = [&](const char* what, int fd) -> std::unique_ptr<FilterDropCounter> {
-    if (error != nullptr) *error = std::string("filter drop counter on '") + ifname + "': " + what + ": " + std::strerror(errno);
+    if (error != nullptr)
+      *error = std::string("filter drop counter on '") + ifname + "': " + what + ": " + std::strerror(errno);
     if (fd >= 0) ::close(fd);
     return nullptr;
   };
@@ -31,7 +32,8 @@ std::unique_ptr<FilterDropCounter> FilterDropCounter::open(const char* ifname,
   // extended frames match every inverted one: counted, as the port drops them.
   for (const auto& f : not_counted) inv.push_back(can_filter{f.id | CAN_INV_FILTER, f.mask | CAN_EFF_FLAG});
   const int join = 1;
-  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_JOIN_FILTERS, &join, sizeof join) != 0) return fail("CAN_RAW_JOIN_FILTERS", fd);
+  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_JOIN_FILTERS, &join, sizeof join) != 0)
+    return fail("CAN_RAW_JOIN_FILTERS", fd);
   if (!inv.empty() && ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, inv.data(),
                                    static_cast<socklen_t>(inv.size() * sizeof(can_filter))) != 0) {
     return fail("CAN_RAW_FILTER", fd);

@@ -27,12 +27,11 @@ using hal::CanBusState;
 using hal::CanFrame;
 using hal::RxFrame;
 
-constexpr std::size_t kBatch = 32;         // frames per sendmmsg / recvmmsg
-constexpr int kMaxRecvCallsPerReceive = 16;  // bound the work of one receive()
+constexpr std::size_t kBatch = 32;                       // frames per sendmmsg / recvmmsg
+constexpr int kMaxRecvCallsPerReceive = 16;              // bound the work of one receive()
 constexpr std::uint64_t kIfCheckPeriodNs = 100'000'000;  // SIOCGIFFLAGS poll while up
 // ... or after this many bus_state() calls without a newer receive stamp (no traffic).
 constexpr std::uint32_t kIfCheckCalls = 1000;
-
 
 std::int64_t ts_to_ns(const timespec& ts) {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
@@ -49,7 +48,13 @@ std::string errno_text(int err) {
 bool valid_fd_len(std::uint8_t len) {
   if (len <= 8) return true;
   switch (len) {
-    case 12: case 16: case 20: case 24: case 32: case 48: case 64: return true;
+    case 12:
+    case 16:
+    case 20:
+    case 24:
+    case 32:
+    case 48:
+    case 64: return true;
     default: return false;
   }
 }
@@ -69,8 +74,7 @@ int if_flags(int fd, const std::string& name) {
   return ifr.ifr_flags;
 }
 
-template <typename T>
-int set_opt(int fd, int level, int name, const T& value) {
+template <typename T> int set_opt(int fd, int level, int name, const T& value) {
   return ::setsockopt(fd, level, name, &value, static_cast<socklen_t>(sizeof value));
 }
 
@@ -103,8 +107,8 @@ SocketCanOpenResult SocketCanPort::open(const char* ifname, const SocketCanOptio
   }
   const std::string name(ifname);
   if (name.size() >= IFNAMSIZ) {
-    r.error = "SocketCAN: interface name '" + name + "' is too long (at most " +
-              std::to_string(IFNAMSIZ - 1) + " characters)";
+    r.error = "SocketCAN: interface name '" + name + "' is too long (at most " + std::to_string(IFNAMSIZ - 1) +
+              " characters)";
     r.error_code = ENAMETOOLONG;
     return r;
   }
@@ -159,10 +163,10 @@ std::string SocketCanPort::open_raw_socket(int* error_code) {
       return setup_failed(error_code, e,
                           "raw CAN sockets are not available: socket(PF_CAN, SOCK_RAW, CAN_RAW) "
                           "failed with EPROTONOSUPPORT (load the 'can-raw' module)");
-    case EACCES: case EPERM:
+    case EACCES:
+    case EPERM:
       return setup_failed(error_code, e, "permission denied creating a PF_CAN socket (" + errno_text(e) + ")");
-    default:
-      return setup_failed(error_code, e, "socket(PF_CAN) failed: " + errno_text(e));
+    default: return setup_failed(error_code, e, "socket(PF_CAN) failed: " + errno_text(e));
   }
 }
 
@@ -179,8 +183,8 @@ std::string SocketCanPort::check_can_interface(int* error_code, int* mtu) {
   fill_ifreq(ifr, ifname_);
   if (::ioctl(fd_, SIOCGIFHWADDR, &ifr) == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
     return setup_failed(error_code, ENODEV,
-                        "not a CAN interface (link type " + std::to_string(ifr.ifr_hwaddr.sa_family) +
-                            ", CAN is " + std::to_string(ARPHRD_CAN) + ")");
+                        "not a CAN interface (link type " + std::to_string(ifr.ifr_hwaddr.sa_family) + ", CAN is " +
+                            std::to_string(ARPHRD_CAN) + ")");
   }
 
   *mtu = CAN_MTU;
@@ -286,8 +290,7 @@ std::string SocketCanPort::setup_socket(int* error_code) {
   if (!msg.empty()) return msg;
 
   const int flags = if_flags(fd_, ifname_);
-  state_ = (flags >= 0 && (flags & IFF_UP) == 0) ? CanBusState::kInterfaceDown
-                                                : CanBusState::kErrorActive;
+  state_ = (flags >= 0 && (flags & IFF_UP) == 0) ? CanBusState::kInterfaceDown : CanBusState::kErrorActive;
   controller_state_ = CanBusState::kErrorActive;
   need_reopen_ = false;
   rcvtimeo_ns_ = 0;
@@ -371,8 +374,7 @@ bool SocketCanPort::wait_readable(int timeout_ms) {
   return ::poll(&p, 1, timeout_ms) > 0 && (p.revents & (POLLIN | POLLERR)) != 0;
 }
 
-void SocketCanPort::handle_error_frame(std::uint32_t can_id, const std::uint8_t* d,
-                                       std::uint8_t len) {
+void SocketCanPort::handle_error_frame(std::uint32_t can_id, const std::uint8_t* d, std::uint8_t len) {
   ++counters_.error_frames;
   CanBusState s = controller_state_;
   if ((can_id & CAN_ERR_RESTARTED) != 0) s = CanBusState::kErrorActive;
@@ -412,10 +414,9 @@ std::size_t SocketCanPort::send(std::span<const CanFrame> frames) {
     std::size_t n = 0;
     for (; i < frames.size() && n < kBatch; ++i) {
       const CanFrame& f = frames[i];
-      const bool ok = f.id <= CAN_SFF_MASK &&
-                      (f.fd ? (fd_enabled_ && !f.rtr && f.len <= CanFrame::kMaxFdLen &&
-                               valid_fd_len(f.len))
-                            : f.len <= CanFrame::kMaxClassicalLen);
+      const bool ok =
+          f.id <= CAN_SFF_MASK && (f.fd ? (fd_enabled_ && !f.rtr && f.len <= CanFrame::kMaxFdLen && valid_fd_len(f.len))
+                                        : f.len <= CanFrame::kMaxClassicalLen);
       if (!ok) {
         ++counters_.tx_dropped;
         continue;
@@ -435,8 +436,7 @@ std::size_t SocketCanPort::send(std::span<const CanFrame> frames) {
     }
     std::size_t done = 0;
     while (done < n) {
-      const int r = ::sendmmsg(fd_, msgs.data() + done, static_cast<unsigned>(n - done),
-                               MSG_DONTWAIT);
+      const int r = ::sendmmsg(fd_, msgs.data() + done, static_cast<unsigned>(n - done), MSG_DONTWAIT);
       ++kernel_calls_;
       if (r > 0) {
         done += static_cast<std::size_t>(r);
@@ -504,8 +504,7 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored, int f
     const canfd_frame& c = slots[static_cast<std::size_t>(k)].frame;
     const unsigned bytes = msgs[static_cast<std::size_t>(k)].msg_len;
     std::int64_t t = mono_now;
-    for (cmsghdr* cm = CMSG_FIRSTHDR(&h); cm != nullptr;
-         cm = CMSG_NXTHDR(const_cast<msghdr*>(&h), cm)) {
+    for (cmsghdr* cm = CMSG_FIRSTHDR(&h); cm != nullptr; cm = CMSG_NXTHDR(const_cast<msghdr*>(&h), cm)) {
       if (cm->cmsg_level != SOL_SOCKET) continue;
       if (cm->cmsg_type == SCM_TIMESTAMPNS && cm->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
         timespec ts{};
@@ -514,8 +513,10 @@ int SocketCanPort::recv_batch(std::span<RxFrame> out, std::size_t* stored, int f
       } else if (cm->cmsg_type == SO_RXQ_OVFL && cm->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
         std::uint32_t drops = 0;
         std::memcpy(&drops, CMSG_DATA(cm), sizeof drops);
-        if (have_ovfl_raw_) rx_overflow_ += drops - last_ovfl_raw_;  // wraps correctly
-        else rx_overflow_ += drops;
+        if (have_ovfl_raw_)
+          rx_overflow_ += drops - last_ovfl_raw_;  // wraps correctly
+        else
+          rx_overflow_ += drops;
         last_ovfl_raw_ = drops;
         have_ovfl_raw_ = true;
       }

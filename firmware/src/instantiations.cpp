@@ -8,13 +8,10 @@
 #include "flexarm/fw/model.hpp"
 
 namespace flexarm::fw {
-template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<double>&,
-                                          const Vec3<double>&);
-template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&,
-                                         const Vec3<float>&);
+template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<double>&, const Vec3<double>&);
+template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&, const Vec3<float>&);
 template ControlOutput<double> control_step(const ArmParams<double>&, const ControlParams<double>&,
-                                            ControllerState<double>&, const Measurement<double>&,
-                                            double);
+                                            ControllerState<double>&, const Measurement<double>&, double);
 template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                            ControllerState<float>&, const Measurement<float>&, float);
 using Fx = FixedPoint;

@@ -44,7 +44,8 @@ NmtState apply_nmt(NmtState s, NmtCommand c) {
     case NmtCommand::kStart: return NmtState::kOperational;
     case NmtCommand::kStop: return NmtState::kStopped;
     // Same target state as the resets below, for a different reason: kept apart.
-    case NmtCommand::kEnterPreOperational: return NmtState::kPreOperational;  // NOLINT(bugprone-branch-clone)
+    // NOLINTNEXTLINE(bugprone-branch-clone)
+    case NmtCommand::kEnterPreOperational: return NmtState::kPreOperational;
     // Reset node / communication: the node re-initialises, sends its boot-up and enters
     // pre-operational autonomously (CiA 301 Fig. 48, transitions 2, 11, 12).
     case NmtCommand::kResetNode:

@@ -12,8 +12,7 @@ bool settled(cia402::Goal g, cia402::State s) {
   switch (g) {
     case cia402::Goal::kEnabled: return s == cia402::State::kOperationEnabled;
     case cia402::Goal::kDisabled: return s == cia402::State::kSwitchOnDisabled;
-    case cia402::Goal::kQuickStop:
-      return s == cia402::State::kQuickStopActive || s == cia402::State::kSwitchOnDisabled;
+    case cia402::Goal::kQuickStop: return s == cia402::State::kQuickStopActive || s == cia402::State::kSwitchOnDisabled;
   }
   return false;
 }
@@ -197,15 +196,16 @@ std::size_t Master::receive() {
         claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(buf[i], info, window_)
                                               : gauge_.on_frame(buf[i], info, window_);
       }
-      if (claimed) ++node_frames_;
-      else count(unknown_, DecodeStatus::kWrongId);
+      if (claimed)
+        ++node_frames_;
+      else
+        count(unknown_, DecodeStatus::kWrongId);
     }
     total += n;
     if (n < buf.size()) break;
   }
   return total;
 }
-
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {
   auto& frames = tx_buf_;
@@ -234,8 +234,8 @@ std::size_t Master::send_commands(std::uint64_t t_ns) {
   return port_.send(std::span<const CanFrame>(frames.data(), n));
 }
 
-bool Master::sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data,
-                          std::uint8_t size, std::uint64_t now_ns) {
+bool Master::sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data, std::uint8_t size,
+                          std::uint64_t now_ns) {
   const auto f = sdo_.download(node, index, sub, data, size, now_ns);
   return f && port_.send({&*f, 1}) == 1;
 }

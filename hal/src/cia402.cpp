@@ -69,21 +69,20 @@ State next_state(State s, Command c, std::int16_t quick_stop_option) {
   using C = Command;
   using S = State;
   switch (s) {
-    case S::kSwitchOnDisabled:
-      return c == C::kShutdown ? S::kReadyToSwitchOn : s;  // 2
+    case S::kSwitchOnDisabled: return c == C::kShutdown ? S::kReadyToSwitchOn : s;  // 2
     case S::kReadyToSwitchOn:
-      if (c == C::kSwitchOn) return S::kSwitchedOn;                // 3
-      if (c == C::kEnableOperation) return S::kOperationEnabled;   // 3 + 4
+      if (c == C::kSwitchOn) return S::kSwitchedOn;                                    // 3
+      if (c == C::kEnableOperation) return S::kOperationEnabled;                       // 3 + 4
       if (c == C::kDisableVoltage || c == C::kQuickStop) return S::kSwitchOnDisabled;  // 7
       return s;
     case S::kSwitchedOn:
-      if (c == C::kEnableOperation) return S::kOperationEnabled;  // 4
-      if (c == C::kShutdown) return S::kReadyToSwitchOn;          // 6
+      if (c == C::kEnableOperation) return S::kOperationEnabled;                       // 4
+      if (c == C::kShutdown) return S::kReadyToSwitchOn;                               // 6
       if (c == C::kDisableVoltage || c == C::kQuickStop) return S::kSwitchOnDisabled;  // 10
       return s;
     case S::kOperationEnabled:
-      if (c == C::kSwitchOn) return S::kSwitchedOn;             // 5
-      if (c == C::kShutdown) return S::kReadyToSwitchOn;        // 8
+      if (c == C::kSwitchOn) return S::kSwitchedOn;              // 5
+      if (c == C::kShutdown) return S::kReadyToSwitchOn;         // 8
       if (c == C::kDisableVoltage) return S::kSwitchOnDisabled;  // 9
       if (c == C::kQuickStop) return S::kQuickStopActive;        // 11
       return s;
@@ -96,16 +95,14 @@ State next_state(State s, Command c, std::int16_t quick_stop_option) {
     case S::kNotReadyToSwitchOn:   // leaves by transition 1 only
     case S::kFaultReactionActive:  // leaves by transition 14 only
     case S::kFault:                // leaves by transition 15 (fault reset edge) only
-    case S::kUnknown:
-      return s;
+    case S::kUnknown: return s;
   }
   return s;
 }
 
 // ---- drive side
 void DriveStateMachine::on_controlword(std::uint16_t c) {
-  const bool reset_edge =
-      (c & cw::kFaultReset) != 0 && (last_controlword & cw::kFaultReset) == 0;
+  const bool reset_edge = (c & cw::kFaultReset) != 0 && (last_controlword & cw::kFaultReset) == 0;
   last_controlword = c;
   if (state == State::kFault) {
     if (reset_edge) state = State::kSwitchOnDisabled;  // 15
@@ -129,15 +126,13 @@ void DriveStateMachine::on_quick_stop_done() {
 std::uint16_t DriveStateMachine::statusword() const {
   std::uint16_t s = statusword_bits(state);
   // Voltage enabled while the power stage may be energised; remote: controlled over CAN.
-  if (state == State::kSwitchedOn || state == State::kOperationEnabled ||
-      state == State::kQuickStopActive || state == State::kFaultReactionActive) {
+  if (state == State::kSwitchedOn || state == State::kOperationEnabled || state == State::kQuickStopActive ||
+      state == State::kFaultReactionActive) {
     s = static_cast<std::uint16_t>(s | sw::kVoltageEnabled);
   }
   return static_cast<std::uint16_t>(s | sw::kRemote);
 }
-bool DriveStateMachine::follows_target() const {
-  return state == State::kOperationEnabled && !halted();
-}
+bool DriveStateMachine::follows_target() const { return state == State::kOperationEnabled && !halted(); }
 bool DriveStateMachine::halted() const {
   return state == State::kOperationEnabled && (last_controlword & cw::kHalt) != 0;
 }

@@ -25,13 +25,18 @@ CanFrame encode(canopen::NodeId node, bool to_server, const Message& m) {
   std::uint32_t data = m.data;
   switch (m.kind) {
     case Kind::kDownloadRequest: b0 = static_cast<std::uint8_t>(0x22u | size_bits(m.size)); break;
-    case Kind::kDownloadResponse: b0 = 0x60; data = 0; break;
-    case Kind::kUploadRequest: b0 = 0x40; data = 0; break;
+    case Kind::kDownloadResponse:
+      b0 = 0x60;
+      data = 0;
+      break;
+    case Kind::kUploadRequest:
+      b0 = 0x40;
+      data = 0;
+      break;
     case Kind::kUploadResponse: b0 = static_cast<std::uint8_t>(0x42u | size_bits(m.size)); break;
     case Kind::kAbort: b0 = 0x80; break;
   }
-  if ((m.kind == Kind::kDownloadRequest || m.kind == Kind::kUploadResponse) && m.size != 0 &&
-      m.size < 4) {
+  if ((m.kind == Kind::kDownloadRequest || m.kind == Kind::kUploadResponse) && m.size != 0 && m.size < 4) {
     data &= (1u << (8u * m.size)) - 1u;  // unused bytes are sent as 0
   }
   f.data[0] = b0;
@@ -42,8 +47,7 @@ CanFrame encode(canopen::NodeId node, bool to_server, const Message& m) {
 }
 
 DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server, Message& out) {
-  const std::uint32_t id =
-      canopen::cob_id(to_server ? canopen::cob::kSdoRx : canopen::cob::kSdoTx, node);
+  const std::uint32_t id = canopen::cob_id(to_server ? canopen::cob::kSdoRx : canopen::cob::kSdoTx, node);
   if (f.id != id) return DecodeStatus::kWrongId;
   if (f.rtr) return DecodeStatus::kRtr;
   if (f.len != kLen) return DecodeStatus::kWrongLen;
@@ -71,8 +75,7 @@ DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server, Mes
   } else {
     return DecodeStatus::kOutOfRange;  // segmented / block / reserved specifiers
   }
-  if ((m.kind == Kind::kDownloadRequest || m.kind == Kind::kUploadResponse) && m.size != 0 &&
-      m.size < 4) {
+  if ((m.kind == Kind::kDownloadRequest || m.kind == Kind::kUploadResponse) && m.size != 0 && m.size < 4) {
     m.data &= (1u << (8u * m.size)) - 1u;
   }
   out = m;
@@ -80,8 +83,8 @@ DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server, Mes
 }
 
 // ---- client
-std::optional<CanFrame> Client::upload(canopen::NodeId node, std::uint16_t index,
-                                       std::uint8_t sub, std::uint64_t now_ns) {
+std::optional<CanFrame> Client::upload(canopen::NodeId node, std::uint16_t index, std::uint8_t sub,
+                                       std::uint64_t now_ns) {
   if (busy()) return std::nullopt;
   node_ = node;
   pending_ = Kind::kUploadRequest;
@@ -92,9 +95,8 @@ std::optional<CanFrame> Client::upload(canopen::NodeId node, std::uint16_t index
   return encode(node, true, Message{Kind::kUploadRequest, index, sub, 0, 0});
 }
 
-std::optional<CanFrame> Client::download(canopen::NodeId node, std::uint16_t index,
-                                         std::uint8_t sub, std::uint32_t data, std::uint8_t size,
-                                         std::uint64_t now_ns) {
+std::optional<CanFrame> Client::download(canopen::NodeId node, std::uint16_t index, std::uint8_t sub,
+                                         std::uint32_t data, std::uint8_t size, std::uint64_t now_ns) {
   if (busy() || size < 1 || size > 4) return std::nullopt;
   node_ = node;
   pending_ = Kind::kDownloadRequest;

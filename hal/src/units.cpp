@@ -4,8 +4,7 @@ namespace flexarm::hal::units {
 
 namespace {
 /// Round-to-nearest with saturation to [lo, hi]; NaN -> 0, saturated.
-template <class T>
-Quantized<T> quantize(double value, double per_lsb, double lo, double hi) {
+template <class T> Quantized<T> quantize(double value, double per_lsb, double lo, double hi) {
   const double x = value / per_lsb;
   if (!(x == x)) return {T{0}, true};  // NaN (no <cmath> classification needed)
   // Values that round to the end of the range are not "saturated".

@@ -32,14 +32,12 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-
 /// --gauge-stall-after: passes everything through except the gauge's TPDO1 (0x184) once
 /// the plant's simulated time has passed the given value (a stale gauge for fault tests;
 /// heartbeats and SDO keep going). Dropped frames are counted.
 class GaugeStallPort final : public flexarm::hal::CanPort {
  public:
-  GaugeStallPort(flexarm::hal::CanPort& inner, double stall_after_s)
-      : inner_(inner), stall_after_s_(stall_after_s) {}
+  GaugeStallPort(flexarm::hal::CanPort& inner, double stall_after_s) : inner_(inner), stall_after_s_(stall_after_s) {}
   void set_bus(flexarm::plant::nodes::EmulatedBus* bus) { bus_ = bus; }
   std::size_t send(std::span<const flexarm::hal::CanFrame> frames) override {
     if (stall_after_s_ < 0.0 || bus_ == nullptr || bus_->plant().time_s() <= stall_after_s_) {
@@ -139,8 +137,9 @@ int main(int argc, char** argv) {
   using plant::nodes::BusConfig;
   using plant::nodes::StepMode;
 
-  CLI::App app{"flexarm-plant: three emulated CiA 402 drives and the strain gauge of the "
-               "flexarm around a MuJoCo plant, on a SocketCAN interface"};
+  CLI::App app{
+      "flexarm-plant: three emulated CiA 402 drives and the strain gauge of the "
+      "flexarm around a MuJoCo plant, on a SocketCAN interface"};
   const char* env_if = std::getenv("FLEXARM_CAN_IF");
   std::vector<std::string> ifnames;  // a vector: two names get a message about the interface
   std::string mode = "lockstep";
@@ -157,39 +156,54 @@ int main(int argc, char** argv) {
   BusConfig cfg;
   auto& s = cfg.sensors;
   app.add_option("--if", ifnames, "CAN interface, one (default $FLEXARM_CAN_IF)");
-  app.add_option("--mode", mode, "lockstep: one control period per SYNC; realtime: physics "
-                                 "follows the wall clock")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  app.add_option("--mode", mode,
+                 "lockstep: one control period per SYNC; realtime: physics "
+                 "follows the wall clock")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
   app.add_option("--q0-deg", q0_text, "Initial joint angles q1,q2,q3 [deg]")->capture_default_str();
   // The gauge's range (INT32 nm, hal/units.hpp): a start outside it cannot be reported.
   app.add_option("--base-x0", cfg.base_x0_m, "Initial base deflection [m]")
-      ->check(finite_in(-2.147483647, 2.147483647))->capture_default_str();
+      ->check(finite_in(-2.147483647, 2.147483647))
+      ->capture_default_str();
   app.add_option("--truth", truth, "Write the true state per period to this CSV file");
   // 1e7 s (116 days) keeps max_time_s * 1e9 well inside the uint64 nanosecond count.
-  app.add_option("--max-time", max_time_s, "Stop after this many wall-clock seconds (0: "
-                                           "until SIGTERM/SIGINT)")
-      ->check(finite_in(0.0, 1e7))->capture_default_str();
+  app.add_option("--max-time", max_time_s,
+                 "Stop after this many wall-clock seconds (0: "
+                 "until SIGTERM/SIGINT)")
+      ->check(finite_in(0.0, 1e7))
+      ->capture_default_str();
   app.add_option("--encoder-cpr", s.encoder_counts_per_rev,
                  "Emulated encoder resolution [counts/rev] (protocol: 1048576 = 2^20)")
-      ->check(CLI::Range(1U, 16777216U))->capture_default_str();
+      ->check(CLI::Range(1U, 16777216U))
+      ->capture_default_str();
   app.add_option("--gauge-resolution", s.gauge_resolution_m, "Gauge quantisation step [m]")
-      ->check(finite_in(0.0, 1.0))->capture_default_str();
+      ->check(finite_in(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--pos-noise", s.position_noise_rad, "Encoder noise sigma [rad]")
-      ->check(finite_in(0.0, 1e3))->capture_default_str();
+      ->check(finite_in(0.0, 1e3))
+      ->capture_default_str();
   app.add_option("--vel-noise", s.velocity_noise_rad_s, "Velocity noise sigma [rad/s]")
-      ->check(finite_in(0.0, 1e3))->capture_default_str();
+      ->check(finite_in(0.0, 1e3))
+      ->capture_default_str();
   app.add_option("--torque-noise", s.torque_noise_Nm, "Torque actual noise sigma [Nm]")
-      ->check(finite_in(0.0, 1e3))->capture_default_str();
+      ->check(finite_in(0.0, 1e3))
+      ->capture_default_str();
   app.add_option("--deflection-noise", s.deflection_noise_m, "Gauge noise sigma [m]")
-      ->check(finite_in(0.0, 1.0))->capture_default_str();
+      ->check(finite_in(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--delay-periods", s.delay_periods, "Extra measurement delay [periods]")
-      ->check(CLI::Range(0U, plant::nodes::SensorConfig::kMaxDelayPeriods))->capture_default_str();
+      ->check(CLI::Range(0U, plant::nodes::SensorConfig::kMaxDelayPeriods))
+      ->capture_default_str();
   app.add_option("--seed", s.seed, "Noise RNG seed")->capture_default_str();
-  app.add_option("--sync-window", sync_window, "Discard RPDOs later than 0x1007 after SYNC: "
-                                               "on|off|auto (auto: off in lockstep)")
-      ->check(CLI::IsMember({"on", "off", "auto"}))->capture_default_str();
+  app.add_option("--sync-window", sync_window,
+                 "Discard RPDOs later than 0x1007 after SYNC: "
+                 "on|off|auto (auto: off in lockstep)")
+      ->check(CLI::IsMember({"on", "off", "auto"}))
+      ->capture_default_str();
   app.add_option("--reaction-ms", reaction_ms, "Quick stop / fault reaction time [ms]")
-      ->check(finite_in(0.0, 10000.0))->capture_default_str();
+      ->check(finite_in(0.0, 10000.0))
+      ->capture_default_str();
   app.add_option("--gauge-stall-after", gauge_stall_s,
                  "Fault test: stop sending the gauge TPDO1 (0x184) once the plant's simulated "
                  "time exceeds SECONDS (heartbeats go on); default: never")
@@ -198,7 +212,8 @@ int main(int argc, char** argv) {
                  "Lock-step: wall time without a frame from the master after which the nodes' "
                  "time follows the wall clock, so that their CiA deadlines (RPDO 3 ms, heartbeat "
                  "250 ms) detect a dead master (docs/hil.md \"Lock-step rule\")")
-      ->check(finite_in(1.0, 600000.0))->capture_default_str();
+      ->check(finite_in(1.0, 600000.0))
+      ->capture_default_str();
   app.add_option("--model", cfg.model_path, "MJCF model")->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "No start-up line");
   try {
@@ -224,8 +239,10 @@ int main(int argc, char** argv) {
       q.push_back(v);
     }
     if (!ok || q.size() != 3) {
-      std::fprintf(stderr, "flexarm-plant: --q0-deg needs three finite numbers q1,q2,q3 in degrees, "
-                           "each in [-360, 360], got '%s'\n", q0_text.c_str());
+      std::fprintf(stderr,
+                   "flexarm-plant: --q0-deg needs three finite numbers q1,q2,q3 in degrees, "
+                   "each in [-360, 360], got '%s'\n",
+                   q0_text.c_str());
       return 2;
     }
     for (std::size_t i = 0; i < 3; ++i) cfg.q0_rad[i] = q[i] * hal::units::kPi / 180.0;
@@ -233,14 +250,14 @@ int main(int argc, char** argv) {
   if (ifnames.size() > 1) {
     std::string all;
     for (const auto& n : ifnames) all += (all.empty() ? "'" : ", '") + n + "'";
-    std::fprintf(stderr, "flexarm-plant: --if takes one CAN interface, got %zu: %s\n", ifnames.size(),
-                 all.c_str());
+    std::fprintf(stderr, "flexarm-plant: --if takes one CAN interface, got %zu: %s\n", ifnames.size(), all.c_str());
     return 2;
   }
   const std::string ifname = !ifnames.empty() ? ifnames[0] : env_if != nullptr ? env_if : "";
   if (ifname.empty()) {
-    std::fprintf(stderr, "flexarm-plant: no CAN interface: pass --if NAME or set "
-                         "FLEXARM_CAN_IF\n");
+    std::fprintf(stderr,
+                 "flexarm-plant: no CAN interface: pass --if NAME or set "
+                 "FLEXARM_CAN_IF\n");
     return 2;
   }
   if (const std::string p = interface_name_problem(ifname); !p.empty()) {
@@ -248,8 +265,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   cfg.mode = mode == "realtime" ? StepMode::kRealTime : StepMode::kLockStep;
-  cfg.node.enforce_sync_window =
-      sync_window == "on" || (sync_window == "auto" && cfg.mode == StepMode::kRealTime);
+  cfg.node.enforce_sync_window = sync_window == "on" || (sync_window == "auto" && cfg.mode == StepMode::kRealTime);
   cfg.node.reaction_time_ns = static_cast<std::uint64_t>(reaction_ms * 1e6);
   cfg.truth_csv = truth;
   cfg.master_silence_ns = static_cast<std::uint64_t>(master_silence_ms * 1e6);
@@ -286,7 +302,7 @@ int main(int argc, char** argv) {
   auto& bus = *created.bus;
   bus_port.set_bus(&bus);
 
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGTERM, &sa, nullptr);
@@ -299,15 +315,15 @@ int main(int argc, char** argv) {
   // would reboot them again in the middle of its configuration).
   {
     std::array<hal::RxFrame, 64> before{};
-    while (port.receive(before) > 0) {}
+    while (port.receive(before) > 0) {
+    }
   }
   bus.poll(t0);  // boot-up messages
   // The start-up line is the readiness signal (tools/hil-launch.sh): written after the
   // boot-ups, so every frame a controller sends from now on reaches the nodes.
   if (!quiet) {
-    std::fprintf(stderr, "flexarm-plant: %s, %s, q0 %s deg, nodes 1-4%s%s\n",
-                 ifname.c_str(), mode.c_str(), q0_text.c_str(),
-                 truth.empty() ? "" : ", truth ", truth.c_str());
+    std::fprintf(stderr, "flexarm-plant: %s, %s, q0 %s deg, nodes 1-4%s%s\n", ifname.c_str(), mode.c_str(),
+                 q0_text.c_str(), truth.empty() ? "" : ", truth ", truth.c_str());
   }
   const std::string rt_warn = cfg.mode == StepMode::kRealTime ? realtime_setup() : std::string();
   if (!rt_warn.empty() && !quiet) std::fprintf(stderr, "flexarm-plant: warning: %s\n", rt_warn.c_str());
@@ -342,21 +358,22 @@ int main(int argc, char** argv) {
               hal::cia402::name(d.cia402_state());
   }
   if (gauge_stall_s >= 0.0) {
-    std::printf("flexarm-plant: gauge TPDO1 stalled after plant t=%.3f s: %" PRIu64 " frames not sent\n",
-                gauge_stall_s, bus_port.stalled());
+    std::printf("flexarm-plant: gauge TPDO1 stalled after plant t=%.3f s: %" PRIu64 " frames not sent\n", gauge_stall_s,
+                bus_port.stalled());
   }
   std::string filtered = "unknown";
-  if (!port.kernel_filtering()) filtered = std::to_string(port.counters().rx_filtered);
-  else if (auto n = drop_counter ? drop_counter->count() : std::nullopt) filtered = std::to_string(*n);
+  if (!port.kernel_filtering())
+    filtered = std::to_string(port.counters().rx_filtered);
+  else if (auto n = drop_counter ? drop_counter->count() : std::nullopt)
+    filtered = std::to_string(*n);
   std::printf("flexarm-plant: %.3f s wall, rx %" PRIu64 " tx %" PRIu64 " (dropped %" PRIu64
               ") frames, %s filtered, %" PRIu64 " SYNCs, %" PRIu64 " steps, %" PRIu64
               " EMCYs, plant t=%.3f s q=(%.4f,%.4f,%.4f) rad x_b=%.3e m, drives %s; gauge %s\n",
-              static_cast<double>(can_bridge::monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames,
-              st.tx_dropped, filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(),
-              x.state.q_rad[0], x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m,
-              drives.c_str(), nmt_name(bus.gauge().core().nmt()));
-  std::printf("flexarm-plant: %" PRIu64 " system calls in the loop (clock reads included), %.2f per SYNC\n",
-              loop_calls, loop_syncs == 0 ? 0.0 : static_cast<double>(loop_calls) / static_cast<double>(loop_syncs));
+              static_cast<double>(can_bridge::monotonic_ns() - t0) * 1e-9, st.rx_frames, st.tx_frames, st.tx_dropped,
+              filtered.c_str(), st.syncs, st.steps, st.emcy_sent, bus.plant().time_s(), x.state.q_rad[0],
+              x.state.q_rad[1], x.state.q_rad[2], x.state.base_x_m, drives.c_str(), nmt_name(bus.gauge().core().nmt()));
+  std::printf("flexarm-plant: %" PRIu64 " system calls in the loop (clock reads included), %.2f per SYNC\n", loop_calls,
+              loop_syncs == 0 ? 0.0 : static_cast<double>(loop_calls) / static_cast<double>(loop_syncs));
   if (!truth_error.empty()) {
     std::fprintf(stderr, "flexarm-plant: error: %s\n", truth_error.c_str());
     return 1;

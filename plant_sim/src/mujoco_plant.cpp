@@ -30,8 +30,7 @@ using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 using DataPtr = std::unique_ptr<mjData, DataDeleter>;
 
 int bad_state_warnings(const mjData* d) {
-  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
-         d->warning[mjWARN_BADQACC].number;
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
 }
 
 }  // namespace
@@ -98,19 +97,15 @@ MujocoPlant::LoadResult MujocoPlant::load(const std::string& model_path) {
   }
   std::ostringstream bad;
   if (m->nq != kNv || m->nv != kNv || m->njnt != kNv) {
-    bad << "expected 4 joints with nq = nv = 4, got njnt=" << m->njnt << " nq=" << m->nq
-        << " nv=" << m->nv << "; ";
+    bad << "expected 4 joints with nq = nv = 4, got njnt=" << m->njnt << " nq=" << m->nq << " nv=" << m->nv << "; ";
   } else {
     for (int i = 0; i < kNv; ++i) {
       const int id = mj_name2id(m.get(), mjOBJ_JOINT, kJointNames[static_cast<std::size_t>(i)]);
       const int want_type = i == 0 ? mjJNT_SLIDE : mjJNT_HINGE;
       if (id != i) {
-        bad << "joint '" << kJointNames[static_cast<std::size_t>(i)] << "' missing or not joint #"
-            << i << "; ";
-      } else if (m->jnt_type[id] != want_type || m->jnt_qposadr[id] != i ||
-                 m->jnt_dofadr[id] != i) {
-        bad << "joint '" << kJointNames[static_cast<std::size_t>(i)]
-            << "' has the wrong type or address; ";
+        bad << "joint '" << kJointNames[static_cast<std::size_t>(i)] << "' missing or not joint #" << i << "; ";
+      } else if (m->jnt_type[id] != want_type || m->jnt_qposadr[id] != i || m->jnt_dofadr[id] != i) {
+        bad << "joint '" << kJointNames[static_cast<std::size_t>(i)] << "' has the wrong type or address; ";
       }
     }
   }
@@ -139,8 +134,7 @@ MujocoPlant::LoadResult MujocoPlant::load(const std::string& model_path) {
   return r;
 }
 
-void MujocoPlant::reset(const Joint3& q0_rad, double base_x_m, double base_v_m_s,
-                        const Joint3& qd0_rad_s) {
+void MujocoPlant::reset(const Joint3& q0_rad, double base_x_m, double base_v_m_s, const Joint3& qd0_rad_s) {
   mjData* d = impl_->data.get();
   mj_resetData(impl_->model.get(), d);
   Impl::write_state(impl_->model.get(), d, State{base_x_m, base_v_m_s, q0_rad, qd0_rad_s});
@@ -158,8 +152,7 @@ Status MujocoPlant::step(const Joint3& tau_Nm, double period_s) {
   const double n_round = std::round(n_real);
   if (n_round < 1.0 || std::abs(n_real - n_round) > 1e-9 * n_round) {
     std::ostringstream os;
-    os << "step: period " << period_s << " s is not a positive integer multiple of the timestep "
-       << dt << " s";
+    os << "step: period " << period_s << " s is not a positive integer multiple of the timestep " << dt << " s";
     return Status::failure(os.str());
   }
   for (double t : tau_Nm) {
@@ -230,9 +223,7 @@ Vec4 MujocoPlant::passive(const State& s) const {
   return Eigen::Map<const Vec4>(d->qfrc_passive);
 }
 
-std::array<double, 2> MujocoPlant::tip_position_m(const State& s) const {
-  return impl_->tip(impl_->eval(s));
-}
+std::array<double, 2> MujocoPlant::tip_position_m(const State& s) const { return impl_->tip(impl_->eval(s)); }
 
 Mat23 MujocoPlant::tip_jacobian(const State& s) const {
   const mjData* d = impl_->eval(s);
@@ -257,9 +248,7 @@ double MujocoPlant::potential_energy_J(const State& s) const {
   return 0.5 * k * dx * dx;
 }
 
-double MujocoPlant::total_energy_J(const State& s) const {
-  return kinetic_energy_J(s) + potential_energy_J(s);
-}
+double MujocoPlant::total_energy_J(const State& s) const { return kinetic_energy_J(s) + potential_energy_J(s); }
 
 double MujocoPlant::momentum_x_Ns(const State& s) const {
   const Mat4 mm = mass_matrix(s);

@@ -49,8 +49,7 @@ std::string env(const char* name) {
 std::uint64_t mono_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ULL +
-         static_cast<std::uint64_t>(ts.tv_nsec);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
 }
 
 void sleep_ms(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms)); }
@@ -63,8 +62,7 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& stdout_path
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   if (!stdout_path.empty()) {
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, stdout_path.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   }
   pid_t pid = -1;
   const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
@@ -143,9 +141,7 @@ std::string to_candump(const CanFrame& f) {
   return s;
 }
 
-bool iface_is_fd(const std::string& ifname) {
-  return slurp("/sys/class/net/" + ifname + "/mtu").rfind("72", 0) == 0;
-}
+bool iface_is_fd(const std::string& ifname) { return slurp("/sys/class/net/" + ifname + "/mtu").rfind("72", 0) == 0; }
 
 class Hil : public ::testing::Test {
  protected:
@@ -252,7 +248,11 @@ TEST_F(Hil, CandumpSeesOurFramesByteForByte) {
       const int nib = std::stoi(frame.substr(dd + 2, 1), nullptr, 16) & ~CANFD_FDF;
       frame[dd + 2] = "0123456789ABCDEF"[nib];
     }
-    if (frame == "7F0#AA") { seen.clear(); in_window = true; continue; }
+    if (frame == "7F0#AA") {
+      seen.clear();
+      in_window = true;
+      continue;
+    }
     if (frame == "7F1#55") break;
     if (in_window) seen.push_back(frame);
   }
@@ -271,10 +271,9 @@ TEST_F(Hil, CansendFramesAreDecoded) {
   ASSERT_TRUE(port);
   EXPECT_EQ(port->timestamp_source(), RxTimestampSource::kKernel);
 
-  std::vector<std::string> args = {"123#DEADBEEF", "000#0100", "7FF#", "456#R", "456#R5",
-                                   "12345678#11", "581#4B41600027000000"};
-  std::vector<CanFrame> want = {make(0x123, {0xDE, 0xAD, 0xBE, 0xEF}), make(0x000, {0x01, 0x00}),
-                                make(0x7FF, {})};
+  std::vector<std::string> args = {"123#DEADBEEF",        "000#0100", "7FF#", "456#R", "456#R5", "12345678#11",
+                                   "581#4B41600027000000"};
+  std::vector<CanFrame> want = {make(0x123, {0xDE, 0xAD, 0xBE, 0xEF}), make(0x000, {0x01, 0x00}), make(0x7FF, {})};
   CanFrame r0 = make(0x456, {});
   r0.rtr = true;
   CanFrame r5 = r0;
@@ -294,8 +293,8 @@ TEST_F(Hil, CansendFramesAreDecoded) {
   ASSERT_EQ(got.size(), want.size());
   std::uint64_t prev = 0;
   for (std::size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(got[i].frame, want[i]) << "frame " << i << ": want " << to_candump(want[i])
-                                     << " got " << to_candump(got[i].frame);
+    EXPECT_EQ(got[i].frame, want[i]) << "frame " << i << ": want " << to_candump(want[i]) << " got "
+                                     << to_candump(got[i].frame);
     EXPECT_GE(got[i].t_ns, t_before);
     EXPECT_LE(got[i].t_ns, t_after);
     EXPECT_GE(got[i].t_ns, prev);
@@ -335,9 +334,12 @@ TEST_F(Hil, KernelFilterDropsAreCounted) {
     }
     ASSERT_EQ(sent, batch.size());
     for (const auto& f : batch) {
-      if (f.id == 0x181) ++kept;
-      else if (f.id == 0x201) ++own;
-      else ++dropped;
+      if (f.id == 0x181)
+        ++kept;
+      else if (f.id == 0x201)
+        ++own;
+      else
+        ++dropped;
     }
     sleep_ms(2);
     for (std::size_t n = 0; (n = port->receive(buf)) > 0;) got += n;
@@ -367,7 +369,7 @@ TEST_F(Hil, CanopenControlCycleCapture) {
   const std::uint64_t t0 = mono_ns();
   const pid_t dc = spawn({"dumpcap", "-q", "-i", ifname_, "-w", pcap});
   ASSERT_GT(dc, 0);
-  struct stat st{};
+  struct stat st {};
   bool ready = false;
   // dumpcap's start-up (tens of libraries read over 9p, in an emulated guest, on a loaded
   // machine) is not what this test measures: wait up to 180 s, a bound only a dumpcap that
@@ -382,21 +384,21 @@ TEST_F(Hil, CanopenControlCycleCapture) {
 
   // Hand-written CiA 301 / 402 frames of one cycle, three drives (nodes 1..3).
   const std::vector<CanFrame> cycle = {
-      make(0x000, {0x01, 0x00}),                                  // NMT start all nodes
-      make(0x080, {0x01}),                                        // SYNC, counter 1
-      make(0x201, {0x0F, 0x00, 0x2C, 0x01}),                      // RPDO1 n1: cw 0x000F, torque 300
-      make(0x202, {0x0F, 0x00, 0xD4, 0xFE}),                      // RPDO1 n2: torque -300
-      make(0x203, {0x0F, 0x00, 0x00, 0x00}),                      // RPDO1 n3
+      make(0x000, {0x01, 0x00}),                                      // NMT start all nodes
+      make(0x080, {0x01}),                                            // SYNC, counter 1
+      make(0x201, {0x0F, 0x00, 0x2C, 0x01}),                          // RPDO1 n1: cw 0x000F, torque 300
+      make(0x202, {0x0F, 0x00, 0xD4, 0xFE}),                          // RPDO1 n2: torque -300
+      make(0x203, {0x0F, 0x00, 0x00, 0x00}),                          // RPDO1 n3
       make(0x181, {0x27, 0x06, 0xA0, 0x86, 0x01, 0x00, 0x10, 0x00}),  // TPDO1 n1: sw, pos, torque
       make(0x182, {0x27, 0x06, 0x60, 0x79, 0xFE, 0xFF, 0xF0, 0xFF}),
       make(0x183, {0x27, 0x06, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}),
-      make(0x701, {0x05}),                                        // heartbeat: operational
+      make(0x701, {0x05}),  // heartbeat: operational
       make(0x702, {0x05}),
       make(0x703, {0x05}),
       make(0x081, {0x10, 0x82, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00}),  // EMCY n1: 0x8210 PDO length
       make(0x601, {0x40, 0x41, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00}),  // SDO upload 0x6041
       make(0x581, {0x4B, 0x41, 0x60, 0x00, 0x27, 0x06, 0x00, 0x00}),  // SDO response
-      make(0x080, {0x02}),                                        // next SYNC, counter 2
+      make(0x080, {0x02}),                                            // next SYNC, counter 2
   };
   EXPECT_EQ(port->send(cycle), cycle.size());
   sleep_ms(500);
@@ -426,8 +428,8 @@ TEST_F(Hil, CangenFloodIsFilteredAndCounted) {
   EXPECT_TRUE(kport->kernel_filtering());
   EXPECT_FALSE(uport->kernel_filtering());
 
-  const int n_sff = std::atoi(env("FLEXARM_HIL_FLOOD_FRAMES").empty()
-                                  ? "30000" : env("FLEXARM_HIL_FLOOD_FRAMES").c_str());
+  const int n_sff =
+      std::atoi(env("FLEXARM_HIL_FLOOD_FRAMES").empty() ? "30000" : env("FLEXARM_HIL_FLOOD_FRAMES").c_str());
   const int n_eff = 500;
   std::uint64_t k_bad = 0, u_bad = 0;
   std::array<RxFrame, 64> buf{};
@@ -439,8 +441,8 @@ TEST_F(Hil, CangenFloodIsFilteredAndCounted) {
   };
   const std::uint64_t t0 = mono_ns();
   for (const bool ext : {false, true}) {
-    std::vector<std::string> args = {"cangen", ifname_, "-g", "0", "-I", "r", "-L", "r", "-D", "r",
-                                     "-n", std::to_string(ext ? n_eff : n_sff)};
+    std::vector<std::string> args = {"cangen", ifname_, "-g", "0", "-I", "r",
+                                     "-L",     "r",     "-D", "r", "-n", std::to_string(ext ? n_eff : n_sff)};
     if (ext) args.emplace_back("-e");
     const pid_t g = spawn(args);
     ASSERT_GT(g, 0);
@@ -460,19 +462,16 @@ TEST_F(Hil, CangenFloodIsFilteredAndCounted) {
   const double secs = static_cast<double>(mono_ns() - t0) / 1e9;
   const auto kc = kport->counters();
   const auto uc = uport->counters();
-  std::printf("  flood %d+%d frames in %.2f s (%.0f frames/s); user-filter port: %llu kept, "
-              "%llu filtered, %llu kernel overflow; kernel-filter port: %llu kept, %llu overflow\n",
-              n_sff, n_eff, secs, (n_sff + n_eff) / secs,
-              static_cast<unsigned long long>(uc.rx_frames),
-              static_cast<unsigned long long>(uc.rx_filtered),
-              static_cast<unsigned long long>(uport->rx_overflow()),
-              static_cast<unsigned long long>(kc.rx_frames),
-              static_cast<unsigned long long>(kport->rx_overflow()));
+  std::printf(
+      "  flood %d+%d frames in %.2f s (%.0f frames/s); user-filter port: %llu kept, "
+      "%llu filtered, %llu kernel overflow; kernel-filter port: %llu kept, %llu overflow\n",
+      n_sff, n_eff, secs, (n_sff + n_eff) / secs, static_cast<unsigned long long>(uc.rx_frames),
+      static_cast<unsigned long long>(uc.rx_filtered), static_cast<unsigned long long>(uport->rx_overflow()),
+      static_cast<unsigned long long>(kc.rx_frames), static_cast<unsigned long long>(kport->rx_overflow()));
   EXPECT_EQ(k_bad, 0U);
   EXPECT_EQ(u_bad, 0U);
   // Every frame is accounted for: kept + filtered + dropped by the kernel queue.
-  EXPECT_EQ(uc.rx_frames + uc.rx_filtered + uport->rx_overflow(),
-            static_cast<std::uint64_t>(n_sff + n_eff));
+  EXPECT_EQ(uc.rx_frames + uc.rx_filtered + uport->rx_overflow(), static_cast<std::uint64_t>(n_sff + n_eff));
   EXPECT_EQ(uport->rx_extended(), static_cast<std::uint64_t>(n_eff));
   EXPECT_EQ(kc.rx_filtered, 0U);  // the kernel dropped them; nothing reached user space
   if (uport->rx_overflow() == 0 && kport->rx_overflow() == 0) {
@@ -506,8 +505,8 @@ TEST_F(Hil, LargeBatchesInOrder) {
   ASSERT_TRUE(tx && rx);
   std::vector<CanFrame> frames;
   for (int i = 0; i < 200; ++i) {
-    frames.push_back(make_n(0x200 + static_cast<std::uint32_t>(i % 3),
-                            static_cast<std::uint8_t>(i % 9), false, static_cast<std::uint8_t>(i)));
+    frames.push_back(make_n(0x200 + static_cast<std::uint32_t>(i % 3), static_cast<std::uint8_t>(i % 9), false,
+                            static_cast<std::uint8_t>(i)));
   }
   const std::uint64_t t0 = mono_ns();
   EXPECT_EQ(tx->send(frames), frames.size());

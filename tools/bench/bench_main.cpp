@@ -21,8 +21,7 @@ using flexarm::bench::Region;
 namespace {
 
 // compute_model: kinematics, Jacobians, inertia/coupling terms and det A at one state.
-template <class S>
-void BM_ComputeModel(benchmark::State& state) {
+template <class S> void BM_ComputeModel(benchmark::State& state) {
   using W = fw::Rate_rad_s<S>;
   const fw::ArmParams<S> arm{};
   fw::Vec3<fw::Angle_rad<S>> q = fw::ScenarioParams<S>{}.q0_rad;
@@ -40,8 +39,7 @@ BENCHMARK_TEMPLATE(BM_ComputeModel, fw::FixedPoint);
 
 // control_step: one full control cycle (checks, model, entry/exit logic, reference
 // acceleration, algebraic loop, eq. (12)) in the requested region, same input each time.
-template <class S>
-void BM_ControlStep(benchmark::State& state, Region region) {
+template <class S> void BM_ControlStep(benchmark::State& state, Region region) {
   fw::Mode mode{};
   auto in = flexarm::bench::make_step_inputs<S>(region, mode);
   if (mode != flexarm::bench::wanted_mode(region)) {
@@ -123,8 +121,7 @@ void BM_SdoServer(benchmark::State& state, bool download) {
   const hal::sdo::Kind want = download ? hal::sdo::Kind::kDownloadResponse : hal::sdo::Kind::kUploadResponse;
   hal::sdo::Message resp{};
   const auto first = server.handle(rx);
-  if (!first || hal::sdo::decode(*first, kNode, false, resp) != hal::canopen::DecodeStatus::kOk ||
-      resp.kind != want) {
+  if (!first || hal::sdo::decode(*first, kNode, false, resp) != hal::canopen::DecodeStatus::kOk || resp.kind != want) {
     state.SkipWithError("SDO server did not answer the request as expected");
     return;
   }

@@ -18,8 +18,7 @@ namespace flexarm::bench {
 
 enum class Region { kOutside, kInside };
 
-template <class S>
-struct StepInputs {
+template <class S> struct StepInputs {
   fw::ArmParams<S> arm{};
   fw::ControlParams<S> cp = fw::robust_profile<S>();
   fw::ControllerState<S> st{};
@@ -29,8 +28,7 @@ struct StepInputs {
 
 /// Builds the inputs and runs one step; `mode` is the mode that step reported (the
 /// caller checks it is the wanted one: kVibrationSuppression or kNeighbourhood).
-template <class S>
-StepInputs<S> make_step_inputs(Region r, fw::Mode& mode) {
+template <class S> StepInputs<S> make_step_inputs(Region r, fw::Mode& mode) {
   using W = fw::Rate_rad_s<S>;
   StepInputs<S> in{};
   const fw::ScenarioParams<S> sc{};

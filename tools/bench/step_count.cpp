@@ -15,8 +15,7 @@
 
 namespace flexarm::fw {
 extern template ControlOutput<double> control_step(const ArmParams<double>&, const ControlParams<double>&,
-                                                   ControllerState<double>&, const Measurement<double>&,
-                                                   double);
+                                                   ControllerState<double>&, const Measurement<double>&, double);
 extern template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
                                                   ControllerState<float>&, const Measurement<float>&, float);
 extern template ControlOutput<FixedPoint> control_step(const ArmParams<FixedPoint>&, const ControlParams<FixedPoint>&,
@@ -26,8 +25,7 @@ extern template ControlOutput<FixedPoint> control_step(const ArmParams<FixedPoin
 
 namespace {
 
-template <class S>
-int run(flexarm::bench::Region region, long n) {
+template <class S> int run(flexarm::bench::Region region, long n) {
   flexarm::fw::Mode mode{};
   auto in = flexarm::bench::make_step_inputs<S>(region, mode);
   if (mode != flexarm::bench::wanted_mode(region)) {
@@ -50,14 +48,14 @@ int run(flexarm::bench::Region region, long n) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool scalar_ok = std::strcmp(argv[1], "double") == 0 || std::strcmp(argv[1], "float") == 0 ||
-                         std::strcmp(argv[1], "fixed") == 0;
+  const bool scalar_ok =
+      std::strcmp(argv[1], "double") == 0 || std::strcmp(argv[1], "float") == 0 || std::strcmp(argv[1], "fixed") == 0;
   if (argc != 4 || !scalar_ok || (std::strcmp(argv[2], "inside") != 0 && std::strcmp(argv[2], "outside") != 0)) {
     std::fprintf(stderr, "usage: flexarm-step-count double|float|fixed inside|outside N\n");
     return 2;
   }
-  const auto region = std::strcmp(argv[2], "inside") == 0 ? flexarm::bench::Region::kInside
-                                                          : flexarm::bench::Region::kOutside;
+  const auto region =
+      std::strcmp(argv[2], "inside") == 0 ? flexarm::bench::Region::kInside : flexarm::bench::Region::kOutside;
   const long n = std::strtol(argv[3], nullptr, 10);
   if (std::strcmp(argv[1], "fixed") == 0) return run<flexarm::fw::FixedPoint>(region, n);
   return std::strcmp(argv[1], "double") == 0 ? run<double>(region, n) : run<float>(region, n);

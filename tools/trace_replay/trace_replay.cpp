@@ -28,8 +28,7 @@ struct Trace {
   std::vector<hal::TraceFrame> frames;
 };
 
-template <class T>
-T get(const unsigned char*& p) {
+template <class T> T get(const unsigned char*& p) {
   T v{};
   std::memcpy(&v, p, sizeof v);  // the trace is little endian, as x86-64
   p += sizeof v;
@@ -82,8 +81,7 @@ class FileSink final : public hal::TxSink {
   std::FILE* f_;
 };
 
-template <class S>
-int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc, std::FILE* cycles) {
+template <class S> int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc, std::FILE* cycles) {
   FileSink sink(out);
   hal::TraceCanPort port(tr.groups, tr.frames, sink);
   fw::CycleConfig<S> cc{};
@@ -107,9 +105,8 @@ int replay(const Trace& tr, std::FILE* out, const fw::LockstepRunConfig& rc, std
   const fw::LockstepRunResult r = runner->run(platform, [&](const fw::CycleReport<S>& rep) {
     if (cycles == nullptr) return;
     std::fprintf(cycles, "%llu,%s,%d,%d,%.6f,%.9g,%.9g,%.9g\n", static_cast<unsigned long long>(rep.cycle),
-                 fw::phase_name(rep.phase), rep.law_ran ? 1 : 0, static_cast<int>(rep.out.mode),
-                 fw::to_double(rep.t_s), fw::to_double(rep.out.tau_Nm[0]), fw::to_double(rep.out.tau_Nm[1]),
-                 fw::to_double(rep.out.tau_Nm[2]));
+                 fw::phase_name(rep.phase), rep.law_ran ? 1 : 0, static_cast<int>(rep.out.mode), fw::to_double(rep.t_s),
+                 fw::to_double(rep.out.tau_Nm[0]), fw::to_double(rep.out.tau_Nm[1]), fw::to_double(rep.out.tau_Nm[2]));
   });
   std::fprintf(stderr,
                "flexarm-trace-replay: %s, %llu cycles (%llu running), %llu incomplete, fault %s (node %u), "
@@ -131,30 +128,44 @@ int main(int argc, char** argv) {
   fw::LockstepRunConfig rc;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--scalar" && i + 1 < argc) scalar = argv[++i];
-    else if (a == "--out" && i + 1 < argc) out_path = argv[++i];
-    else if (a == "--cycles" && i + 1 < argc) cycles_path = argv[++i];
-    else if (a == "--hold-s" && i + 1 < argc) rc.hold_s = std::stod(argv[++i]);
-    else if (a[0] != '-' && trace == nullptr) trace = argv[i];
+    if (a == "--scalar" && i + 1 < argc)
+      scalar = argv[++i];
+    else if (a == "--out" && i + 1 < argc)
+      out_path = argv[++i];
+    else if (a == "--cycles" && i + 1 < argc)
+      cycles_path = argv[++i];
+    else if (a == "--hold-s" && i + 1 < argc)
+      rc.hold_s = std::stod(argv[++i]);
+    else if (a[0] != '-' && trace == nullptr)
+      trace = argv[i];
     else {
-      std::fprintf(stderr, "usage: flexarm-trace-replay TRACE.fxtr [--scalar double|float|fixed] [--out FILE] [--cycles CSV] [--hold-s S]\n");
+      std::fprintf(stderr,
+                   "usage: flexarm-trace-replay TRACE.fxtr [--scalar double|float|fixed] [--out FILE] [--cycles CSV] "
+                   "[--hold-s S]\n");
       return 2;
     }
   }
   if (trace == nullptr) return 2;
   Trace tr;
   if (!load(trace, tr)) {
-    std::fprintf(stderr, "flexarm-trace-replay: %s: not a version 1 FXTR trace (or a frame with len > 8 or nonzero data past len)\n", trace);
+    std::fprintf(
+        stderr,
+        "flexarm-trace-replay: %s: not a version 1 FXTR trace (or a frame with len > 8 or nonzero data past len)\n",
+        trace);
     return 1;
   }
   std::FILE* out = out_path != nullptr ? std::fopen(out_path, "w") : stdout;
   if (out == nullptr) return 1;
   std::FILE* cyc = cycles_path != nullptr ? std::fopen(cycles_path, "w") : nullptr;
   int rc_ = 2;
-  if (scalar == "double") rc_ = replay<double>(tr, out, rc, cyc);
-  else if (scalar == "float") rc_ = replay<float>(tr, out, rc, cyc);
-  else if (scalar == "fixed") rc_ = replay<fw::FixedPoint>(tr, out, rc, cyc);
-  else std::fprintf(stderr, "flexarm-trace-replay: unknown scalar %s\n", scalar.c_str());
+  if (scalar == "double")
+    rc_ = replay<double>(tr, out, rc, cyc);
+  else if (scalar == "float")
+    rc_ = replay<float>(tr, out, rc, cyc);
+  else if (scalar == "fixed")
+    rc_ = replay<fw::FixedPoint>(tr, out, rc, cyc);
+  else
+    std::fprintf(stderr, "flexarm-trace-replay: unknown scalar %s\n", scalar.c_str());
   if (out != stdout) std::fclose(out);
   if (cyc != nullptr) std::fclose(cyc);
   return rc_;

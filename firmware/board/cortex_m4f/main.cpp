@@ -13,17 +13,12 @@
 namespace flexarm::fw {
 // Use the explicit instantiations compiled into flexarm_firmware (firmware/src), i.e. the
 // code that ships, instead of instantiating the templates again in this translation unit.
-extern template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&,
-                                                const Vec3<float>&);
-extern template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<double>&,
-                                                 const Vec3<double>&);
+extern template ModelTerms<float> compute_model(const ArmParams<float>&, const Vec3<float>&, const Vec3<float>&);
+extern template ModelTerms<double> compute_model(const ArmParams<double>&, const Vec3<double>&, const Vec3<double>&);
 extern template ControlOutput<float> control_step(const ArmParams<float>&, const ControlParams<float>&,
-                                                  ControllerState<float>&, const Measurement<float>&,
-                                                  float);
-extern template ControlOutput<double> control_step(const ArmParams<double>&,
-                                                   const ControlParams<double>&,
-                                                   ControllerState<double>&,
-                                                   const Measurement<double>&, double);
+                                                  ControllerState<float>&, const Measurement<float>&, float);
+extern template ControlOutput<double> control_step(const ArmParams<double>&, const ControlParams<double>&,
+                                                   ControllerState<double>&, const Measurement<double>&, double);
 }  // namespace flexarm::fw
 
 namespace {
@@ -40,10 +35,10 @@ volatile std::uint32_t& syst_reg(std::uint32_t offset) {
   return *reinterpret_cast<volatile std::uint32_t*>(kSysTickBase + offset);
 }
 void systick_start() {
-  syst_reg(0x0) = 0U;            // CSR: stop
-  syst_reg(0x4) = 0x00FFFFFFU;   // RVR: full 24-bit range
-  syst_reg(0x8) = 0U;            // CVR: any write clears
-  syst_reg(0x0) = 0x5U;          // CSR: ENABLE | CLKSOURCE (processor clock)
+  syst_reg(0x0) = 0U;           // CSR: stop
+  syst_reg(0x4) = 0x00FFFFFFU;  // RVR: full 24-bit range
+  syst_reg(0x8) = 0U;           // CVR: any write clears
+  syst_reg(0x0) = 0x5U;         // CSR: ENABLE | CLKSOURCE (processor clock)
 }
 std::uint32_t systick_now() { return syst_reg(0x8); }
 std::uint32_t systick_elapsed(std::uint32_t from, std::uint32_t to) {
@@ -59,8 +54,7 @@ void put_all(const Eigen::MatrixBase<Derived>& x, std::array<S, kModelScalars>& 
     for (Eigen::Index r = 0; r < x.rows(); ++r) out[static_cast<std::size_t>(k++)] = x(r, c);
 }
 
-template <class S>
-std::array<S, kModelScalars> flatten(const fw::ModelTerms<S>& m) {
+template <class S> std::array<S, kModelScalars> flatten(const fw::ModelTerms<S>& m) {
   std::array<S, kModelScalars> a{};
   int k = 0;
   put_all(m.tip_m, a, k);
@@ -95,8 +89,7 @@ double dabs(double x) { return x < 0.0 ? -x : x; }
 
 /// Largest |f - d| / (|d| + abs_floor) and whether every element is within tolerance.
 template <std::size_t N>
-bool close(const std::array<float, N>& f, const std::array<double, N>& d, double rel,
-           double abs_floor, double& worst) {
+bool close(const std::array<float, N>& f, const std::array<double, N>& d, double rel, double abs_floor, double& worst) {
   bool ok = true;
   for (std::size_t i = 0; i < N; ++i) {
     const double fi = static_cast<double>(f[i]);
@@ -122,8 +115,7 @@ constexpr std::array<State, 4> kStates{{
     {{0.1F, 0.05F, -0.02F}, {1.0F, 1.0F, 1.0F}},
 }};
 
-template <class S>
-fw::Vec3<S> vec(const float (&v)[3]) {
+template <class S> fw::Vec3<S> vec(const float (&v)[3]) {
   return fw::Vec3<S>(static_cast<S>(v[0]), static_cast<S>(v[1]), static_cast<S>(v[2]));
 }
 
@@ -135,8 +127,7 @@ float in(int i) { return g_in[i]; }
 constexpr std::uint32_t kTimedCalls = 1000U;
 
 /// Instructions per iteration of a loop body, baseline (loads + store only) subtracted.
-template <class Body>
-std::uint32_t time_ticks(Body&& body) {
+template <class Body> std::uint32_t time_ticks(Body&& body) {
   systick_start();
   const std::uint32_t t0 = systick_now();
   for (std::uint32_t i = 0; i < kTimedCalls; ++i) body();

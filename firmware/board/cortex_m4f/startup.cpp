@@ -40,9 +40,9 @@ namespace {
 using Handler = void (*)();
 
 // Exit statuses of the image besides main()'s own (documented in docs/cross.md).
-constexpr std::uint32_t kExitFault = 100;    // a fault exception was taken
-constexpr std::uint32_t kExitAssert = 101;   // __assert_func
-constexpr std::uint32_t kExitIrq = 102;      // an unexpected interrupt
+constexpr std::uint32_t kExitFault = 100;   // a fault exception was taken
+constexpr std::uint32_t kExitAssert = 101;  // __assert_func
+constexpr std::uint32_t kExitIrq = 102;     // an unexpected interrupt
 
 [[noreturn]] void die(const char* what, std::uint32_t status) {
   flexarm::board::Line().str("flexarm m4f: ").str(what).flush();
@@ -59,24 +59,18 @@ struct VectorTable {
 __attribute__((section(".isr_vector"), used)) const VectorTable g_vector_table = {
     __stack_top__,
     {
-        Reset_Handler,
-        NMI_Handler,
-        HardFault_Handler,
-        MemManage_Handler,
-        BusFault_Handler,
-        UsageFault_Handler,
-        nullptr, nullptr, nullptr, nullptr,  // reserved
-        Default_Handler,                     // SVCall
-        Default_Handler,                     // DebugMonitor
-        nullptr,                             // reserved
-        PendSV_Handler,                      // PendSV (weak: Default_Handler unless defined)
-        SysTick_Handler,                     // SysTick (weak: Default_Handler unless defined)
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-        Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+        Reset_Handler,   NMI_Handler,     HardFault_Handler, MemManage_Handler, BusFault_Handler, UsageFault_Handler,
+        nullptr,         nullptr,         nullptr,           nullptr,  // reserved
+        Default_Handler,                                               // SVCall
+        Default_Handler,                                               // DebugMonitor
+        nullptr,                                                       // reserved
+        PendSV_Handler,                                                // PendSV (weak: Default_Handler unless defined)
+        SysTick_Handler,                                               // SysTick (weak: Default_Handler unless defined)
+        Default_Handler, Default_Handler, Default_Handler,   Default_Handler,   Default_Handler,  Default_Handler,
+        Default_Handler, Default_Handler, Default_Handler,   Default_Handler,   Default_Handler,  Default_Handler,
+        Default_Handler, Default_Handler, Default_Handler,   Default_Handler,   Default_Handler,  Default_Handler,
+        Default_Handler, Default_Handler, Default_Handler,   Default_Handler,   Default_Handler,  Default_Handler,
+        Default_Handler, Default_Handler, Default_Handler,   Default_Handler,   Default_Handler,  Default_Handler,
         Default_Handler, Default_Handler,
     }};
 
@@ -86,7 +80,7 @@ extern "C" __attribute__((naked, noreturn)) void Reset_Handler() {
   asm volatile(
       "ldr r0, =__stack_top__\n\t"
       "mov sp, r0\n\t"
-      "ldr r0, =0xE000ED88\n\t"       // SCB->CPACR
+      "ldr r0, =0xE000ED88\n\t"  // SCB->CPACR
       "ldr r1, [r0]\n\t"
       "orr r1, r1, #(0xF << 20)\n\t"  // CP10, CP11: full access
       "str r1, [r0]\n\t"

@@ -56,26 +56,26 @@ namespace {
 
 // ---- SysTick: 1 kHz interrupt on the 25 MHz processor clock; PendSV runs the cycle -----
 constexpr std::uint32_t kSysTickBase = 0xE000E010U;
-constexpr std::uint32_t kIcsr = 0xE000ED04U;      // ICSR: PENDSVSET bit 28
-constexpr std::uint32_t kShpr3 = 0xE000ED20U;     // SHPR3: PendSV priority bits 16-23
+constexpr std::uint32_t kIcsr = 0xE000ED04U;   // ICSR: PENDSVSET bit 28
+constexpr std::uint32_t kShpr3 = 0xE000ED20U;  // SHPR3: PendSV priority bits 16-23
 constexpr std::uint32_t kPendSvSet = 1U << 28U;
-constexpr std::uint32_t kTicksPerMs = 25000U;  // mps2: 25 MHz
+constexpr std::uint32_t kTicksPerMs = 25000U;         // mps2: 25 MHz
 constexpr std::uint32_t kInstructionsPerCount = 40U;  // -icount shift=0: 1 ns per instruction
 volatile std::uint32_t& reg(std::uint32_t address) { return *reinterpret_cast<volatile std::uint32_t*>(address); }
 volatile std::uint32_t& syst_reg(std::uint32_t offset) { return reg(kSysTickBase + offset); }
-volatile std::uint32_t g_ms = 0;            // SysTick interrupts taken
-volatile bool g_cycling = false;            // a tick pends PendSV (one cycle)
-volatile bool g_in_cycle = false;           // PendSV is running a cycle
-volatile bool g_run_over = false;           // the last step() returned false
-volatile std::uint32_t g_overruns = 0;      // ticks taken while a cycle ran
-volatile std::uint32_t g_ticks_cycling = 0; // ticks taken while cycling
+volatile std::uint32_t g_ms = 0;             // SysTick interrupts taken
+volatile bool g_cycling = false;             // a tick pends PendSV (one cycle)
+volatile bool g_in_cycle = false;            // PendSV is running a cycle
+volatile bool g_run_over = false;            // the last step() returned false
+volatile std::uint32_t g_overruns = 0;       // ticks taken while a cycle ran
+volatile std::uint32_t g_ticks_cycling = 0;  // ticks taken while cycling
 
 void systick_start_1khz() {
   reg(kShpr3) = reg(kShpr3) | (0xFFU << 16U);  // PendSV: lowest priority; SysTick stays 0
-  syst_reg(0x0) = 0U;                // CSR: stop
-  syst_reg(0x4) = kTicksPerMs - 1U;  // RVR: 1 ms
-  syst_reg(0x8) = 0U;                // CVR: clear
-  syst_reg(0x0) = 0x7U;              // CSR: ENABLE | TICKINT | CLKSOURCE (processor clock)
+  syst_reg(0x0) = 0U;                          // CSR: stop
+  syst_reg(0x4) = kTicksPerMs - 1U;            // RVR: 1 ms
+  syst_reg(0x8) = 0U;                          // CVR: clear
+  syst_reg(0x0) = 0x7U;                        // CSR: ENABLE | TICKINT | CLKSOURCE (processor clock)
 }
 /// Instructions since the first tick (to one count = 40 instructions). The counter runs
 /// RVR..1, 0; it reads 0 when the interrupt is taken (QEMU), then RVR one count later: so
@@ -141,8 +141,7 @@ struct CycleCost {
 CycleCost cycle_cost(const Marks& mk) {
   CycleCost c{};
   for (std::size_t i = 0; i + 1 < mk.n; ++i) {
-    const std::uint64_t span =
-        systick_instr(mk.m[i + 1].ms, mk.m[i + 1].cvr) - systick_instr(mk.m[i].ms, mk.m[i].cvr);
+    const std::uint64_t span = systick_instr(mk.m[i + 1].ms, mk.m[i + 1].cvr) - systick_instr(mk.m[i].ms, mk.m[i].cvr);
     const std::uint32_t v = span > g_mark_cost ? static_cast<std::uint32_t>(span) - g_mark_cost : 0U;
     c.section[static_cast<std::size_t>(mk.m[i].section)] += v;
     c.total += v;
@@ -294,13 +293,9 @@ class BoardPlatform {
 
 /// Static storage for one T, constructed in main and never destroyed: a static object
 /// with a destructor would register it with __cxa_atexit (no __dso_handle without crt0).
-template <class T>
-struct Static {
+template <class T> struct Static {
   alignas(T) std::array<std::byte, sizeof(T)> raw;
-  template <class... A>
-  T& make(A&&... a) {
-    return *::new (static_cast<void*>(raw.data())) T(static_cast<A&&>(a)...);
-  }
+  template <class... A> T& make(A&&... a) { return *::new (static_cast<void*>(raw.data())) T(static_cast<A&&>(a)...); }
 };
 
 using Runner = fw::LockstepRunner<Scalar, BoardObserver>;

@@ -40,8 +40,8 @@ constexpr std::int64_t hi(T t) {
   return 0;
 }
 /// Entry with the type's full range as write limits.
-constexpr Entry e(std::uint16_t index, std::uint8_t sub, const char* name, T t, A a,
-                  std::int64_t def, bool mappable = false, bool plus_node = false) {
+constexpr Entry e(std::uint16_t index, std::uint8_t sub, const char* name, T t, A a, std::int64_t def,
+                  bool mappable = false, bool plus_node = false) {
   return Entry{index, sub, name, t, a, mappable, def, plus_node, lo(t), hi(t)};
 }
 constexpr Entry lim(Entry x, std::int64_t min, std::int64_t max) {
@@ -65,12 +65,17 @@ constexpr Entry kDrive[] = {
     e(obj::kIdentity, 0, "Identity object", T::kUint8, A::kRo, 1),
     e(obj::kIdentity, 1, "Vendor-ID", T::kUint32, A::kRo, 0),
     e(obj::rpdo_comm(1), 0, "RPDO1 communication parameter", T::kUint8, A::kRo, 5),
-    e(obj::rpdo_comm(1), obj::kPdoCobIdSub, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo1.cob_base, false, true),
-    e(obj::rpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo1.transmission_type),
-    e(obj::rpdo_comm(1), obj::kPdoEventTimerSub, "Event timer", T::kUint16, A::kRw, pdo::kDriveRpdo1.event_timer_ms),  // deadline, 0 = off
+    e(obj::rpdo_comm(1), obj::kPdoCobIdSub, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo1.cob_base, false,
+      true),
+    e(obj::rpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo,
+      pdo::kDriveRpdo1.transmission_type),
+    e(obj::rpdo_comm(1), obj::kPdoEventTimerSub, "Event timer", T::kUint16, A::kRw,
+      pdo::kDriveRpdo1.event_timer_ms),  // deadline, 0 = off
     e(obj::rpdo_comm(2), 0, "RPDO2 communication parameter", T::kUint8, A::kRo, 2),
-    e(obj::rpdo_comm(2), obj::kPdoCobIdSub, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo2.cob_base, false, true),
-    e(obj::rpdo_comm(2), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo, pdo::kDriveRpdo2.transmission_type),
+    e(obj::rpdo_comm(2), obj::kPdoCobIdSub, "COB-ID used by RPDO", T::kUint32, A::kRo, pdo::kDriveRpdo2.cob_base, false,
+      true),
+    e(obj::rpdo_comm(2), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo,
+      pdo::kDriveRpdo2.transmission_type),
     e(obj::rpdo_mapping(1), 0, "RPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kDriveRpdo1.n_entries),
     e(obj::rpdo_mapping(1), 1, "Mapped object 1", T::kUint32, A::kRo, map(pdo::kDriveRpdo1, 0)),
     e(obj::rpdo_mapping(2), 0, "RPDO2 mapping parameter", T::kUint8, A::kRo, pdo::kDriveRpdo2.n_entries),
@@ -78,13 +83,15 @@ constexpr Entry kDrive[] = {
     e(obj::tpdo_comm(1), 0, "TPDO1 communication parameter", T::kUint8, A::kRo, 5),
     e(obj::tpdo_comm(1), obj::kPdoCobIdSub, "COB-ID used by TPDO", T::kUint32, A::kRo,
       pdo::kDriveTpdo1.cob_base | pdo::kCobIdNoRtr, false, true),
-    e(obj::tpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo, pdo::kDriveTpdo1.transmission_type),
+    e(obj::tpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo,
+      pdo::kDriveTpdo1.transmission_type),
     e(obj::tpdo_comm(1), obj::kPdoInhibitTimeSub, "Inhibit time", T::kUint16, A::kRo, pdo::kDriveTpdo1.inhibit_100us),
     e(obj::tpdo_comm(1), obj::kPdoEventTimerSub, "Event timer", T::kUint16, A::kRo, pdo::kDriveTpdo1.event_timer_ms),
     e(obj::tpdo_comm(2), 0, "TPDO2 communication parameter", T::kUint8, A::kRo, 5),
     e(obj::tpdo_comm(2), obj::kPdoCobIdSub, "COB-ID used by TPDO", T::kUint32, A::kRo,
       pdo::kDriveTpdo2.cob_base | pdo::kCobIdNoRtr, false, true),
-    e(obj::tpdo_comm(2), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo, pdo::kDriveTpdo2.transmission_type),
+    e(obj::tpdo_comm(2), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo,
+      pdo::kDriveTpdo2.transmission_type),
     e(obj::tpdo_comm(2), obj::kPdoInhibitTimeSub, "Inhibit time", T::kUint16, A::kRo, pdo::kDriveTpdo2.inhibit_100us),
     e(obj::tpdo_comm(2), obj::kPdoEventTimerSub, "Event timer", T::kUint16, A::kRo, pdo::kDriveTpdo2.event_timer_ms),
     e(obj::tpdo_mapping(1), 0, "TPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kDriveTpdo1.n_entries),
@@ -97,11 +104,12 @@ constexpr Entry kDrive[] = {
     e(obj::kVelocityScaling, 0, "Velocity scaling counts per s per LSB", T::kUint16, A::kConst,
       units::kVelocityCountsPerSecPerLsb),
     lim(e(obj::kAbortConnectionOption, 0, "Abort connection option code", T::kInt16, A::kRw,
-          cia402::kAbortConnectionFault), 0, 3),
+          cia402::kAbortConnectionFault),
+        0, 3),
     e(obj::kControlword, 0, "Controlword", T::kUint16, A::kRw, 0, true),
     e(obj::kStatusword, 0, "Statusword", T::kUint16, A::kRo, 0, true),
-    lim(e(obj::kQuickStopOption, 0, "Quick stop option code", T::kInt16, A::kRw,
-          cia402::kQuickStopOptionDefault), 0, 8),
+    lim(e(obj::kQuickStopOption, 0, "Quick stop option code", T::kInt16, A::kRw, cia402::kQuickStopOptionDefault), 0,
+        8),
     lim(e(obj::kModesOfOperation, 0, "Modes of operation", T::kInt8, A::kRw, cia402::kModeCyclicSyncTorque),
         cia402::kModeCyclicSyncTorque, cia402::kModeCyclicSyncTorque),
     e(obj::kModesOfOperationDisplay, 0, "Modes of operation display", T::kInt8, A::kRo, cia402::kModeCyclicSyncTorque),
@@ -129,7 +137,8 @@ constexpr Entry kGauge[] = {
     e(obj::tpdo_comm(1), 0, "TPDO1 communication parameter", T::kUint8, A::kRo, 5),
     e(obj::tpdo_comm(1), obj::kPdoCobIdSub, "COB-ID used by TPDO", T::kUint32, A::kRo,
       pdo::kGaugeTpdo1.cob_base | pdo::kCobIdNoRtr, false, true),
-    e(obj::tpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo, pdo::kGaugeTpdo1.transmission_type),
+    e(obj::tpdo_comm(1), obj::kPdoTransmissionTypeSub, "Transmission type", T::kUint8, A::kRo,
+      pdo::kGaugeTpdo1.transmission_type),
     e(obj::tpdo_comm(1), obj::kPdoInhibitTimeSub, "Inhibit time", T::kUint16, A::kRo, pdo::kGaugeTpdo1.inhibit_100us),
     e(obj::tpdo_comm(1), obj::kPdoEventTimerSub, "Event timer", T::kUint16, A::kRo, pdo::kGaugeTpdo1.event_timer_ms),
     e(obj::tpdo_mapping(1), 0, "TPDO1 mapping parameter", T::kUint8, A::kRo, pdo::kGaugeTpdo1.n_entries),
@@ -154,8 +163,7 @@ std::span<const Entry> drive_entries() { return kDrive; }
 std::span<const Entry> gauge_entries() { return kGauge; }
 
 Dictionary::Dictionary(std::span<const Entry> entries, canopen::NodeId node)
-    : entries_(entries.size() <= kMaxEntries ? entries : entries.first(kMaxEntries)),
-      node_(node) {
+    : entries_(entries.size() <= kMaxEntries ? entries : entries.first(kMaxEntries)), node_(node) {
   for (std::size_t i = 0; i < entries_.size(); ++i) {
     values_[i] = entries_[i].default_value + (entries_[i].plus_node ? node : 0);
   }
@@ -178,8 +186,7 @@ bool Dictionary::index_exists(std::uint16_t index) const {
   return false;
 }
 
-std::uint32_t Dictionary::read(std::uint16_t index, std::uint8_t sub, std::uint32_t& raw,
-                               std::uint8_t& size) const {
+std::uint32_t Dictionary::read(std::uint16_t index, std::uint8_t sub, std::uint32_t& raw, std::uint8_t& size) const {
   const auto i = slot(index, sub);
   if (i < 0) return index_exists(index) ? sdo::abort_code::kNoSubindex : sdo::abort_code::kNoObject;
   const Entry& x = entries_[static_cast<std::size_t>(i)];
@@ -190,8 +197,7 @@ std::uint32_t Dictionary::read(std::uint16_t index, std::uint8_t sub, std::uint3
   return 0;
 }
 
-std::uint32_t Dictionary::write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw,
-                                std::uint8_t size) {
+std::uint32_t Dictionary::write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw, std::uint8_t size) {
   const auto i = slot(index, sub);
   if (i < 0) return index_exists(index) ? sdo::abort_code::kNoSubindex : sdo::abort_code::kNoObject;
   const Entry& x = entries_[static_cast<std::size_t>(i)];

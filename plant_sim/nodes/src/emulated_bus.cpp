@@ -19,14 +19,12 @@ EmulatedBus::CreateResult EmulatedBus::create(hal::CanPort& port, const BusConfi
     return r;
   }
   if (config.sensors.delay_periods > SensorConfig::kMaxDelayPeriods) {
-    r.error = "sensor delay must be at most " + std::to_string(SensorConfig::kMaxDelayPeriods) +
-              " periods";
+    r.error = "sensor delay must be at most " + std::to_string(SensorConfig::kMaxDelayPeriods) + " periods";
     return r;
   }
   const auto& s = config.sensors;
-  if (!(s.position_noise_rad >= 0.0 && s.velocity_noise_rad_s >= 0.0 &&
-        s.torque_noise_Nm >= 0.0 && s.deflection_noise_m >= 0.0 &&
-        s.gauge_resolution_m >= 0.0 && std::isfinite(s.position_noise_rad) &&
+  if (!(s.position_noise_rad >= 0.0 && s.velocity_noise_rad_s >= 0.0 && s.torque_noise_Nm >= 0.0 &&
+        s.deflection_noise_m >= 0.0 && s.gauge_resolution_m >= 0.0 && std::isfinite(s.position_noise_rad) &&
         std::isfinite(s.velocity_noise_rad_s) && std::isfinite(s.torque_noise_Nm) &&
         std::isfinite(s.deflection_noise_m) && std::isfinite(s.gauge_resolution_m))) {
     r.error = "sensor noise and resolution must be finite and >= 0";
@@ -55,16 +53,16 @@ EmulatedBus::CreateResult EmulatedBus::create(hal::CanPort& port, const BusConfi
       return r;
     }
     bus->truth_ = bus->truth_file_->file();
-    std::fputs("k,t_s,base_x_m,base_v_m_s,base_a_m_s2,q1_rad,q2_rad,q3_rad,qd1_rad_s,"
-               "qd2_rad_s,qd3_rad_s,tau1_Nm,tau2_Nm,tau3_Nm\n",
-               bus->truth_);
+    std::fputs(
+        "k,t_s,base_x_m,base_v_m_s,base_a_m_s2,q1_rad,q2_rad,q3_rad,qd1_rad_s,"
+        "qd2_rad_s,qd3_rad_s,tau1_Nm,tau2_Nm,tau3_Nm\n",
+        bus->truth_);
   }
   r.bus = std::move(bus);
   return r;
 }
 
-EmulatedBus::EmulatedBus(hal::CanPort& port, const BusConfig& config,
-                         std::unique_ptr<MujocoPlant> plant)
+EmulatedBus::EmulatedBus(hal::CanPort& port, const BusConfig& config, std::unique_ptr<MujocoPlant> plant)
     : cfg_(config),
       batch_(port),
       plant_(std::move(plant)),
@@ -95,8 +93,8 @@ BusStats EmulatedBus::stats() const {
   BusStats s = stats_;
   s.tx_frames = batch_.sent();
   s.tx_dropped = batch_.dropped();
-  s.emcy_sent = d1_.core().counters().emcy_sent + d2_.core().counters().emcy_sent +
-                d3_.core().counters().emcy_sent + gauge_.core().counters().emcy_sent;
+  s.emcy_sent = d1_.core().counters().emcy_sent + d2_.core().counters().emcy_sent + d3_.core().counters().emcy_sent +
+                gauge_.core().counters().emcy_sent;
   return s;
 }
 
@@ -110,12 +108,13 @@ void EmulatedBus::sample_into(TruthSample& s) const {
 void EmulatedBus::write_truth(const TruthSample& s) {
   if (truth_ == nullptr) return;
   const auto& x = s.state;
-  const int n = std::fprintf(truth_,
-               "%" PRIu64 ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
-               "%.17g,%.17g,%.17g\n",
-               s.index, s.t_s, x.base_x_m, x.base_v_m_s, s.base_a_m_s2, x.q_rad[0], x.q_rad[1],
-               x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], s.tau_Nm[0], s.tau_Nm[1],
-               s.tau_Nm[2]);
+  const int n =
+      std::fprintf(truth_,
+                   "%" PRIu64
+                   ",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+                   "%.17g,%.17g,%.17g\n",
+                   s.index, s.t_s, x.base_x_m, x.base_v_m_s, s.base_a_m_s2, x.q_rad[0], x.q_rad[1], x.q_rad[2],
+                   x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], s.tau_Nm[0], s.tau_Nm[1], s.tau_Nm[2]);
   if (n < 0 && truth_error_.empty()) {
     truth_error_ = "cannot write truth log '" + cfg_.truth_csv + "': " + std::strerror(errno);
   }
@@ -193,8 +192,13 @@ std::uint64_t EmulatedBus::node_now(std::uint64_t now_ns) {
 void EmulatedBus::note_master_frame(std::uint32_t id, std::uint64_t now_ns) {
   const co::CobInfo info = co::classify(id);
   switch (info.kind) {
-    case co::CobKind::kNmt: case co::CobKind::kSync: case co::CobKind::kRpdo1: case co::CobKind::kRpdo2:
-    case co::CobKind::kRpdo3: case co::CobKind::kRpdo4: case co::CobKind::kSdoRx: break;
+    case co::CobKind::kNmt:
+    case co::CobKind::kSync:
+    case co::CobKind::kRpdo1:
+    case co::CobKind::kRpdo2:
+    case co::CobKind::kRpdo3:
+    case co::CobKind::kRpdo4:
+    case co::CobKind::kSdoRx: break;
     case co::CobKind::kHeartbeat:
       if (info.node == co::kMasterNodeId) break;
       return;

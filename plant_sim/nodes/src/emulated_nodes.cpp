@@ -105,8 +105,7 @@ std::optional<sdo::Message> NodeCore::on_sdo(const CanFrame& f) {
 }
 
 bool NodeCore::poll_heartbeat(std::uint64_t now_ns) {
-  const auto period =
-      static_cast<std::uint64_t>(dict_.get(obj::kProducerHeartbeat, 0)) * co::kNsPerMs;
+  const auto period = static_cast<std::uint64_t>(dict_.get(obj::kProducerHeartbeat, 0)) * co::kNsPerMs;
   if (hb_.booted && period != hb_.period_ns) {
     // 0x1017 written: the next heartbeat one new period after the last one.
     hb_.next_ns = hb_.period_ns == 0 ? now_ns : hb_.next_ns - hb_.period_ns + period;
@@ -175,11 +174,11 @@ void EmulatedDrive::reset_communication() {
 
 void EmulatedDrive::configure_from_dictionary() {
   const auto& d = core_.dict();
-  rpdo_deadline_.timeout_ns = static_cast<std::uint64_t>(d.get(obj::rpdo_comm(1), obj::kPdoEventTimerSub)) * co::kNsPerMs;
+  rpdo_deadline_.timeout_ns =
+      static_cast<std::uint64_t>(d.get(obj::rpdo_comm(1), obj::kPdoEventTimerSub)) * co::kNsPerMs;
   sm_.quick_stop_option = static_cast<std::int16_t>(d.get(obj::kQuickStopOption, 0));
   const auto& tp = hal::pdo::kDriveTpdo2;
-  status_timer_.inhibit_ns =
-      static_cast<std::uint64_t>(d.get(tp.comm_index(), 3)) * 100 * co::kNsPerUs;
+  status_timer_.inhibit_ns = static_cast<std::uint64_t>(d.get(tp.comm_index(), 3)) * 100 * co::kNsPerUs;
   status_timer_.event_ns = static_cast<std::uint64_t>(d.get(tp.comm_index(), 5)) * co::kNsPerMs;
 }
 
@@ -195,13 +194,9 @@ bool EmulatedDrive::following() const {
          core_.dict().get(obj::kModesOfOperation, 0) == c4::kModeCyclicSyncTorque;
 }
 
-std::int16_t EmulatedDrive::applied_torque_permille() const {
-  return following() ? active_ : std::int16_t{0};
-}
+std::int16_t EmulatedDrive::applied_torque_permille() const { return following() ? active_ : std::int16_t{0}; }
 
-double EmulatedDrive::applied_torque_Nm() const {
-  return hal::units::permille_to_torque_Nm(applied_torque_permille());
-}
+double EmulatedDrive::applied_torque_Nm() const { return hal::units::permille_to_torque_Nm(applied_torque_permille()); }
 
 std::uint16_t EmulatedDrive::statusword() const {
   std::uint16_t s = sm_.statusword();
@@ -223,8 +218,10 @@ void EmulatedDrive::after_transition(c4::State before, std::uint64_t now_ns) {
     reaction_done_ns_ = now_ns + opt_.reaction_time_ns;
     if (opt_.reaction_time_ns == 0) {
       const c4::State b = sm_.state;
-      if (b == c4::State::kQuickStopActive) sm_.on_quick_stop_done();
-      else sm_.on_fault_reaction_done();
+      if (b == c4::State::kQuickStopActive)
+        sm_.on_quick_stop_done();
+      else
+        sm_.on_fault_reaction_done();
       after_transition(b, now_ns);
     }
   }
@@ -248,10 +245,8 @@ void EmulatedDrive::abort_connection(std::uint64_t now_ns) {
   const c4::State before = sm_.state;
   switch (core_.dict().get(obj::kAbortConnectionOption, 0)) {
     case 1: sm_.on_fault(); break;
-    case 2: sm_.state = c4::next_state(sm_.state, c4::Command::kDisableVoltage,
-                                       sm_.quick_stop_option); break;
-    case 3: sm_.state = c4::next_state(sm_.state, c4::Command::kQuickStop,
-                                       sm_.quick_stop_option); break;
+    case 2: sm_.state = c4::next_state(sm_.state, c4::Command::kDisableVoltage, sm_.quick_stop_option); break;
+    case 3: sm_.state = c4::next_state(sm_.state, c4::Command::kQuickStop, sm_.quick_stop_option); break;
     default: break;  // 0: no action
   }
   after_transition(before, now_ns);
@@ -393,8 +388,8 @@ void EmulatedDrive::on_control_rpdo(const CanFrame& f, std::uint64_t now_ns) {
   on_controlword(c.controlword, now_ns);
 }
 
-void EmulatedDrive::on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx_t_ns,
-                            std::uint8_t counter, std::uint64_t now_ns) {
+void EmulatedDrive::on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx_t_ns, std::uint8_t counter,
+                            std::uint64_t now_ns) {
   (void)now_ns;
   if (!core_.booted()) return;
   window_.on_sync(counter, rx_t_ns);
@@ -429,12 +424,13 @@ void EmulatedDrive::poll(std::uint64_t now_ns) {
   if (core_.operational() && rpdo_deadline_.timeout_ns > 0 && rpdo_deadline_.poll(now_ns)) {
     comm_error(co::emcy_code::kRpdoTimeout, now_ns);
   }
-  if ((sm_.state == c4::State::kQuickStopActive ||
-       sm_.state == c4::State::kFaultReactionActive) &&
+  if ((sm_.state == c4::State::kQuickStopActive || sm_.state == c4::State::kFaultReactionActive) &&
       now_ns >= reaction_done_ns_) {
     const c4::State before = sm_.state;
-    if (before == c4::State::kQuickStopActive) sm_.on_quick_stop_done();
-    else sm_.on_fault_reaction_done();
+    if (before == c4::State::kQuickStopActive)
+      sm_.on_quick_stop_done();
+    else
+      sm_.on_fault_reaction_done();
     after_transition(before, now_ns);
   }
   mirror();
@@ -451,8 +447,7 @@ void EmulatedDrive::poll(std::uint64_t now_ns) {
 }
 
 // ------------------------------------------------------------------ EmulatedGauge
-EmulatedGauge::EmulatedGauge(hal::CanPort& port, NodeId node)
-    : core_(port, node, slave::od::gauge_entries()) {}
+EmulatedGauge::EmulatedGauge(hal::CanPort& port, NodeId node) : core_(port, node, slave::od::gauge_entries()) {}
 
 void EmulatedGauge::on_frame(const RxFrame& rx, std::uint64_t now_ns) {
   (void)now_ns;

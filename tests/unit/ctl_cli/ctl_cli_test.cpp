@@ -58,7 +58,7 @@ TEST_F(CtlCli, AsRootWithUserTheOutputsBelongToThatUser) {
   const Outcome o = run("fig7-com --user nobody --out " + out);
   EXPECT_EQ(o.status, 1) << o.err;  // the missing interface, after the set-up
   EXPECT_NE(o.err.find("nosuchcan0"), std::string::npos) << o.err;
-  struct stat st{};
+  struct stat st {};
   ASSERT_EQ(::stat(out.c_str(), &st), 0) << o.err;
   EXPECT_EQ(st.st_uid, pw->pw_uid);
   EXPECT_EQ(st.st_gid, pw->pw_gid);

@@ -44,7 +44,7 @@ TEST(LogHistogram, BucketsCoverEveryValueInOrder) {
   for (std::uint64_t v = 0; v < H::kExact; ++v) EXPECT_EQ(H::lower(H::index(v)), v);
   for (std::size_t i = 1; i < H::kBins; ++i) {
     ASSERT_LT(H::lower(i - 1), H::lower(i)) << i;
-    EXPECT_EQ(H::index(H::lower(i)), i) << i;      // the lower end is in its own bucket
+    EXPECT_EQ(H::index(H::lower(i)), i) << i;          // the lower end is in its own bucket
     EXPECT_EQ(H::index(H::lower(i) - 1), i - 1) << i;  // and the value below it in the one before
   }
   EXPECT_EQ(H::index(~std::uint64_t{0}), H::kBins - 1);
@@ -99,7 +99,7 @@ TEST(LoopClock, RealTimeReadsTheWallClockOncePerRefresh) {
   EXPECT_EQ(c.now_ns(), 100U);
   w.t = 900;
   EXPECT_EQ(c.now_ns(), 100U);  // no read until refresh()
-  c.at_least(400);               // a receive stamp or the slot: a lower bound
+  c.at_least(400);              // a receive stamp or the slot: a lower bound
   EXPECT_EQ(c.now_ns(), 400U);
   EXPECT_EQ(w.reads, 1);
   c.refresh();

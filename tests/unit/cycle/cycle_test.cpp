@@ -145,7 +145,8 @@ TEST(Cycle, PeriodOfTheConfigSetsSyncGridAndEstimator) {
   EXPECT_FALSE(r.cycle.estimator().same_constants(e1));
   // The joint observers too.
   EXPECT_TRUE(r.cycle.joint_observer().same_constants(fw::make_estimators(cfg.arm, p2).joints));
-  EXPECT_FALSE(r.cycle.joint_observer().same_constants(fw::make_estimators(cfg.arm, fw::EstimatorParams<double>{}).joints));
+  EXPECT_FALSE(
+      r.cycle.joint_observer().same_constants(fw::make_estimators(cfg.arm, fw::EstimatorParams<double>{}).joints));
   // ... and the default config is the protocol's 0x1006.
   EXPECT_EQ(fw::CycleConfig<double>{}.period_ns, std::uint64_t{hal::canopen::kCyclePeriod_us} * kUs);
 }

@@ -47,7 +47,9 @@ TEST(Estimator, KnownForceQuantisedGauge) {
   const double hb = fw::base_inertia_kg(arm);
   const double kb = arm.base_stiffness_N_m;
   const double db = arm.base_damping_Ns_m;
-  auto force = [](double t) { return 0.08 * std::sin(9.0 * t) + 0.05 * std::sin(31.0 * t + 0.3) + (t > 1.0 ? 0.02 : 0.0); };
+  auto force = [](double t) {
+    return 0.08 * std::sin(9.0 * t) + 0.05 * std::sin(31.0 * t + 0.3) + (t > 1.0 ? 0.02 : 0.0);
+  };
   fw::BaseEstimator<double> e;
   ASSERT_TRUE(e.init(arm, fw::EstimatorParams<double>{}));
   double x = 0, v = 0;
@@ -84,11 +86,11 @@ TEST(Estimator, KnownForceQuantisedGauge) {
       v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     }
   }
-  std::printf("peak |v| %.3g m/s |a| %.3g m/s^2; max error x %.3g m, v %.3g m/s, a %.3g m/s^2\n", max_v,
-              max_a, max_ex, max_ev, max_ea);
+  std::printf("peak |v| %.3g m/s |a| %.3g m/s^2; max error x %.3g m, v %.3g m/s, a %.3g m/s^2\n", max_v, max_a, max_ex,
+              max_ev, max_ea);
   EXPECT_LT(max_ex, 2e-9);
-  EXPECT_LT(max_ev, 2e-6);   // ~0.1 % of the peak base speed
-  EXPECT_LT(max_ea, 1e-4);   // 1 % of the robust entry threshold (0.01 m/s^2)
+  EXPECT_LT(max_ev, 2e-6);  // ~0.1 % of the peak base speed
+  EXPECT_LT(max_ea, 1e-4);  // 1 % of the robust entry threshold (0.01 m/s^2)
 }
 
 TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
@@ -136,8 +138,8 @@ TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
     }
     if (rep.out.mode == fw::Mode::kNeighbourhood) t_in = rep.t_s;
   }
-  std::printf("t_in %.4f s (true-state run %.4f s); max |v err| %.3g m/s, |a err| %.3g m/s^2 (peak %.3g)\n",
-              t_in, t_in_ref, max_ev, max_ea, peak_a);
+  std::printf("t_in %.4f s (true-state run %.4f s); max |v err| %.3g m/s, |a err| %.3g m/s^2 (peak %.3g)\n", t_in,
+              t_in_ref, max_ev, max_ea, peak_a);
   ASSERT_GT(t_in, 0.0);
   EXPECT_NEAR(t_in, t_in_ref, 0.010);
 }
@@ -157,7 +159,8 @@ TEST(Estimator, FloatIsDesignedInDoubleAndConverted) {
     }
   }
   // Double: the design's values unchanged (init from the design = init from the params).
-  const fw::ScalarEstimatorDesign des = fw::design_estimator_scalar(fw::ArmParams<double>{}, fw::EstimatorParams<double>{});
+  const fw::ScalarEstimatorDesign des =
+      fw::design_estimator_scalar(fw::ArmParams<double>{}, fw::EstimatorParams<double>{});
   ASSERT_TRUE(des.ok);
   EXPECT_EQ(fw::Vec2<double>(des.gain[0], des.gain[1]), d.gain());
   EXPECT_EQ(des.phi[0][1], d.phi()(0, 1));
@@ -178,8 +181,7 @@ struct ClosedLoop {
 };
 
 /// fig7 through fw::Cycle<S> on the fake bus against the plant, motion + hold_s.
-template <class S>
-ClosedLoop closed_loop_fig7(double hold_s) {
+template <class S> ClosedLoop closed_loop_fig7(double hold_s) {
   ClosedLoop res;
   sim::SimConfig cfg = sim::make_config(sim::Profile::kRobust);
   sim::apply_toml_file(cfg, sim::resolve_scenario_path("fig7-com"));

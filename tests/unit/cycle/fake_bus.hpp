@@ -27,11 +27,11 @@ struct FakeNode {
   co::NodeId id = 0;
   co::NmtState nmt = co::NmtState::kPreOperational;
   std::map<std::pair<std::uint16_t, std::uint8_t>, std::uint32_t> od;
-  std::uint16_t refuse_index = 0;      ///< SDO write to this index -> abort
+  std::uint16_t refuse_index = 0;  ///< SDO write to this index -> abort
   std::uint32_t refuse_code = sdo::abort_code::kInvalidValue;
-  std::uint16_t corrupt_index = 0;     ///< read-back of this index returns value + 1
-  bool sdo_mute = false;               ///< never answers SDO
-  bool silent = false;                 ///< sends nothing at all
+  std::uint16_t corrupt_index = 0;  ///< read-back of this index returns value + 1
+  bool sdo_mute = false;            ///< never answers SDO
+  bool silent = false;              ///< sends nothing at all
   bool send_tpdo = true;
   bool send_heartbeat = true;
   cia402::DriveStateMachine sm{};
@@ -42,8 +42,7 @@ struct FakeNode {
 
 class FakeBus {
  public:
-  explicit FakeBus(hal::MemoryCanPort<1024>& port, const hal::ManualClock& clock)
-      : port_(port), clock_(clock) {
+  explicit FakeBus(hal::MemoryCanPort<1024>& port, const hal::ManualClock& clock) : port_(port), clock_(clock) {
     for (std::size_t i = 0; i < 4; ++i) nodes[i].id = static_cast<co::NodeId>(i + 1);
     for (std::size_t i = 0; i < 3; ++i) nodes[i].sm.on_init_complete();
   }

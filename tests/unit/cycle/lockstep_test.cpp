@@ -140,7 +140,8 @@ TEST(Lockstep, ReceiveOverflowIsFramesLost) {
   Rig r(lockstep());
   up(r);
   // Fill the port's receive ring until it refuses a frame (the socket's SO_RXQ_OVFL).
-  while (r.port.inject(frame(0x7E0, 0))) {}
+  while (r.port.inject(frame(0x7E0, 0))) {
+  }
   EXPECT_EQ(until_fault(r), 0);
   EXPECT_EQ(r.cycle.fault().cause, fw::FaultCause::kFramesLost);
 }
@@ -252,7 +253,7 @@ fw::Startup::Status startup_with_second_plant(Rig& r, fw::Startup& s, int second
     r.cycle.master().receive();
     const auto st = s.poll(r.clock.now_ns());
     r.bus.process();
-    if (i == 0) r.bus.boot_all();  // plant 1: boot-up after the reset
+    if (i == 0) r.bus.boot_all();          // plant 1: boot-up after the reset
     if (i == second_at) r.bus.boot_all();  // plant 2 powers up
     if (st != fw::Startup::Status::kBusy) return st;
     r.clock.advance_ns(kMs / 4);

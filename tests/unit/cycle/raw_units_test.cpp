@@ -24,8 +24,9 @@ namespace {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 std::vector<std::int32_t> int32_samples() {
-  std::vector<std::int32_t> v{0, 1, -1, 2, 7, -7, 1000, -1000, 262144, 1048575, 1048576, -1048576,
-                              2147483647, -2147483647, std::numeric_limits<std::int32_t>::min()};
+  std::vector<std::int32_t> v{0,       1,        -1,         2,           7,
+                              -7,      1000,     -1000,      262144,      1048575,
+                              1048576, -1048576, 2147483647, -2147483647, std::numeric_limits<std::int32_t>::min()};
   std::uint32_t x = 12345;
   for (int i = 0; i < 2000; ++i) {  // xorshift: values across the whole range
     x ^= x << 13;
@@ -50,19 +51,42 @@ TEST(RawUnits, DoubleIsBitIdenticalToTheHostConversions) {
 }
 
 TEST(RawUnits, TorquePermilleMatchesTheHalRoundingAndSaturation) {
-  std::vector<double> taus{0.0, -0.0, 1e-5, -1e-5, 0.5e-5, -0.5e-5, 0.49e-5, 1.5e-5, -1.5e-5, 2.5e-5, 0.025,
-                           -0.001, 0.3, -0.3, 0.32767, -0.32767, 0.327674, 0.327675, 0.33, -0.33, 0.5, -0.5,
-                           1e3, -1e3, std::numeric_limits<double>::infinity(),
-                           -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()};
+  std::vector<double> taus{0.0,
+                           -0.0,
+                           1e-5,
+                           -1e-5,
+                           0.5e-5,
+                           -0.5e-5,
+                           0.49e-5,
+                           1.5e-5,
+                           -1.5e-5,
+                           2.5e-5,
+                           0.025,
+                           -0.001,
+                           0.3,
+                           -0.3,
+                           0.32767,
+                           -0.32767,
+                           0.327674,
+                           0.327675,
+                           0.33,
+                           -0.33,
+                           0.5,
+                           -0.5,
+                           1e3,
+                           -1e3,
+                           std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()};
   for (int i = -40000; i <= 40000; i += 7) taus.push_back(static_cast<double>(i) * 1e-5 * 1.0000001 + 3e-12);
   for (int i = -33000; i <= 33000; ++i) taus.push_back((static_cast<double>(i) + 0.5) * 1e-5);  // ties
   for (const double t : taus) {
     ASSERT_EQ(fw::torque_permille<double>(t), units::torque_to_permille(t).raw) << t;
   }
   EXPECT_EQ(fw::torque_permille<double>(0.025), 2500);
-  EXPECT_EQ(fw::torque_permille<double>(2.5e-5), 3);    // tie away from zero
+  EXPECT_EQ(fw::torque_permille<double>(2.5e-5), 3);  // tie away from zero
   EXPECT_EQ(fw::torque_permille<double>(-2.5e-5), -3);
-  EXPECT_EQ(fw::torque_permille<double>(1.0), 32767);   // saturated, never the reserved -32768
+  EXPECT_EQ(fw::torque_permille<double>(1.0), 32767);  // saturated, never the reserved -32768
   EXPECT_EQ(fw::torque_permille<double>(-1.0), -32767);
   EXPECT_EQ(fw::torque_permille<double>(std::numeric_limits<double>::quiet_NaN()), 0);
 }

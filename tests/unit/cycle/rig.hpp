@@ -32,8 +32,7 @@ class RecordingPort final : public hal::CanPort {
   hal::MemoryCanPort<1024>& p_;
 };
 
-template <class S>
-struct RigT {
+template <class S> struct RigT {
   hal::ManualClock clock;
   hal::MemoryCanPort<1024> port{clock};
   RecordingPort rec{port};
@@ -41,7 +40,7 @@ struct RigT {
   fw::CycleConfig<S> cfg{};
   fw::Cycle<S> cycle;
   fw::StartupParams sp{};
-  std::uint64_t t = 0;           ///< next slot
+  std::uint64_t t = 0;  ///< next slot
   std::uint64_t hb_next = 0;
   std::uint64_t compute_ns = 200 * kUs;  ///< simulated computing time inside a cycle
 

@@ -86,7 +86,7 @@ TEST(Startup, MissingNodeTimesOut) {
 TEST(Startup, MaxTorqueObjectFollowsTheTorqueLimit) {
   EXPECT_EQ(fw::max_torque_permille_for(0.3), 30000);  // 0.3 Nm / 1e-5 Nm per LSB
   EXPECT_EQ(fw::max_torque_permille_for(0.2), 20000);
-  EXPECT_EQ(fw::max_torque_permille_for(1.0), 32767);   // saturated to the object's range
+  EXPECT_EQ(fw::max_torque_permille_for(1.0), 32767);  // saturated to the object's range
   EXPECT_EQ(fw::max_torque_permille_for(-1.0), 0);
   EXPECT_EQ(fw::StartupParams{}.max_torque_permille, fw::max_torque_permille_for(fw::kTorqueLimit_Nm));
   EXPECT_EQ(fw::to_double(fw::ControlParams<double>{}.torque_limit_Nm), fw::kTorqueLimit_Nm);

@@ -15,10 +15,10 @@ int main() {
   const auto p = (a * b) * a;  // int64 intermediate times int32: no 128-bit arithmetic
   (void)p;
 #elif defined(FLEXARM_CASE_format_mismatch)
-  const A c = b;               // Q-10 into Q-20 without an explicit conversion
+  const A c = b;  // Q-10 into Q-20 without an explicit conversion
   (void)c;
 #else
-  const A c = A(a * b);        // the right way: convert at a named quantity
+  const A c = A(a * b);  // the right way: convert at a named quantity
   (void)c;
 #endif
   return 0;

@@ -27,8 +27,7 @@ std::uint64_t ref_magnitude(std::int64_t v) {
 std::int64_t ref_with_sign(std::uint64_t mag, bool negative) {
   return negative ? -static_cast<std::int64_t>(mag) : static_cast<std::int64_t>(mag);
 }
-template <class Rep>
-std::int64_t ref_saturate(std::int64_t v, bool& flag) {
+template <class Rep> std::int64_t ref_saturate(std::int64_t v, bool& flag) {
   constexpr auto kMax = static_cast<std::int64_t>(std::numeric_limits<Rep>::max());
   if (v > kMax) {
     flag = true;
@@ -101,8 +100,7 @@ struct FixedReferenceTest : ::testing::Test {
 };
 
 /// Runs f (the implementation) and checks its value and overflow flag against ref.
-template <class F, class G>
-void expect_same(F f, G ref, const char* what, std::int64_t v, int k) {
+template <class F, class G> void expect_same(F f, G ref, const char* what, std::int64_t v, int k) {
   fx::clear_status();
   const std::int64_t got = f();
   const bool got_flag = fx::status().overflow;
@@ -128,10 +126,10 @@ TEST_F(FixedReferenceTest, ShiftLeftRescaleSaturateAndAddMatch) {
     for (int k = 0; k <= 66; ++k) {
       expect_same([&] { return fx::detail::shift_left_sat(v, k); },
                   [&](bool& f) { return ref_shift_left_sat(v, k, f); }, "shift_left_sat", v, k);
-      expect_same([&] { return fx::detail::rescale(v, k); }, [&](bool& f) { return ref_rescale(v, k, f); },
-                  "rescale", v, k);
-      expect_same([&] { return fx::detail::rescale(v, -k); }, [&](bool& f) { return ref_rescale(v, -k, f); },
-                  "rescale", v, -k);
+      expect_same([&] { return fx::detail::rescale(v, k); }, [&](bool& f) { return ref_rescale(v, k, f); }, "rescale",
+                  v, k);
+      expect_same([&] { return fx::detail::rescale(v, -k); }, [&](bool& f) { return ref_rescale(v, -k, f); }, "rescale",
+                  v, -k);
     }
     expect_same([&] { return fx::detail::saturate<std::int32_t>(v); },
                 [&](bool& f) { return ref_saturate<std::int32_t>(v, f); }, "saturate<int32>", v, 0);
@@ -143,15 +141,14 @@ TEST_F(FixedReferenceTest, ShiftLeftRescaleSaturateAndAddMatch) {
   for (std::size_t i = 0; i + 1 < ops.size(); i += 3) {
     const std::int64_t a = ops[i];
     const std::int64_t b = ops[ops.size() - 1 - i];
-    expect_same([&] { return fx::detail::add_sat(a, b); }, [&](bool& f) { return ref_add_sat(a, b, f); },
-                "add_sat", a, static_cast<int>(i));
+    expect_same([&] { return fx::detail::add_sat(a, b); }, [&](bool& f) { return ref_add_sat(a, b, f); }, "add_sat", a,
+                static_cast<int>(i));
   }
 }
 
 namespace {
 /// Conversion Fixed<To>(Fixed<From>) against ref_saturate(ref_rescale(raw)).
-template <class From, class To>
-void check_conversion() {
+template <class From, class To> void check_conversion() {
   for (const std::int64_t raw : operands(From::kRawMax)) {
     const From x = From::from_raw(raw);
     expect_same([&] { return static_cast<std::int64_t>(To(x).raw()); },
@@ -162,23 +159,21 @@ void check_conversion() {
                 "conversion", raw, From::kExponent - To::kExponent);
   }
 }
-template <int E>
-using F32 = fx::Fixed<std::int32_t, E>;
-template <int E>
-using F64 = fx::Fixed<std::int64_t, E>;
+template <int E> using F32 = fx::Fixed<std::int32_t, E>;
+template <int E> using F64 = fx::Fixed<std::int64_t, E>;
 }  // namespace
 
 TEST_F(FixedReferenceTest, ConversionsMatchRescaleThenSaturate) {
-  check_conversion<F32<-30>, F32<-29>>();   // 32 -> 32, right by 1
+  check_conversion<F32<-30>, F32<-29>>();  // 32 -> 32, right by 1
   check_conversion<F32<-30>, F32<-20>>();
-  check_conversion<F32<-30>, F32<0>>();     // right by 30
-  check_conversion<F32<-40>, F32<-8>>();    // right by 32: the 64-bit path
-  check_conversion<F32<-20>, F32<-30>>();   // left, saturating
-  check_conversion<F32<-29>, F32<-60>>();   // left by 31
-  check_conversion<F64<-63>, F32<-33>>();   // int64 products to int32
+  check_conversion<F32<-30>, F32<0>>();    // right by 30
+  check_conversion<F32<-40>, F32<-8>>();   // right by 32: the 64-bit path
+  check_conversion<F32<-20>, F32<-30>>();  // left, saturating
+  check_conversion<F32<-29>, F32<-60>>();  // left by 31
+  check_conversion<F64<-63>, F32<-33>>();  // int64 products to int32
   check_conversion<F64<-58>, F32<-30>>();
-  check_conversion<F64<-40>, F32<-45>>();   // int64 left
-  check_conversion<F64<-30>, F64<-60>>();   // int64 to int64
+  check_conversion<F64<-40>, F32<-45>>();  // int64 left
+  check_conversion<F64<-30>, F64<-60>>();  // int64 to int64
   check_conversion<F64<-60>, F64<-2>>();
 }
 
@@ -186,8 +181,7 @@ namespace {
 /// Sums, differences, negation and comparison of a and b against the reference forms:
 /// the same int32 format saturates the exact int64 sum to int32; mixed formats align
 /// (saturating) and add (saturating) in int64.
-template <class A, class B>
-void check_sums() {
+template <class A, class B> void check_sums() {
   constexpr int kE = A::kExponent < B::kExponent ? A::kExponent : B::kExponent;
   constexpr bool kSame32 = A::kExponent == B::kExponent && std::is_same_v<typename A::rep_type, std::int32_t> &&
                            std::is_same_v<typename B::rep_type, std::int32_t>;
@@ -205,9 +199,10 @@ void check_sums() {
       };
       expect_same([&] { return static_cast<std::int64_t>((a + b).raw()); },
                   [&](bool& f) { return ref_sum(a.raw(), b.raw(), f); }, "a + b", a.raw(), 0);
-      expect_same([&] { return static_cast<std::int64_t>((a - b).raw()); },
-                  [&](bool& f) { return ref_sum(a.raw(), ref_saturate<typename B::rep_type>(-std::int64_t{b.raw()}, f), f); },
-                  "a - b", a.raw(), 1);
+      expect_same(
+          [&] { return static_cast<std::int64_t>((a - b).raw()); },
+          [&](bool& f) { return ref_sum(a.raw(), ref_saturate<typename B::rep_type>(-std::int64_t{b.raw()}, f), f); },
+          "a - b", a.raw(), 1);
       bool f = false;
       const std::int64_t xa = ref_shift_left_sat(a.raw(), A::kExponent - kE, f);
       const std::int64_t ya = ref_shift_left_sat(b.raw(), B::kExponent - kE, f);
@@ -223,11 +218,11 @@ void check_sums() {
 }  // namespace
 
 TEST_F(FixedReferenceTest, SumsDifferencesAndComparisonsMatch) {
-  check_sums<F32<-30>, F32<-30>>();   // same format: 32-bit saturation
-  check_sums<F32<-20>, F32<-30>>();   // mixed, exact alignment
-  check_sums<F32<-30>, F32<-61>>();   // alignment by 31
-  check_sums<F32<0>, F32<-40>>();     // alignment by 40: saturating
-  check_sums<F64<-60>, F64<-60>>();   // int64 sums (Eigen's dot products)
+  check_sums<F32<-30>, F32<-30>>();  // same format: 32-bit saturation
+  check_sums<F32<-20>, F32<-30>>();  // mixed, exact alignment
+  check_sums<F32<-30>, F32<-61>>();  // alignment by 31
+  check_sums<F32<0>, F32<-40>>();    // alignment by 40: saturating
+  check_sums<F64<-60>, F64<-60>>();  // int64 sums (Eigen's dot products)
   check_sums<F64<-50>, F32<-30>>();
 }
 
@@ -251,8 +246,7 @@ std::int64_t ref_mul(std::int64_t a, std::int64_t b, int k) { return ref_shift_r
 std::int64_t ref_horner(std::int64_t z, std::int64_t inv_k, std::int64_t t) {
   return fx::detail::kOneQ30 - ref_mul(ref_mul(z, inv_k, 31), t, 30);
 }
-template <int E>
-void ref_sincos(fx::Fixed<std::int32_t, E> angle, std::int64_t& s_out, std::int64_t& c_out) {
+template <int E> void ref_sincos(fx::Fixed<std::int32_t, E> angle, std::int64_t& s_out, std::int64_t& c_out) {
   namespace d = fx::detail;
   std::int64_t x = static_cast<std::int64_t>(angle.raw()) * (std::int64_t{1} << (60 + E));
   int n = 0;
@@ -270,14 +264,14 @@ void ref_sincos(fx::Fixed<std::int32_t, E> angle, std::int64_t& s_out, std::int6
   for (const std::int64_t k : {d::kInv110, d::kInv72, d::kInv42, d::kInv20, d::kInv6}) s = ref_horner(z, k, s);
   s = ref_mul(r, s, 30);
   std::int64_t c = d::kOneQ30;
-  for (const std::int64_t k : {d::kInv132, d::kInv90, d::kInv56, d::kInv30, d::kInv12, d::kInv2}) c = ref_horner(z, k, c);
+  for (const std::int64_t k : {d::kInv132, d::kInv90, d::kInv56, d::kInv30, d::kInv12, d::kInv2})
+    c = ref_horner(z, k, c);
   const std::array<std::int64_t, 4> sv{s, c, -s, -c};
   const std::array<std::int64_t, 4> cv{c, -s, -c, s};
   s_out = sv[static_cast<std::size_t>(n & 3)];
   c_out = cv[static_cast<std::size_t>(n & 3)];
 }
-template <int E>
-void check_sincos(std::int64_t step) {
+template <int E> void check_sincos(std::int64_t step) {
   using A = fx::Fixed<std::int32_t, E>;
   for (std::int64_t raw = -A::kRawMax; raw <= A::kRawMax; raw += step) {
     const A a = A::from_raw(raw);
@@ -327,8 +321,7 @@ TEST_F(FixedReferenceTest, Division64By32MatchesTheLibrary) {
 
 namespace {
 // quotient before the 64/32 path: shift, div_round, saturate.
-template <class T, class A, class B>
-std::int64_t ref_quotient(A a, B b, bool& flag) {
+template <class T, class A, class B> std::int64_t ref_quotient(A a, B b, bool& flag) {
   if (b.raw() == 0) {
     flag = true;
     return a.raw() == 0 ? 0 : (a.raw() < 0 ? -T::kRawMax : T::kRawMax);
@@ -350,8 +343,7 @@ std::int64_t ref_quotient(A a, B b, bool& flag) {
   const bool neg = (n < 0) != (d < 0);
   return ref_saturate<typename T::rep_type>(ref_with_sign(r, neg), flag);
 }
-template <class T, class A, class B>
-void check_quotient() {
+template <class T, class A, class B> void check_quotient() {
   const auto as = operands(A::kRawMax);
   const auto bs = operands(B::kRawMax);
   for (std::size_t i = 0; i < as.size(); i += 3) {
@@ -371,15 +363,15 @@ void check_quotient() {
 }  // namespace
 
 TEST_F(FixedReferenceTest, QuotientMatchesShiftThenDivRound) {
-  check_quotient<F32<-14>, F32<-30>, F32<-37>>();   // beta = 1 / det A: k = 21
-  check_quotient<F32<-31>, F32<-32>, F32<-28>>();   // position = coupling / mass: k = 27
-  check_quotient<F32<-27>, F32<-26>, F32<-28>>();   // k = 29
-  check_quotient<F32<-20>, F32<-20>, F32<-20>>();   // k = 20
-  check_quotient<F32<-30>, F32<-30>, F32<0>>();     // k = 0
-  check_quotient<F32<0>, F32<-30>, F32<-30>>();     // k = 0, large quotients
-  check_quotient<F32<-31>, F32<-30>, F32<-30>>();   // k = 31
-  check_quotient<F32<-40>, F32<-30>, F32<-30>>();   // k = 40: the general path
-  check_quotient<F32<-20>, F32<-30>, F32<-20>>();   // k = -10: the divisor scaled
-  check_quotient<F32<0>, F32<-60>, F32<0>>();       // k = -60: a scaled divisor saturates
-  check_quotient<F32<-30>, F64<-60>, F32<-30>>();   // an int64 numerator: the general path
+  check_quotient<F32<-14>, F32<-30>, F32<-37>>();  // beta = 1 / det A: k = 21
+  check_quotient<F32<-31>, F32<-32>, F32<-28>>();  // position = coupling / mass: k = 27
+  check_quotient<F32<-27>, F32<-26>, F32<-28>>();  // k = 29
+  check_quotient<F32<-20>, F32<-20>, F32<-20>>();  // k = 20
+  check_quotient<F32<-30>, F32<-30>, F32<0>>();    // k = 0
+  check_quotient<F32<0>, F32<-30>, F32<-30>>();    // k = 0, large quotients
+  check_quotient<F32<-31>, F32<-30>, F32<-30>>();  // k = 31
+  check_quotient<F32<-40>, F32<-30>, F32<-30>>();  // k = 40: the general path
+  check_quotient<F32<-20>, F32<-30>, F32<-20>>();  // k = -10: the divisor scaled
+  check_quotient<F32<0>, F32<-60>, F32<0>>();      // k = -60: a scaled divisor saturates
+  check_quotient<F32<-30>, F64<-60>, F32<-30>>();  // an int64 numerator: the general path
 }

@@ -13,7 +13,7 @@
 #include "flexarm/fw/fixed_eigen.hpp"
 
 namespace fx = flexarm::fx;
-using Q2 = fx::Fixed<std::int32_t, -2>;     // LSB 0.25
+using Q2 = fx::Fixed<std::int32_t, -2>;  // LSB 0.25
 using Q4 = fx::Fixed<std::int32_t, -4>;
 using Q8 = fx::Fixed<std::int32_t, -8>;
 using Q20 = fx::Fixed<std::int32_t, -20>;
@@ -26,22 +26,22 @@ struct FixedTest : ::testing::Test {
 }  // namespace
 
 TEST_F(FixedTest, LiteralsRoundToNearestTiesAway) {
-  EXPECT_EQ(Q2(0.125).raw(), 1);    // half an LSB: away from zero
+  EXPECT_EQ(Q2(0.125).raw(), 1);  // half an LSB: away from zero
   EXPECT_EQ(Q2(-0.125).raw(), -1);
   EXPECT_EQ(Q2(0.124).raw(), 0);
-  EXPECT_EQ(Q2(0.375).raw(), 2);    // 1.5 LSB -> 2
+  EXPECT_EQ(Q2(0.375).raw(), 2);  // 1.5 LSB -> 2
   EXPECT_EQ(Q2(-0.375).raw(), -2);
   static_assert(Q30(1.0).raw() == (1 << 30));
   static_assert(Q20(-3.5).raw() == -3670016);
 }
 
 TEST_F(FixedTest, ConversionRoundsTiesAwayAndSaturatesWithFlag) {
-  EXPECT_EQ(Q4(Q8::from_raw(8)).raw(), 1);     // 0.5 LSB of Q4
+  EXPECT_EQ(Q4(Q8::from_raw(8)).raw(), 1);  // 0.5 LSB of Q4
   EXPECT_EQ(Q4(Q8::from_raw(-8)).raw(), -1);
   EXPECT_EQ(Q4(Q8::from_raw(7)).raw(), 0);
   EXPECT_EQ(Q4(Q8::from_raw(-24)).raw(), -2);  // -1.5 -> -2
   EXPECT_FALSE(fx::status().overflow);
-  const Q30 s = Q30(Q20(3.0));                 // Q1.30 holds |x| < 2
+  const Q30 s = Q30(Q20(3.0));  // Q1.30 holds |x| < 2
   EXPECT_EQ(s.raw(), Q30::kRawMax);
   EXPECT_TRUE(fx::status().overflow);
   fx::clear_status();
@@ -55,7 +55,7 @@ TEST_F(FixedTest, SameFormatSumSaturatesInThirtyTwoBits) {
   EXPECT_EQ(s.raw(), Q30::kRawMax);
   EXPECT_TRUE(fx::status().overflow);
   fx::clear_status();
-  EXPECT_EQ((-Q30::max()).raw(), -Q30::kRawMax);   // negation never overflows
+  EXPECT_EQ((-Q30::max()).raw(), -Q30::kRawMax);  // negation never overflows
   EXPECT_FALSE(fx::status().overflow);
   EXPECT_EQ((Q30(0.5) - Q30(0.75)).raw(), -(1 << 28));
 }
@@ -86,9 +86,9 @@ TEST_F(FixedTest, ComparisonsAreExactAcrossFormats) {
 }
 
 TEST_F(FixedTest, QuotientRoundsAndDefinesZeroDivisor) {
-  EXPECT_EQ(fx::quotient<Q20>(Q30(1.0), Q20(3.0)).raw(), 349525);   // 2^20 / 3 = 349525.33
+  EXPECT_EQ(fx::quotient<Q20>(Q30(1.0), Q20(3.0)).raw(), 349525);  // 2^20 / 3 = 349525.33
   EXPECT_EQ(fx::quotient<Q20>(Q30(-1.0), Q20(3.0)).raw(), -349525);
-  EXPECT_EQ(fx::quotient<Q2>(Q2(0.25), Q2(2.0)).raw(), 1);          // 0.125 -> tie, away
+  EXPECT_EQ(fx::quotient<Q2>(Q2(0.25), Q2(2.0)).raw(), 1);  // 0.125 -> tie, away
   EXPECT_EQ(fx::quotient<Q2>(Q2(-0.25), Q2(2.0)).raw(), -1);
   EXPECT_FALSE(fx::status().overflow);
   EXPECT_EQ(fx::quotient<Q20>(Q30(0.5), Q20(0.0)).raw(), Q20::kRawMax);
@@ -111,7 +111,8 @@ TEST_F(FixedTest, QuotientErrorIsAtMostHalfAnLsb) {
       const auto nb = Q30::from_raw(std::int64_t{b} * 65537);
       const Q20 q = fx::quotient<Q20>(na, nb);
       const double exact = fx::to_double(na) / fx::to_double(nb);
-      if (std::fabs(exact) < 2000.0) worst = std::fmax(worst, std::fabs(fx::to_double(q) - exact) / std::ldexp(1.0, -20));
+      if (std::fabs(exact) < 2000.0)
+        worst = std::fmax(worst, std::fabs(fx::to_double(q) - exact) / std::ldexp(1.0, -20));
     }
   }
   EXPECT_LE(worst, 0.5 + 1e-9);
@@ -167,8 +168,8 @@ TEST_F(FixedTest, EigenMixedFormatProducts) {
   m << Q20(1.0), Q20(2.0), Q20(-0.5), Q20(0.25);
   Eigen::Matrix<Q30, 2, 1> v(Q30(0.5), Q30(-0.25));
   const Eigen::Matrix<Q20, 2, 1> r = (m * v).template cast<Q20>();
-  EXPECT_EQ(r(0).raw(), Q20(0.0).raw());         // 1*0.5 + 2*(-0.25)
-  EXPECT_EQ(r(1).raw(), Q20(-0.3125).raw());     // -0.25 - 0.0625
+  EXPECT_EQ(r(0).raw(), Q20(0.0).raw());      // 1*0.5 + 2*(-0.25)
+  EXPECT_EQ(r(1).raw(), Q20(-0.3125).raw());  // -0.25 - 0.0625
   const auto d = m.row(0).dot(v.transpose());
   static_assert(std::is_same_v<decltype(d), const fx::Fixed<std::int64_t, -50>>);
   EXPECT_EQ(d.raw(), 0);

@@ -19,11 +19,9 @@ TEST(BusBudget, CyclicWorstCaseFitsIn80Percent) {
   const std::uint32_t hand = 65 + 3 * 75 + 3 * 135 + 95;
   EXPECT_EQ(hand, 790u);
   EXPECT_EQ(budget::cyclic_worst_bits(), hand);
-  const double load =
-      static_cast<double>(budget::cyclic_worst_bits()) / static_cast<double>(budget::bits_per_cycle());
-  std::printf("cyclic worst case %u bits/cycle = %.1f %%; no stuffing %u bits = %.1f %%\n",
-              budget::cyclic_worst_bits(), 100.0 * load, budget::cyclic_best_bits(),
-              100.0 * budget::cyclic_best_bits() / budget::bits_per_cycle());
+  const double load = static_cast<double>(budget::cyclic_worst_bits()) / static_cast<double>(budget::bits_per_cycle());
+  std::printf("cyclic worst case %u bits/cycle = %.1f %%; no stuffing %u bits = %.1f %%\n", budget::cyclic_worst_bits(),
+              100.0 * load, budget::cyclic_best_bits(), 100.0 * budget::cyclic_best_bits() / budget::bits_per_cycle());
   EXPECT_LE(load, budget::kMaxCyclicLoad);
   // The naive layout (4-byte command with controlword in the cyclic RPDO) would not fit.
   EXPECT_GT(65 + 3 * budget::worst_bits(4) + 3 * 135 + 95, 800u);

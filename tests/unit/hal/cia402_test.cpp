@@ -8,33 +8,38 @@
 using namespace flexarm::hal::cia402;
 
 TEST(Cia402, StatuswordDecodingTable) {
-  struct Row { std::uint16_t sw; State s; };
+  struct Row {
+    std::uint16_t sw;
+    State s;
+  };
   const Row rows[] = {
-      {0x0000, State::kNotReadyToSwitchOn},  // xxxx xxxx x0xx 0000
-      {0x0040, State::kSwitchOnDisabled},    // x1xx 0000
-      {0x0060, State::kSwitchOnDisabled},    // bit 5 is don't care
-      {0x0021, State::kReadyToSwitchOn},     // x01x 0001
-      {0x0031, State::kReadyToSwitchOn},     // voltage enabled is don't care
-      {0x0023, State::kSwitchedOn},          // x01x 0011
-      {0x0027, State::kOperationEnabled},    // x01x 0111
-      {0x0637, State::kOperationEnabled},    // + remote, target reached, voltage
-      {0x0007, State::kQuickStopActive},     // x00x 0111
-      {0x000F, State::kFaultReactionActive}, // x0xx 1111
-      {0x0008, State::kFault},               // x0xx 1000
+      {0x0000, State::kNotReadyToSwitchOn},   // xxxx xxxx x0xx 0000
+      {0x0040, State::kSwitchOnDisabled},     // x1xx 0000
+      {0x0060, State::kSwitchOnDisabled},     // bit 5 is don't care
+      {0x0021, State::kReadyToSwitchOn},      // x01x 0001
+      {0x0031, State::kReadyToSwitchOn},      // voltage enabled is don't care
+      {0x0023, State::kSwitchedOn},           // x01x 0011
+      {0x0027, State::kOperationEnabled},     // x01x 0111
+      {0x0637, State::kOperationEnabled},     // + remote, target reached, voltage
+      {0x0007, State::kQuickStopActive},      // x00x 0111
+      {0x000F, State::kFaultReactionActive},  // x0xx 1111
+      {0x0008, State::kFault},                // x0xx 1000
       {0x0028, State::kFault},
-      {0x0001, State::kUnknown},             // x00x 0001: not defined
+      {0x0001, State::kUnknown},  // x00x 0001: not defined
       {0x0041, State::kUnknown},
   };
   for (const auto& r : rows) EXPECT_EQ(decode_statusword(r.sw), r.s) << std::hex << r.sw;
-  for (State s : {State::kNotReadyToSwitchOn, State::kSwitchOnDisabled, State::kReadyToSwitchOn,
-                  State::kSwitchedOn, State::kOperationEnabled, State::kQuickStopActive,
-                  State::kFaultReactionActive, State::kFault}) {
+  for (State s : {State::kNotReadyToSwitchOn, State::kSwitchOnDisabled, State::kReadyToSwitchOn, State::kSwitchedOn,
+                  State::kOperationEnabled, State::kQuickStopActive, State::kFaultReactionActive, State::kFault}) {
     EXPECT_EQ(decode_statusword(statusword_bits(s)), s) << name(s);
   }
 }
 
 TEST(Cia402, ControlwordCommandTable) {
-  struct Row { std::uint16_t cw; Command c; };
+  struct Row {
+    std::uint16_t cw;
+    Command c;
+  };
   const Row rows[] = {
       {0x0006, Command::kShutdown},        {0x000E, Command::kShutdown},
       {0x0007, Command::kSwitchOn},        {0x000F, Command::kEnableOperation},
@@ -54,7 +59,12 @@ TEST(Cia402, ControlwordCommandTable) {
 // must not change the state.
 TEST(Cia402, TransitionTable) {
   using S = State;
-  struct Row { int transition; S from; std::uint16_t cw; S to; };
+  struct Row {
+    int transition;
+    S from;
+    std::uint16_t cw;
+    S to;
+  };
   const Row rows[] = {
       {2, S::kSwitchOnDisabled, 0x06, S::kReadyToSwitchOn},
       {3, S::kReadyToSwitchOn, 0x07, S::kSwitchedOn},
@@ -76,7 +86,7 @@ TEST(Cia402, TransitionTable) {
       {-1, S::kSwitchedOn, 0x07, S::kSwitchedOn},
       {-1, S::kOperationEnabled, 0x0F, S::kOperationEnabled},
       {-1, S::kOperationEnabled, 0x010F, S::kOperationEnabled},  // halt: no state change
-      {-1, S::kQuickStopActive, 0x0F, S::kQuickStopActive},  // option 2: no transition 16
+      {-1, S::kQuickStopActive, 0x0F, S::kQuickStopActive},      // option 2: no transition 16
       {-1, S::kQuickStopActive, 0x06, S::kQuickStopActive},
       {-1, S::kFault, 0x0F, S::kFault},
       {-1, S::kFault, 0x00, S::kFault},
@@ -87,8 +97,7 @@ TEST(Cia402, TransitionTable) {
     DriveStateMachine m{};
     m.state = r.from;
     m.on_controlword(r.cw);
-    EXPECT_EQ(m.state, r.to) << "transition " << r.transition << " from " << name(r.from)
-                             << " cw " << std::hex << r.cw;
+    EXPECT_EQ(m.state, r.to) << "transition " << r.transition << " from " << name(r.from) << " cw " << std::hex << r.cw;
   }
 }
 

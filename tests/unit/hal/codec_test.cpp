@@ -14,8 +14,8 @@
 namespace co = flexarm::hal::canopen;
 namespace pdo = flexarm::hal::pdo;
 namespace units = flexarm::hal::units;
-using flexarm::hal::CanFrame;
 using co::DecodeStatus;
+using flexarm::hal::CanFrame;
 
 namespace {
 using flexarm::test::frame;
@@ -154,8 +154,7 @@ TEST(Pdo, TorqueCommandGolden) {
   EXPECT_FALSE(q.saturated);
   EXPECT_EQ(pdo::encode(1, pdo::TorqueCommand{q.raw}), frame(0x201, {0x10, 0x27}));
   // -0.05 Nm = -5000 = 0xEC78 -> 78 EC.
-  EXPECT_EQ(pdo::encode(3, pdo::TorqueCommand{units::torque_to_permille(-0.05).raw}),
-            frame(0x203, {0x78, 0xEC}));
+  EXPECT_EQ(pdo::encode(3, pdo::TorqueCommand{units::torque_to_permille(-0.05).raw}), frame(0x203, {0x78, 0xEC}));
   pdo::TorqueCommand t{};
   ASSERT_EQ(pdo::decode(frame(0x202, {0xFF, 0x7F}), 2, t), DecodeStatus::kOk);
   EXPECT_EQ(t.target_torque_permille, 32767);
@@ -198,20 +197,16 @@ TEST(Pdo, FeedbackGolden) {
   const pdo::Feedback fb{262144, 16384, -1};
   EXPECT_EQ(pdo::encode(1, fb), frame(0x181, {0x00, 0x00, 0x04, 0x00, 0x00, 0x40, 0xFF, 0xFF}));
   pdo::Feedback d{};
-  ASSERT_EQ(pdo::decode(frame(0x181, {0x00, 0x00, 0x04, 0x00, 0x00, 0x40, 0xFF, 0xFF}), 1, d),
-            DecodeStatus::kOk);
+  ASSERT_EQ(pdo::decode(frame(0x181, {0x00, 0x00, 0x04, 0x00, 0x00, 0x40, 0xFF, 0xFF}), 1, d), DecodeStatus::kOk);
   EXPECT_EQ(d, fb);
   EXPECT_NEAR(units::counts_to_rad(d.position_counts), 3.14159265358979 / 2.0, 1e-12);
   EXPECT_NEAR(units::velocity_lsb_to_rad_s(d.velocity_lsb), 3.14159265358979 / 2.0, 1e-12);
   // Velocity -1 LSB = -16 counts/s = FF FF.
-  EXPECT_EQ(pdo::encode(2, pdo::Feedback{0, -1, 0}),
-            frame(0x182, {0x00, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0x00, 0x00}));
+  EXPECT_EQ(pdo::encode(2, pdo::Feedback{0, -1, 0}), frame(0x182, {0x00, 0x00, 0x00, 0x00, 0xFF, 0xFF, 0x00, 0x00}));
   EXPECT_NEAR(units::permille_to_torque_Nm(d.torque_permille), -1e-5, 1e-15);
   // Negative position -1 count = FF FF FF FF.
-  EXPECT_EQ(pdo::encode(3, pdo::Feedback{-1, 0, 0}),
-            frame(0x183, {0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x00}));
-  EXPECT_EQ(pdo::decode(frame(0x181, {0, 0, 0, 0, 0x00, 0x80, 0, 0}), 1, d),
-            DecodeStatus::kOutOfRange);
+  EXPECT_EQ(pdo::encode(3, pdo::Feedback{-1, 0, 0}), frame(0x183, {0xFF, 0xFF, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x00}));
+  EXPECT_EQ(pdo::decode(frame(0x181, {0, 0, 0, 0, 0x00, 0x80, 0, 0}), 1, d), DecodeStatus::kOutOfRange);
   EXPECT_EQ(pdo::decode(frame(0x181, {0, 0, 0, 0, 0, 0, 0}), 1, d), DecodeStatus::kWrongLen);
 }
 

@@ -27,8 +27,10 @@ using eds::value_of;
 
 std::string section_of(const od::Entry& e, bool compound) {
   char buf[16];
-  if (compound) std::snprintf(buf, sizeof buf, "%04XSUB%X", e.index, e.sub);
-  else std::snprintf(buf, sizeof buf, "%04X", e.index);
+  if (compound)
+    std::snprintf(buf, sizeof buf, "%04XSUB%X", e.index, e.sub);
+  else
+    std::snprintf(buf, sizeof buf, "%04X", e.index);
   return buf;
 }
 const char* access_of(od::Access a) {
@@ -154,18 +156,18 @@ std::map<std::uint32_t, DbcMessage> parse_dbc(const std::string& path) {
 }
 }  // namespace
 
-TEST(DeviceFiles, DriveEdsMatchesObjectDictionary) {
-  check_eds("flexarm-drive.eds", od::drive_entries(), 2, 2);
-}
-TEST(DeviceFiles, GaugeEdsMatchesObjectDictionary) {
-  check_eds("flexarm-gauge.eds", od::gauge_entries(), 0, 1);
-}
+TEST(DeviceFiles, DriveEdsMatchesObjectDictionary) { check_eds("flexarm-drive.eds", od::drive_entries(), 2, 2); }
+TEST(DeviceFiles, GaugeEdsMatchesObjectDictionary) { check_eds("flexarm-gauge.eds", od::gauge_entries(), 0, 1); }
 
 TEST(DeviceFiles, DbcMatchesPdoTables) {
   const auto dbc = parse_dbc(std::string(FLEXARM_PROTOCOL_DIR) + "/flexarm.dbc");
   ASSERT_TRUE(dbc.count(0x080));
   EXPECT_EQ(dbc.at(0x080).dlc, 1);
-  struct Use { const pdo::Def* def; co::NodeId node; const char* prefix; };
+  struct Use {
+    const pdo::Def* def;
+    co::NodeId node;
+    const char* prefix;
+  };
   std::vector<Use> uses;
   for (co::NodeId n : co::kDriveNodeIds) {
     for (const pdo::Def* d : pdo::kDrivePdos) uses.push_back({d, n, "DRIVE"});
@@ -176,9 +178,8 @@ TEST(DeviceFiles, DbcMatchesPdoTables) {
     ASSERT_TRUE(dbc.count(id)) << "DBC lacks 0x" << std::hex << id;
     const DbcMessage& m = dbc.at(id);
     SCOPED_TRACE(m.name);
-    const std::string expect_name = std::string(u.prefix) +
-                                    (u.node == co::kGaugeNodeId ? "" : std::to_string(u.node)) +
-                                    "_" + u.def->name;
+    const std::string expect_name =
+        std::string(u.prefix) + (u.node == co::kGaugeNodeId ? "" : std::to_string(u.node)) + "_" + u.def->name;
     EXPECT_EQ(m.name, expect_name);
     EXPECT_EQ(m.dlc, u.def->dlc);
     EXPECT_EQ(m.signals.size(), u.def->n_entries);

@@ -211,7 +211,7 @@ TEST_F(Bus, ReservedTorqueValueIsRefusedAndSentAsTheRangeEnd) {
 
 TEST_F(Bus, SyncAndCommandsAreSeparateBatches) {
   clock.set_ns(5 * kMs);
-  master.drive(1).set_target_torque(-100);  // -0.001 Nm
+  master.drive(1).set_target_torque(-100);   // -0.001 Nm
   EXPECT_EQ(master.send_sync(5 * kMs), 2u);  // SYNC + master boot-up
   EXPECT_TRUE(master.sync_sent());
   auto a = drain();

@@ -13,12 +13,12 @@ constexpr std::uint64_t kUs = 1'000;
 
 TEST(Deadline, ArmsOnFirstEventAndFiresOnce) {
   mon::Deadline d{};
-  d.timeout_ns = 3 * kMs;  // 0x1400:05 = 3 ms
+  d.timeout_ns = 3 * kMs;              // 0x1400:05 = 3 ms
   EXPECT_FALSE(d.expired(100 * kMs));  // never armed
   d.feed(10 * kMs);
-  EXPECT_FALSE(d.poll(13 * kMs));      // exactly at the deadline: not yet
-  EXPECT_TRUE(d.poll(13 * kMs + 1));   // first ns after
-  EXPECT_FALSE(d.poll(14 * kMs));      // reported once
+  EXPECT_FALSE(d.poll(13 * kMs));     // exactly at the deadline: not yet
+  EXPECT_TRUE(d.poll(13 * kMs + 1));  // first ns after
+  EXPECT_FALSE(d.poll(14 * kMs));     // reported once
   EXPECT_TRUE(d.expired(14 * kMs));
   d.feed(15 * kMs);
   EXPECT_FALSE(d.expired(16 * kMs));
@@ -53,9 +53,9 @@ TEST(SyncWindow, LatePdoDetection) {
   EXPECT_FALSE(w.in_window(0));  // no SYNC yet: everything is late
   w.on_sync(1, 10 * kMs);
   EXPECT_TRUE(w.in_window(10 * kMs + 150 * kUs));
-  EXPECT_TRUE(w.in_window(10 * kMs + 900 * kUs));   // 0x1007 = 900 us: last on-time ns
+  EXPECT_TRUE(w.in_window(10 * kMs + 900 * kUs));  // 0x1007 = 900 us: last on-time ns
   EXPECT_FALSE(w.in_window(10 * kMs + 900 * kUs + 1));
-  EXPECT_FALSE(w.in_window(10 * kMs - 1));          // before the SYNC
+  EXPECT_FALSE(w.in_window(10 * kMs - 1));  // before the SYNC
   w.on_sync(2, 11 * kMs);
   EXPECT_EQ(w.missed_syncs, 0u);
   w.on_sync(4, 13 * kMs);  // counter 3 missing
@@ -80,11 +80,11 @@ TEST(HeartbeatProducer, BootUpThenPeriodic) {
 
 TEST(EventPdoTimer, InhibitAndEventTimer) {
   mon::EventPdoTimer t{};
-  t.inhibit_ns = 10 * kMs;  // 0x1801:03 = 100 x 100 us
-  t.event_ns = 100 * kMs;   // 0x1801:05
-  EXPECT_TRUE(t.poll(false, 0));           // first transmission
-  EXPECT_FALSE(t.poll(true, 5 * kMs));     // change inside the inhibit time: held
-  EXPECT_TRUE(t.poll(false, 10 * kMs));    // sent when the inhibit time is over
+  t.inhibit_ns = 10 * kMs;               // 0x1801:03 = 100 x 100 us
+  t.event_ns = 100 * kMs;                // 0x1801:05
+  EXPECT_TRUE(t.poll(false, 0));         // first transmission
+  EXPECT_FALSE(t.poll(true, 5 * kMs));   // change inside the inhibit time: held
+  EXPECT_TRUE(t.poll(false, 10 * kMs));  // sent when the inhibit time is over
   EXPECT_FALSE(t.poll(false, 50 * kMs));
-  EXPECT_TRUE(t.poll(false, 110 * kMs));   // event timer refresh
+  EXPECT_TRUE(t.poll(false, 110 * kMs));  // event timer refresh
 }

@@ -29,8 +29,7 @@ CanFrame random_frame(Lcg& r) {
   CanFrame f{};
   const std::uint32_t pick = r.next() % 4;
   // Mostly ids near the ones we decode, sometimes anything (including > 11 bit).
-  static constexpr std::uint32_t kBases[] = {0x000, 0x080, 0x180, 0x200, 0x280, 0x300,
-                                             0x580, 0x600, 0x700};
+  static constexpr std::uint32_t kBases[] = {0x000, 0x080, 0x180, 0x200, 0x280, 0x300, 0x580, 0x600, 0x700};
   f.id = pick == 0 ? r.next() % 0x1000 : kBases[r.next() % 9] + r.next() % 6;
   f.len = static_cast<std::uint8_t>(r.next() % 10);  // includes invalid 9 for classical
   if (r.next() % 16 == 0) f.len = static_cast<std::uint8_t>(r.next() % 65);
@@ -59,7 +58,10 @@ TEST(RandomFrames, DecodersNeverCrashAndReencodeExactly) {
     pdo::Status st{};
     pdo::Deflection dfl{};
     sdo::Message sm{};
-    auto tally = [&](co::DecodeStatus s) { (s == co::DecodeStatus::kOk ? ok : rejected)++; return s; };
+    auto tally = [&](co::DecodeStatus s) {
+      (s == co::DecodeStatus::kOk ? ok : rejected)++;
+      return s;
+    };
     auto same = [&](const CanFrame& g) {
       EXPECT_EQ(g.id, f.id);
       EXPECT_EQ(g.len, f.len);
@@ -96,7 +98,8 @@ TEST(RandomFrames, MasterCountsEverything) {
       master.send_sync(clock.now_ns());
       master.send_commands(clock.now_ns());
     }
-    while (port.take_tx()) {}
+    while (port.take_tx()) {
+    }
     if (port.inject(random_frame(r))) ++injected;
     if (i % 8 == 0) master.receive();
   }

@@ -19,9 +19,7 @@ using flexarm::test::frame;
 struct DriveServer : ::testing::Test {
   od::Dictionary dict{od::drive_entries(), 2};
   flexarm::slave::SdoServer server{dict};
-  std::optional<CanFrame> ask(std::initializer_list<int> bytes) {
-    return server.handle(frame(0x602, bytes));
-  }
+  std::optional<CanFrame> ask(std::initializer_list<int> bytes) { return server.handle(frame(0x602, bytes)); }
 };
 }  // namespace
 
@@ -56,14 +54,12 @@ TEST(SdoCodec, RoundTripAndRejects) {
     EXPECT_EQ(d, m);
   }
   sdo::Message d{};
-  EXPECT_EQ(sdo::decode(frame(0x603, {0x40, 0x41, 0x60, 0x00}), 3, true, d),
-            co::DecodeStatus::kWrongLen);
+  EXPECT_EQ(sdo::decode(frame(0x603, {0x40, 0x41, 0x60, 0x00}), 3, true, d), co::DecodeStatus::kWrongLen);
   EXPECT_EQ(sdo::decode(frame(0x603, {0x21, 0x41, 0x60, 0, 4, 0, 0, 0}), 3, true, d),
             co::DecodeStatus::kOutOfRange);  // segmented download initiate
   EXPECT_EQ(sdo::decode(frame(0x603, {0xC0, 0x41, 0x60, 0, 0, 0, 0, 0}), 3, true, d),
             co::DecodeStatus::kOutOfRange);  // block download
-  EXPECT_EQ(sdo::decode(frame(0x583, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0}), 3, true, d),
-            co::DecodeStatus::kWrongId);
+  EXPECT_EQ(sdo::decode(frame(0x583, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0}), 3, true, d), co::DecodeStatus::kWrongId);
 }
 
 TEST_F(DriveServer, ExpeditedUpload) {
@@ -110,27 +106,27 @@ TEST_F(DriveServer, AbortPaths) {
     std::uint32_t code;
   };
   const Case cases[] = {
-      {{0x40, 0x45, 0x23, 0x00, 0, 0, 0, 0}, 0x06020000},         // no object
-      {{0x40, 0x00, 0x18, 0x04, 0, 0, 0, 0}, 0x06090011},         // no sub-index
-      {{0x2B, 0x41, 0x60, 0x00, 0, 0, 0, 0}, 0x06010002},         // statusword is ro
-      {{0x23, 0x76, 0x60, 0x00, 1, 0, 0, 0}, 0x06010002},         // rated torque const
-      {{0x2B, 0x00, 0x1A, 0x01, 0, 0, 0, 0}, 0x06010002},         // fixed mapping
-      {{0x23, 0x17, 0x10, 0x00, 1, 0, 0, 0}, 0x06070012},         // 4 bytes into UINT16
-      {{0x2F, 0x17, 0x10, 0x00, 1, 0, 0, 0}, 0x06070013},         // 1 byte into UINT16
-      {{0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0}, 0x06090030},      // mode 8 unsupported
-      {{0x2B, 0x5A, 0x60, 0x00, 0x09, 0, 0, 0}, 0x06090031},      // quick stop option 9
-      {{0x2B, 0x71, 0x60, 0x00, 0x00, 0x80, 0, 0}, 0x06090032},   // torque -32768
-      {{0x21, 0x17, 0x10, 0x00, 2, 0, 0, 0}, 0x05040001},         // segmented initiate
-      {{0xA0, 0x17, 0x10, 0x00, 0, 0, 0, 0}, 0x05040001},         // block upload
-      {{0xE0, 0x17, 0x10, 0x00, 0, 0, 0, 0}, 0x05040001},         // reserved cs 7
+      {{0x40, 0x45, 0x23, 0x00, 0, 0, 0, 0}, 0x06020000},        // no object
+      {{0x40, 0x00, 0x18, 0x04, 0, 0, 0, 0}, 0x06090011},        // no sub-index
+      {{0x2B, 0x41, 0x60, 0x00, 0, 0, 0, 0}, 0x06010002},        // statusword is ro
+      {{0x23, 0x76, 0x60, 0x00, 1, 0, 0, 0}, 0x06010002},        // rated torque const
+      {{0x2B, 0x00, 0x1A, 0x01, 0, 0, 0, 0}, 0x06010002},        // fixed mapping
+      {{0x23, 0x17, 0x10, 0x00, 1, 0, 0, 0}, 0x06070012},        // 4 bytes into UINT16
+      {{0x2F, 0x17, 0x10, 0x00, 1, 0, 0, 0}, 0x06070013},        // 1 byte into UINT16
+      {{0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0}, 0x06090030},     // mode 8 unsupported
+      {{0x2B, 0x5A, 0x60, 0x00, 0x09, 0, 0, 0}, 0x06090031},     // quick stop option 9
+      {{0x2B, 0x71, 0x60, 0x00, 0x00, 0x80, 0, 0}, 0x06090032},  // torque -32768
+      {{0x21, 0x17, 0x10, 0x00, 2, 0, 0, 0}, 0x05040001},        // segmented initiate
+      {{0xA0, 0x17, 0x10, 0x00, 0, 0, 0, 0}, 0x05040001},        // block upload
+      {{0xE0, 0x17, 0x10, 0x00, 0, 0, 0, 0}, 0x05040001},        // reserved cs 7
   };
   for (const auto& c : cases) {
     const auto r = ask(c.req);
     ASSERT_TRUE(r.has_value());
     EXPECT_EQ(r->id, 0x582u);
     EXPECT_EQ(r->data[0], 0x80);
-    const std::uint32_t code = static_cast<std::uint32_t>(r->data[4]) | (r->data[5] << 8) |
-                               (r->data[6] << 16) | (static_cast<std::uint32_t>(r->data[7]) << 24);
+    const std::uint32_t code = static_cast<std::uint32_t>(r->data[4]) | (r->data[5] << 8) | (r->data[6] << 16) |
+                               (static_cast<std::uint32_t>(r->data[7]) << 24);
     EXPECT_EQ(code, c.code) << std::hex << "byte0 " << int(*c.req.begin());
     EXPECT_EQ(r->data[1], *(c.req.begin() + 1));  // multiplexer echoed
     EXPECT_EQ(r->data[2], *(c.req.begin() + 2));

@@ -38,8 +38,8 @@ fw::ControllerState<double> fresh(fw::Strategy s = fw::Strategy::kVibrationSuppr
 // H_b a_b + (d_b + g_b) v_b + k_b x_b = 0 whatever the arm does (eq. (2), (3), (11)).
 TEST(ControlLaw, VibrationSuppressionGivesAnalyticBaseAcceleration) {
   fw::ControlParams<double> cp = fw::robust_profile<double>();
-  cp.beta_max_inv_kgm3 = 0;      // beta = 1/det A exactly
-  cp.momentum_bleed_1_s = 0;     // w_m^r = g_b v_b
+  cp.beta_max_inv_kgm3 = 0;   // beta = 1/det A exactly
+  cp.momentum_bleed_1_s = 0;  // w_m^r = g_b v_b
   cp.torque_limit_Nm = 1e9;
   cp.entry_beta_inv_kgm3 = 0;
   cp.entry_base_accel_m_s2 = 1e9;
@@ -84,11 +84,13 @@ TEST(ControlLaw, TipAccelerationFollowsReference) {
   const auto out = fw::control_step(kArm, cp, st, meas_at(q, qd, 2e-4, 1e-3), 1.0);
   ASSERT_EQ(out.fault, fw::Fault::kNone);
   const auto m = fw::compute_model(kArm, q, qd);
-  const fw::Vec2<double> tip_acc = m.je * out.qdd_ref_rad_s2 + m.je_dot_qd + fw::Vec2<double>(out.base_accel_used_m_s2, 0);
+  const fw::Vec2<double> tip_acc =
+      m.je * out.qdd_ref_rad_s2 + m.je_dot_qd + fw::Vec2<double>(out.base_accel_used_m_s2, 0);
   const auto p = fw::evaluate(st.plan, 1.0);
   const auto d = fw::tip_target(st.path, p);
-  const fw::Vec2<double> ref(d.a_m_s2.x() + cp.kd_x_1_s * (d.v_m_s.x() - out.tip_v_m_s.x()) + cp.kp_x_1_s2 * (d.x_m.x() - out.tip_m.x()),
-                             d.a_m_s2.y() + cp.kd_y_1_s * (d.v_m_s.y() - out.tip_v_m_s.y()) + cp.kp_y_1_s2 * (d.x_m.y() - out.tip_m.y()));
+  const fw::Vec2<double> ref(
+      d.a_m_s2.x() + cp.kd_x_1_s * (d.v_m_s.x() - out.tip_v_m_s.x()) + cp.kp_x_1_s2 * (d.x_m.x() - out.tip_m.x()),
+      d.a_m_s2.y() + cp.kd_y_1_s * (d.v_m_s.y() - out.tip_v_m_s.y()) + cp.kp_y_1_s2 * (d.x_m.y() - out.tip_m.y()));
   EXPECT_NEAR((tip_acc - ref).norm(), 0.0, 1e-9 * (1 + ref.norm()));
 }
 
@@ -109,8 +111,9 @@ TEST(ControlLaw, EntryOnBaseAccelerationThreshold) {
   EXPECT_EQ(o.beta, 0.0);  // vibration suppression switched off inside (Figs. 4, 6)
   // Not before the guard time.
   auto early = fresh();
-  EXPECT_EQ(fw::control_step(kArm, cp, early, meas_at(sc.q0_rad, V3::Zero(), 0, 0, 10 * a_max), 0.5 * cp.entry_guard_s).mode,
-            fw::Mode::kVibrationSuppression);
+  EXPECT_EQ(
+      fw::control_step(kArm, cp, early, meas_at(sc.q0_rad, V3::Zero(), 0, 0, 10 * a_max), 0.5 * cp.entry_guard_s).mode,
+      fw::Mode::kVibrationSuppression);
 }
 
 TEST(ControlLaw, EntryOnBetaAndExitAfterCrossingBack) {
@@ -167,7 +170,8 @@ TEST(ControlLaw, MomentumConservationHoldsComSpeedAndReplansAtExit) {
   const auto out = fw::control_step(kArm, cp, st, meas_at(q, qd), 1.002);
   ASSERT_EQ(out.mode, fw::Mode::kVibrationSuppression);
   ASSERT_NE(out.flags & fw::flag::kReplanned, 0U);
-  const auto proj = fw::project_onto_path(st.path, out.tip_m, out.tip_v_m_s, fw::Vec2<double>(fw::Vec2<double>::Zero()));
+  const auto proj =
+      fw::project_onto_path(st.path, out.tip_m, out.tip_v_m_s, fw::Vec2<double>(fw::Vec2<double>::Zero()));
   const auto p = fw::evaluate(st.plan, 1.002);
   EXPECT_NEAR(p.s, proj.s, 1e-12);
   EXPECT_NEAR(p.sd_1_s, proj.sd_1_s, 1e-12);
@@ -192,7 +196,8 @@ TEST(ControlLaw, FaultsAreLatchedWithZeroTorque) {
   fw::ControlParams<double> tight = cp;
   tight.torque_limit_Nm = 1e-9;
   auto st2 = fresh();
-  EXPECT_EQ(fw::control_step(kArm, tight, st2, meas_at(sc.q0_rad, V3(0.5, 0.5, 0.5)), 0.2).fault, fw::Fault::kTorqueLimit);
+  EXPECT_EQ(fw::control_step(kArm, tight, st2, meas_at(sc.q0_rad, V3(0.5, 0.5, 0.5)), 0.2).fault,
+            fw::Fault::kTorqueLimit);
   auto st3 = fresh();
   EXPECT_EQ(fw::control_step(kArm, cp, st3, meas_at(sc.q0_rad, V3(0, 2 * cp.joint_speed_limit_rad_s, 0)), 0.2).fault,
             fw::Fault::kJointSpeedLimit);

@@ -19,8 +19,7 @@ struct Deriv {
 };
 
 /// Generalized accelerations (x_b, q) of the model under joint torque tau.
-inline Eigen::Vector4d model_accel(const fw::ArmParams<double>& p, const FullState& s,
-                                   const fw::Vec3<double>& tau) {
+inline Eigen::Vector4d model_accel(const fw::ArmParams<double>& p, const FullState& s, const fw::Vec3<double>& tau) {
   const auto m = fw::compute_model(p, s.q, s.qd);
   const Eigen::Matrix4d M = fw::full_mass_matrix(m);
   Eigen::Vector4d f;
@@ -29,8 +28,7 @@ inline Eigen::Vector4d model_accel(const fw::ArmParams<double>& p, const FullSta
   return M.ldlt().solve(f);
 }
 
-inline FullState rk4_step(const fw::ArmParams<double>& p, const FullState& s,
-                          const fw::Vec3<double>& tau, double h) {
+inline FullState rk4_step(const fw::ArmParams<double>& p, const FullState& s, const fw::Vec3<double>& tau, double h) {
   auto f = [&](const FullState& x) {
     const Eigen::Vector4d a = model_accel(p, x, tau);
     return Deriv{x.vb, a[0], x.qd, a.tail<3>()};

@@ -50,8 +50,8 @@ TEST(Model, TableIMassesAndInitialTip) {
 TEST(Model, PrecomputedLinkBodiesGiveTheSameTerms) {
   // Cycle computes the link bodies once (fw::link_bodies); the result must be the same bits.
   const auto bodies = fw::link_bodies(kArm);
-  for (const auto& [q, qd] : {std::pair{V3(0.3, -0.8, 1.2), V3(0.5, -1.0, 2.0)},
-                              std::pair{V3(0.0, 0.35, 0.35), V3(0.0, 0.0, 0.0)}}) {
+  for (const auto& [q, qd] :
+       {std::pair{V3(0.3, -0.8, 1.2), V3(0.5, -1.0, 2.0)}, std::pair{V3(0.0, 0.35, 0.35), V3(0.0, 0.0, 0.0)}}) {
     const auto a = fw::compute_model(kArm, q, qd);
     const auto b = fw::compute_model(kArm, bodies, q, qd);
     EXPECT_EQ(a.hm, b.hm);
@@ -143,9 +143,7 @@ TEST(Model, EnergyConservedWithoutDampingAndStiffness) {
   s.q = V3(0.1, 0.5, -0.4);
   s.qd = V3(1.0, -1.5, 2.0);
   s.vb = 0.05;
-  auto energy = [&](const FullState& x) {
-    return fw::kinetic_energy_J(fw::compute_model(p, x.q, x.qd), x.vb, x.qd);
-  };
+  auto energy = [&](const FullState& x) { return fw::kinetic_energy_J(fw::compute_model(p, x.q, x.qd), x.vb, x.qd); };
   auto momentum = [&](const FullState& x) {
     const auto m = fw::compute_model(p, x.q, x.qd);
     return m.hb * x.vb + m.coupling_momentum_Ns;
@@ -228,8 +226,7 @@ void matrix_form(const fw::ArmParams<S>& p, const fw::Vec3<S>& q, const fw::Vec3
   }
 }
 
-template <class S>
-void expect_matrix_form_bits() {
+template <class S> void expect_matrix_form_bits() {
   const fw::ArmParams<S> p{};
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ang(-3.0, 3.0);
@@ -243,8 +240,9 @@ void expect_matrix_form_bits() {
     matrix_form(p, q, qd, hm, cm, h_bm);
     const auto m = fw::compute_model(p, q, qd);
     for (int i = 0; i < 3; ++i) {
-      for (int k = 0; k < 3; ++k) EXPECT_EQ(std::bit_cast<std::uint64_t>(static_cast<double>(m.hm(i, k))),
-                                            std::bit_cast<std::uint64_t>(static_cast<double>(hm(i, k))));
+      for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(static_cast<double>(m.hm(i, k))),
+                  std::bit_cast<std::uint64_t>(static_cast<double>(hm(i, k))));
       EXPECT_EQ(m.cm[i], cm[i]);
       EXPECT_EQ(m.h_bm[i], h_bm[i]);
     }

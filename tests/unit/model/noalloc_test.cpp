@@ -45,8 +45,7 @@ void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
 
 namespace fw = flexarm::fw;
 
-template <class S>
-long steps(fw::Strategy strategy, long& n_steps, long& n_inside) {
+template <class S> long steps(fw::Strategy strategy, long& n_steps, long& n_inside) {
   const fw::ArmParams<S> arm{};
   const fw::ControlParams<S> cp = fw::robust_profile<S>();
   fw::ScenarioParams<S> sc{};

@@ -28,8 +28,7 @@ constexpr std::uint32_t kSdoRx = 0x600;  // client -> server
 constexpr std::uint32_t kSdoTx = 0x580;  // server -> client
 constexpr std::uint32_t kAbortReadOnly = 0x06010002;
 
-CanFrame sdo_request(std::uint8_t node, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub,
-                     std::uint32_t data) {
+CanFrame sdo_request(std::uint8_t node, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub, std::uint32_t data) {
   CanFrame f{};
   f.id = kSdoRx + node;
   f.len = 8;
@@ -53,15 +52,15 @@ struct Answer {
 };
 
 /// A node under test behind a MemoryCanPort; the master's side is raw frames.
-template <class Node>
-struct Bench {
+template <class Node> struct Bench {
   flexarm::hal::ManualClock clock;
   flexarm::hal::MemoryCanPort<64> port{clock};
   Node node;
   std::uint8_t id;
   explicit Bench(std::uint8_t n) : node(port, n), id(n) {
     node.poll(0);  // boot-up: pre-operational
-    while (port.take_tx()) {}
+    while (port.take_tx()) {
+    }
   }
   Answer ask(const CanFrame& req, std::uint16_t index, std::uint8_t sub) {
     node.on_frame(RxFrame{req, clock.now_ns()}, clock.now_ns());
@@ -144,8 +143,7 @@ std::vector<Object> listed_objects(const eds::Ini& ini) {
   return out;
 }
 
-template <class Node>
-void check_eds_over_sdo(const std::string& file, std::uint8_t node) {
+template <class Node> void check_eds_over_sdo(const std::string& file, std::uint8_t node) {
   SCOPED_TRACE(file + " node " + std::to_string(node));
   const eds::Ini ini = eds::parse_ini(std::string(FLEXARM_PROTOCOL_DIR) + "/" + file);
   const auto objects = listed_objects(ini);

@@ -89,8 +89,7 @@ struct Rig {
     return r.data;
   }
   /// 0 or the abort code.
-  std::uint32_t download(co::NodeId n, std::uint16_t idx, std::uint8_t sub, std::uint32_t v,
-                         std::uint8_t size) {
+  std::uint32_t download(co::NodeId n, std::uint16_t idx, std::uint8_t sub, std::uint32_t v, std::uint8_t size) {
     const auto r = sdo_req(n, {sdo::Kind::kDownloadRequest, idx, sub, size, v});
     return r.kind == sdo::Kind::kDownloadResponse ? 0u : r.data;
   }
@@ -181,12 +180,9 @@ TEST(Nodes, SdoReadsAndWritesTheConfiguration) {
   EXPECT_EQ(r.download(1, 0x6041, 0, 0, 2), sdo::abort_code::kReadOnly);
   EXPECT_EQ(r.download(1, 0x6076, 0, 5, 4), sdo::abort_code::kReadOnly);
   EXPECT_EQ(r.download(1, 0x6072, 0, 5, 4), sdo::abort_code::kLengthTooHigh);
-  EXPECT_EQ(r.sdo_req(1, {sdo::Kind::kUploadRequest, 0x1234, 0, 0, 0}).data,
-            sdo::abort_code::kNoObject);
-  EXPECT_EQ(r.sdo_req(1, {sdo::Kind::kUploadRequest, 0x6072, 1, 0, 0}).data,
-            sdo::abort_code::kNoSubindex);
-  EXPECT_EQ(r.sdo_req(4, {sdo::Kind::kUploadRequest, 0x6072, 0, 0, 0}).data,
-            sdo::abort_code::kNoObject);
+  EXPECT_EQ(r.sdo_req(1, {sdo::Kind::kUploadRequest, 0x1234, 0, 0, 0}).data, sdo::abort_code::kNoObject);
+  EXPECT_EQ(r.sdo_req(1, {sdo::Kind::kUploadRequest, 0x6072, 1, 0, 0}).data, sdo::abort_code::kNoSubindex);
+  EXPECT_EQ(r.sdo_req(4, {sdo::Kind::kUploadRequest, 0x6072, 0, 0, 0}).data, sdo::abort_code::kNoObject);
   // Segmented initiate: command specifier abort.
   CanFrame seg = sdo::encode(1, true, {sdo::Kind::kUploadRequest, 0x6072, 0, 0, 0});
   seg.data[0] = 0x21;  // segmented download initiate
@@ -322,8 +318,7 @@ TEST(Nodes, CommandsRefusedOutsideOperationEnabled) {
 }
 
 // ------------------------------------------------------------------ watchdogs
-void expect_rpdo_deadline(std::uint16_t option, std::uint32_t deadline_ms,
-                          c4::State reaction, c4::State final_state) {
+void expect_rpdo_deadline(std::uint16_t option, std::uint32_t deadline_ms, c4::State reaction, c4::State final_state) {
   SCOPED_TRACE(testing::Message() << "0x6007=" << option << " deadline " << deadline_ms);
   Rig r;
   r.run();
@@ -489,8 +484,7 @@ TEST(Bus, TpdoContentsDecodeToThePlantStateWithinOneLsb) {
     for (std::size_t i = 0; i < 3; ++i) {
       pdo::Feedback fb{};
       const auto id = static_cast<std::uint32_t>(0x181 + i);
-      ASSERT_EQ(pdo::decode(with_id(out, id).at(0), static_cast<co::NodeId>(i + 1), fb),
-                co::DecodeStatus::kOk);
+      ASSERT_EQ(pdo::decode(with_id(out, id).at(0), static_cast<co::NodeId>(i + 1), fb), co::DecodeStatus::kOk);
       EXPECT_LE(std::fabs(units::counts_to_rad(fb.position_counts) - s.state.q_rad[i]),
                 0.5 * units::kRadPerCount + 1e-15);
       EXPECT_LE(std::fabs(units::velocity_lsb_to_rad_s(fb.velocity_lsb) - s.state.qd_rad_s[i]),
@@ -499,11 +493,10 @@ TEST(Bus, TpdoContentsDecodeToThePlantStateWithinOneLsb) {
     }
     pdo::Deflection d{};
     ASSERT_EQ(pdo::decode(with_id(out, 0x184).at(0), 4, d), co::DecodeStatus::kOk);
-    EXPECT_LE(std::fabs(units::deflection_lsb_to_m(d.deflection_lsb) - s.state.base_x_m),
-              0.5e-9 + 1e-18);
+    EXPECT_LE(std::fabs(units::deflection_lsb_to_m(d.deflection_lsb) - s.state.base_x_m), 0.5e-9 + 1e-18);
     r.run({torque(1, 2000), torque(2, -1000), torque(3, 500)});
   }
-  EXPECT_GT(max_v, 0.05);                                  // the arm moved
+  EXPECT_GT(max_v, 0.05);                                 // the arm moved
   EXPECT_GT(std::fabs(r.bus->plant().base_x_m()), 1e-6);  // and the base
   // SDO reads of the mapped objects give the same values.
   EXPECT_TRUE(r.upload(1, 0x6064, 0));
@@ -548,7 +541,12 @@ TEST(Bus, NoiseStatisticsWithinBounds) {
     pdo::Deflection d{};
     ASSERT_EQ(pdo::decode(with_id(out, 0x184).at(0), 4, d), co::DecodeStatus::kOk);
     const double ed = units::deflection_lsb_to_m(d.deflection_lsb) - s.state.base_x_m;
-    sp += ep; sp2 += ep * ep; sv += ev; sv2 += ev * ev; sd += ed; sd2 += ed * ed;
+    sp += ep;
+    sp2 += ep * ep;
+    sv += ev;
+    sv2 += ev * ev;
+    sd += ed;
+    sd2 += ed * ed;
   }
   auto check = [&](double sum, double sum2, double sigma, const char* what) {
     const double mean = sum / n;
@@ -582,14 +580,12 @@ TEST(Bus, EncoderResolutionGaugeResolutionAndDelay) {
     EXPECT_LE(std::fabs(units::counts_to_rad(fb.position_counts) - m.state.q_rad[0]),
               0.5 * 256 * units::kRadPerCount + 1e-12);
     if (k >= 3) {  // torque actual: over the period that ended two periods ago
-      EXPECT_EQ(fb.torque_permille,
-                units::torque_to_permille(samples[static_cast<std::size_t>(k - 3)].tau_Nm[0]).raw);
+      EXPECT_EQ(fb.torque_permille, units::torque_to_permille(samples[static_cast<std::size_t>(k - 3)].tau_Nm[0]).raw);
     }
     pdo::Deflection d{};
     ASSERT_EQ(pdo::decode(with_id(out, 0x184).at(0), 4, d), co::DecodeStatus::kOk);
     EXPECT_EQ(d.deflection_lsb % 1000, 0);
-    EXPECT_LE(std::fabs(units::deflection_lsb_to_m(d.deflection_lsb) - m.state.base_x_m),
-              0.5e-6 + 1e-15);
+    EXPECT_LE(std::fabs(units::deflection_lsb_to_m(d.deflection_lsb) - m.state.base_x_m), 0.5e-6 + 1e-15);
   }
 }
 
@@ -687,7 +683,7 @@ TEST(Bus, TruthLogIsWrittenUnderATemporaryNameAndNotThroughSymlinks) {
     r.boot_and_start();
     r.sync();
     std::ifstream incomplete(path + ".incomplete");
-    EXPECT_TRUE(incomplete.good());   // written here while running
+    EXPECT_TRUE(incomplete.good());            // written here while running
     EXPECT_FALSE(std::ifstream(path).good());  // not under its name before it is complete
     EXPECT_EQ(r.bus->close_truth(), "");
   }
@@ -855,7 +851,8 @@ TEST(LockstepNodeTime, ReceiveOverflowSendsCanOverrun) {
   r.boot_and_start();
   CanFrame other{};
   other.id = 0x7E0;
-  while (r.port.inject(other)) {}  // the receive queue overflows (a lost SYNC would not show)
+  while (r.port.inject(other)) {
+  }  // the receive queue overflows (a lost SYNC would not show)
   const auto out = r.run();
   for (co::NodeId n = 1; n <= 3; ++n) {
     const auto e = emcy_of(out, n);

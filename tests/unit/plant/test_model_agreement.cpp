@@ -53,11 +53,11 @@ TEST(PlantModelAgreement, MassMatrixAndBiasMatchFirmwareAtRandomStates) {
     for (int i = 0; i < 4; ++i) wc.update(std::abs(c_fw[i] - c_mj[i]) / c_scale, n, i, -1);
     whdot.update(std::abs(terms.h_bm_dot_qd - c_mj[0]) / c_scale, n, 0, -1);
   }
-  std::printf("[agreement] %d states: max rel err  M %.3e (state %d, entry %d,%d)  "
-              "h_bm %.3e  bias %.3e (state %d, entry %d)  hdot_bm qdot %.3e  "
-              "MuJoCo M asymmetry %.3e\n",
-              kStates, wm.rel, wm.state, wm.row, wm.col, whbm.rel, wc.rel, wc.state, wc.row,
-              whdot.rel, wsym.rel);
+  std::printf(
+      "[agreement] %d states: max rel err  M %.3e (state %d, entry %d,%d)  "
+      "h_bm %.3e  bias %.3e (state %d, entry %d)  hdot_bm qdot %.3e  "
+      "MuJoCo M asymmetry %.3e\n",
+      kStates, wm.rel, wm.state, wm.row, wm.col, whbm.rel, wc.rel, wc.state, wc.row, whdot.rel, wsym.rel);
   RecordProperty("max_rel_err_mass_matrix", std::to_string(wm.rel));
   RecordProperty("max_rel_err_bias", std::to_string(wc.rel));
   EXPECT_LT(wm.rel, kRelTol) << "worst entry (" << wm.row << "," << wm.col << ") at state " << wm.state;
@@ -106,8 +106,7 @@ TEST(PlantModelAgreement, KinematicsAndJacobianMatchFirmware) {
     const State s = random_state(rng);
     const auto terms = fw::compute_model(p, to_vec(s.q_rad), to_vec(s.qd_rad_s));
     const auto tip = plant->tip_position_m(s);
-    worst_tip = std::max({worst_tip, std::abs(tip[0] - terms.tip_m.x()),
-                          std::abs(tip[1] - terms.tip_m.y())});
+    worst_tip = std::max({worst_tip, std::abs(tip[0] - terms.tip_m.x()), std::abs(tip[1] - terms.tip_m.y())});
     worst_je = std::max(worst_je, (plant->tip_jacobian(s) - terms.je).cwiseAbs().maxCoeff());
   }
   std::printf("[agreement] tip max abs err %.3e m, J_e max abs err %.3e m\n", worst_tip, worst_je);
@@ -152,8 +151,7 @@ TEST(PlantModelAgreement, ForwardDynamicsWithPassiveForcesMatchFirmware) {
     Vec4 passive;
     passive[0] = -p.base_stiffness_N_m * s.base_x_m - p.base_damping_Ns_m * s.base_v_m_s;
     for (int i = 0; i < 3; ++i) {
-      passive[i + 1] = -p.joint_damping_Nms_rad[static_cast<std::size_t>(i)] *
-                       s.qd_rad_s[static_cast<std::size_t>(i)];
+      passive[i + 1] = -p.joint_damping_Nms_rad[static_cast<std::size_t>(i)] * s.qd_rad_s[static_cast<std::size_t>(i)];
     }
     const Vec4 passive_mj = plant->passive(s);
     EXPECT_LT((passive - passive_mj).cwiseAbs().maxCoeff(), 1e-14 * (1.0 + passive.norm()));

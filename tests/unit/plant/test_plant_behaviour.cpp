@@ -15,10 +15,9 @@ const Joint3 kQ0{0.0, 20.0 * kDeg, 20.0 * kDeg};
 const Joint3 kQd0{1.5, -2.0, 3.0};
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("flexarm_plant_test_" + std::to_string(::testing::UnitTest::GetInstance()
-                                                                ->random_seed()) +
-                     "_" + name);
+  const auto path =
+      std::filesystem::temp_directory_path() /
+      ("flexarm_plant_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" + name);
   std::ofstream(path) << text;
   return path.string();
 }
@@ -124,9 +123,10 @@ TEST(PlantConservation, EnergyAndMomentumConservedWithoutSpringAndDamping) {
   const Drift d = run_free(*plant, 2.0, 0.1);
   // momentum drift relative to the momentum scale sqrt(2 E H_b)
   const double p_scale = std::sqrt(2.0 * d.e0 * plant->mass_matrix(State{})(0, 0));
-  std::printf("[conservation] free: E0 %.6f J, max rel energy drift %.3e; p0 %.6f Ns, "
-              "max momentum drift %.3e Ns (rel to scale %.3e)\n",
-              d.e0, d.energy, d.p0, d.momentum, d.momentum / p_scale);
+  std::printf(
+      "[conservation] free: E0 %.6f J, max rel energy drift %.3e; p0 %.6f Ns, "
+      "max momentum drift %.3e Ns (rel to scale %.3e)\n",
+      d.e0, d.energy, d.p0, d.momentum, d.momentum / p_scale);
   EXPECT_LT(d.energy, 1e-6);
   EXPECT_LT(d.momentum / p_scale, 1e-6);
 }

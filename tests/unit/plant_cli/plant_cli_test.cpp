@@ -49,7 +49,8 @@ TEST(PlantCli, TimesThatWouldBeCastToIntegersAreFiniteAndBounded) {
       expect_refused(std::string("--if nosuchcan0 ") + flag + " " + v, std::string(flag) + ": needs a finite number");
     }
   }
-  for (const char* flag : {"--pos-noise", "--vel-noise", "--torque-noise", "--deflection-noise", "--gauge-resolution"}) {
+  for (const char* flag :
+       {"--pos-noise", "--vel-noise", "--torque-noise", "--deflection-noise", "--gauge-resolution"}) {
     expect_refused(std::string("--if nosuchcan0 ") + flag + " nan", std::string(flag) + ": needs a finite number");
   }
 }

@@ -107,9 +107,10 @@ TEST_F(CanopenRun, BaseDeflectionWithinAFewMicrometresOfTheIdealRun) {
     worst_est = std::max(worst_est, std::abs(a_->run.samples[k].base_x_m - ideal.samples[k].base_x_m));
     worst_true = std::max(worst_true, std::abs(a_->truth[k].base_x_m - ideal.samples[k].base_x_m));
   }
-  std::printf("canopen vs ideal: max |d base deflection| = %.3e m (estimate), %.3e m (plant truth); "
-              "peak %.3e vs %.3e m\n",
-              worst_est, worst_true, a_->run.summary.peak_base_deflection_m, ideal.summary.peak_base_deflection_m);
+  std::printf(
+      "canopen vs ideal: max |d base deflection| = %.3e m (estimate), %.3e m (plant truth); "
+      "peak %.3e vs %.3e m\n",
+      worst_est, worst_true, a_->run.summary.peak_base_deflection_m, ideal.summary.peak_base_deflection_m);
   RecordProperty("max_diff_vs_ideal_m", std::to_string(worst_est));
   EXPECT_LT(worst_est, 2e-6);  // measured 6.5e-7 m (fig7, hold 0.3 s)
   EXPECT_LT(worst_true, 2e-6);

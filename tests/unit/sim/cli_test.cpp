@@ -28,8 +28,7 @@ Outcome run_cli(const std::string& args, const std::string& dir, const std::stri
                                     dir + "/stdout.txt");
 }
 
-const std::string kShort =
-    " --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 ";
+const std::string kShort = " --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 ";
 
 class SimCli : public ::testing::Test {
  protected:
@@ -77,15 +76,19 @@ TEST_F(SimCli, OldTransportNameCanIsAnErrorNamingTheNewOne) {
 }
 
 TEST_F(SimCli, ShortRunWritesOutputs) {
-  const Outcome o = run_cli("fig7-com --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 --out " + out(),
-                            dir_.string());
+  const Outcome o = run_cli(
+      "fig7-com --plant model --set scenario.duration_s=0.3 --set scenario.path_length_m=0.002 --set scenario.hold_s=0 "
+      "--out " +
+          out(),
+      dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_TRUE(std::filesystem::exists(out() + "/timeseries.csv"));
   EXPECT_TRUE(std::filesystem::exists(out() + "/summary.json"));
 }
 
 TEST_F(SimCli, ScalarFloatRunsFig7AndSaysSoInTheSummary) {
-  const Outcome o = run_cli("fig7-com --scalar float --transport ideal --set scenario.hold_s=1 --out " + out(), dir_.string());
+  const Outcome o =
+      run_cli("fig7-com --scalar float --transport ideal --set scenario.hold_s=1 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 0) << o.err;  // 0: no fault
   std::ifstream f(out() + "/summary.json");
   ASSERT_TRUE(f.good());
@@ -110,7 +113,8 @@ TEST_F(SimCli, FixedScalarRejectsParametersOutsideTheirFormats) {
   // K_p's format Q19.12 holds |x| < 524288; Time_s Q6.25 holds 64 s of control-law time.
   Outcome o = run_cli("fig7-com --scalar fixed --set kp_x=1e6 --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
-  EXPECT_NE(o.err.find("--scalar fixed: kp_x = 1e+06 1/s^2 is outside its fixed-point format Q19.12"), std::string::npos)
+  EXPECT_NE(o.err.find("--scalar fixed: kp_x = 1e+06 1/s^2 is outside its fixed-point format Q19.12"),
+            std::string::npos)
       << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
   o = run_cli("fig7-com --scalar fixed --set scenario.hold_s=70 --out " + out(), dir_.string());
@@ -125,8 +129,10 @@ TEST_F(SimCli, CanopenTransportRefusesTheModelPlantAndTheSweep) {
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("canopen"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
-  EXPECT_EQ(run_cli("sweep --lengths 0.02 --durations 3.5 --transport canopen --no-progress --out " + out(),
-                    dir_.string()).status, 2);
+  EXPECT_EQ(
+      run_cli("sweep --lengths 0.02 --durations 3.5 --transport canopen --no-progress --out " + out(), dir_.string())
+          .status,
+      2);
 }
 
 // ---- issue 11: bad input and safe file output ------------------------------------------
@@ -145,15 +151,16 @@ TEST_F(SimCli, SweepValuesAreRangeCheckedUnrounded) {
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("= 1.0000004 is out of range [0.0001, 1] m"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
-  const Outcome d = run_cli("sweep --lengths 0.02 --durations 1000.0000001 --no-progress --out " + out(), dir_.string());
+  const Outcome d =
+      run_cli("sweep --lengths 0.02 --durations 1000.0000001 --no-progress --out " + out(), dir_.string());
   EXPECT_EQ(d.status, 2);
   EXPECT_NE(d.err.find("1000.0000001"), std::string::npos) << d.err;
 }
 
 TEST_F(SimCli, SweepGridIsBounded) {
   // 9991 x 9991 points: refused before anything is allocated (was std::bad_alloc).
-  const Outcome o = run_cli("sweep --lengths 0:0.0001:0.999 --durations 1:0.1:1000 --no-progress --out " + out(),
-                            dir_.string());
+  const Outcome o =
+      run_cli("sweep --lengths 0:0.0001:0.999 --durations 1:0.1:1000 --no-progress --out " + out(), dir_.string());
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("9991 lengths x 9991 durations is more than 10000 points"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out()));
@@ -176,7 +183,8 @@ TEST_F(SimCli, ScenarioNamesCannotLeaveTheOutputDirectory) {
   // The default output directory is out/<scenario.name>-<profile>, relative to the cwd.
   const std::string cwd = "cd " + dir_.string() + " &&";
   for (const char* name : {"../escape", "a/b", "..", "a\\\\b"}) {
-    const Outcome o = run_cli(std::string("fig7-com --set 'scenario.name=\"") + name + "\"'" + kShort, dir_.string(), cwd);
+    const Outcome o =
+        run_cli(std::string("fig7-com --set 'scenario.name=\"") + name + "\"'" + kShort, dir_.string(), cwd);
     EXPECT_EQ(o.status, 2) << name;
     EXPECT_NE(o.err.find("must be non-empty and contain no '/', '\\' or '..'"), std::string::npos) << o.err;
   }
@@ -206,8 +214,8 @@ TEST_F(SimCli, OutputsAreNotWrittenThroughSymlinks) {
 TEST_F(SimCli, AWriteErrorExits1AndLeavesNoOutput) {
   // A file size limit of 64 KiB (ulimit -f, 512-byte blocks; SIGXFSZ ignored so that the
   // write fails with EFBIG) stands for a full disk: timeseries.csv is about 150 KB here.
-  const Outcome o = run_cli("fig7-com --plant model" + kShort + "--out " + out(), dir_.string(),
-                            "trap '' XFSZ; ulimit -f 128;");
+  const Outcome o =
+      run_cli("fig7-com --plant model" + kShort + "--out " + out(), dir_.string(), "trap '' XFSZ; ulimit -f 128;");
   EXPECT_EQ(o.status, 1);
   EXPECT_NE(o.err.find("cannot write '" + out() + "/timeseries.csv'"), std::string::npos) << o.err;
   EXPECT_FALSE(std::filesystem::exists(out() + "/timeseries.csv"));
@@ -218,8 +226,8 @@ TEST_F(SimCli, AWriteErrorExits1AndLeavesNoOutput) {
 TEST_F(SimCli, PlotOfADirectoryNamedLikeAnOption) {
   // --out=--help: the plot script must get the directory, not an option; and "plots" is
   // printed only when figures were written.
-  const Outcome o = run_cli("fig7-com --plant model" + kShort + "--out=--help --plot", dir_.string(),
-                            "cd " + dir_.string() + " &&");
+  const Outcome o =
+      run_cli("fig7-com --plant model" + kShort + "--out=--help --plot", dir_.string(), "cd " + dir_.string() + " &&");
   EXPECT_EQ(o.status, 0) << o.err;
   EXPECT_EQ(o.err.find("usage:"), std::string::npos) << o.err;
   bool figures = false;
@@ -244,8 +252,8 @@ TEST_F(SimCli, AnInterruptedCanopenRunLeavesThePreviousOutputsIntact) {
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
     std::freopen("/dev/null", "w", stderr);
-    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--transport", "canopen", "-q", "--set", "scenario.hold_s=600",
-            "--out", o.c_str(), static_cast<char*>(nullptr));
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--transport", "canopen", "-q", "--set",
+            "scenario.hold_s=600", "--out", o.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   for (int i = 0; i < 3000 && !std::filesystem::exists(o + "/truth.csv.incomplete"); ++i) ::usleep(10000);
@@ -276,8 +284,8 @@ TEST_F(SimCli, ALongRunStreamsItsCsvInsteadOfKeepingTheSamples) {
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
-    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--plant", "model", "-q", "--set", "scenario.hold_s=300", "--out",
-            o.c_str(), static_cast<char*>(nullptr));
+    ::execl(FLEXARM_SIM_EXE, FLEXARM_SIM_EXE, "fig7-com", "--plant", "model", "-q", "--set", "scenario.hold_s=300",
+            "--out", o.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   int status = 0;
@@ -293,7 +301,8 @@ TEST_F(SimCli, ALongRunStreamsItsCsvInsteadOfKeepingTheSamples) {
   const double samples_bytes = static_cast<double>(rows - 1) * static_cast<double>(sizeof(flexarm::sim::Sample));
   const double peak_bytes = static_cast<double>(ru.ru_maxrss) * 1024.0;
   RecordProperty("peak_rss_kib", std::to_string(ru.ru_maxrss));
-  EXPECT_LT(peak_bytes, 0.5 * samples_bytes) << "peak RSS " << ru.ru_maxrss << " KiB, samples " << samples_bytes / 1024 << " KiB";
+  EXPECT_LT(peak_bytes, 0.5 * samples_bytes)
+      << "peak RSS " << ru.ru_maxrss << " KiB, samples " << samples_bytes / 1024 << " KiB";
 }
 
 }  // namespace
@@ -336,7 +345,8 @@ TEST_F(SimCli, MonteCarloShardsMergeIntoTheUnshardedResult) {
   EXPECT_NE(rows[1].substr(rows[1].find(',')), rows[2].substr(rows[2].find(',')));
   // A missing or a repeated shard is refused, nothing merged.
   EXPECT_EQ(run_cli("sweep-merge " + d + "/s1 " + d + "/s2 -q --out " + d + "/m2", d).status, 2);
-  EXPECT_EQ(run_cli("sweep-merge " + d + "/s1 " + d + "/s1 " + d + "/s2 " + d + "/s3 -q --out " + d + "/m2", d).status, 2);
+  EXPECT_EQ(run_cli("sweep-merge " + d + "/s1 " + d + "/s1 " + d + "/s2 " + d + "/s3 -q --out " + d + "/m2", d).status,
+            2);
   EXPECT_FALSE(std::filesystem::exists(d + "/m2/montecarlo.csv"));
   // One draw reruns alone with the same row; the worker count does not change a row.
   ASSERT_EQ(run_cli(mc_args("--draw 3 --workers 1", d + "/d3"), d).status, 0);

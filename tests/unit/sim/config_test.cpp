@@ -15,8 +15,7 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 /// The ConfigError message of f(), or "" if it did not throw.
-template <class F>
-std::string error_of(F&& f) {
+template <class F> std::string error_of(F&& f) {
   try {
     f();
   } catch (const ConfigError& e) {

@@ -14,8 +14,8 @@ namespace flexarm::sim {
 namespace {
 
 std::vector<double> all(const McFactors& f) {
-  return {f.base_mass,      f.rod_mass[0],   f.rod_mass[1],   f.rod_mass[2],   f.distal_mass[0], f.distal_mass[1],
-          f.distal_mass[2], f.inertia[0],    f.inertia[1],    f.inertia[2],    f.base_stiffness, f.base_damping};
+  return {f.base_mass,      f.rod_mass[0], f.rod_mass[1], f.rod_mass[2], f.distal_mass[0], f.distal_mass[1],
+          f.distal_mass[2], f.inertia[0],  f.inertia[1],  f.inertia[2],  f.base_stiffness, f.base_damping};
 }
 
 TEST(MonteCarlo, FactorsStayInsideTheSpreadsAndCoverThem) {
@@ -94,7 +94,7 @@ TEST(MonteCarlo, SensorNoiseChangesTheRunAndIsSeeded) {
     }
   }
   EXPECT_GT(diff, 0.0);
-  EXPECT_GT(diff_q, 0.0);  // quantisation alone changes the torques too
+  EXPECT_GT(diff_q, 0.0);      // quantisation alone changes the torques too
   EXPECT_LT(diff, 0.3 * 0.1);  // but stays far below the torque limit
 }
 

@@ -34,8 +34,7 @@ struct PlantRow {
   double t_s = 0.0;
 };
 
-template <class Rows>
-void expect_spacing(const Rows& rows, double dt_s) {
+template <class Rows> void expect_spacing(const Rows& rows, double dt_s) {
   ASSERT_GT(rows.size(), 10U);
   for (std::size_t k = 1; k < rows.size(); ++k) {
     ASSERT_NEAR(rows[k].t_s - rows[k - 1].t_s, dt_s, 1e-9) << "row " << k;

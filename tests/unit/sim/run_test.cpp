@@ -87,11 +87,27 @@ TEST(SimRun, SummaryHasEveryField) {
   const RunResult r = run_scenario(short_fig7(PlantKind::kModel));
   ASSERT_TRUE(r.ok());
   const nlohmann::json j = summary_json(r.summary);
-  for (const char* key :
-       {"scenario", "profile", "peak_base_deflection_m", "rms_base_deflection_m", "peak_base_accel_m_s2", "t_in_s",
-        "t_out_s", "det_a_sign_changes", "max_tip_y_error_m", "final_tip_error_m", "peak_torque_Nm",
-        "peak_torque_rate_Nm_s", "motion_time_s", "final_com_speed_m_s", "fault", "neighbourhood_intervals",
-        "crossed_cleanly", "strategy", "plant", "transport", "control"}) {
+  for (const char* key : {"scenario",
+                          "profile",
+                          "peak_base_deflection_m",
+                          "rms_base_deflection_m",
+                          "peak_base_accel_m_s2",
+                          "t_in_s",
+                          "t_out_s",
+                          "det_a_sign_changes",
+                          "max_tip_y_error_m",
+                          "final_tip_error_m",
+                          "peak_torque_Nm",
+                          "peak_torque_rate_Nm_s",
+                          "motion_time_s",
+                          "final_com_speed_m_s",
+                          "fault",
+                          "neighbourhood_intervals",
+                          "crossed_cleanly",
+                          "strategy",
+                          "plant",
+                          "transport",
+                          "control"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j["scenario"], "fig7-com");

@@ -24,8 +24,7 @@ using Port = hal::MemoryCanPort<1024>;
 /// The controller's waits run the plant; after `at_sync` SYNCs `inject` reaches both.
 class InjectingPlatform final : public ctl::Platform {
  public:
-  InjectingPlatform(Port& ctl, Port& plant, plant::nodes::EmulatedBus& bus, std::uint64_t at_sync,
-                    hal::CanFrame inject)
+  InjectingPlatform(Port& ctl, Port& plant, plant::nodes::EmulatedBus& bus, std::uint64_t at_sync, hal::CanFrame inject)
       : ctl_(ctl), plant_(plant), bus_(bus), at_sync_(at_sync), inject_(inject) {}
   [[nodiscard]] std::uint64_t wall_ns() const override { return w_; }
   bool wait_readable(std::uint64_t timeout_ns) override {

@@ -34,15 +34,17 @@ int ranges() {
                 r.max_abs, r.min_abs_nonzero, r.p01_abs, 31 + r.fixed_exp, -r.fixed_exp, r.range(), r.headroom(),
                 r.exempt() ? " (clamped)" : (low ? " (LOW)" : ""), r.p01_abs > 0 ? r.lsb() / r.p01_abs : 0.0);
   }
-  std::printf("\n%zu runs (fig3, fig4, fig6, fig7-com and the sweep), %zu quantities, %d below 2x headroom\n", runs.size(),
-              rows.size(), bad);
+  std::printf("\n%zu runs (fig3, fig4, fig6, fig7-com and the sweep), %zu quantities, %d below 2x headroom\n",
+              runs.size(), rows.size(), bad);
   return bad == 0 ? 0 : 1;
 }
 
 int accuracy() {
   std::vector<std::string> names;
   const auto runs = flexarm::sim::sizing_runs({}, {}, &names);
-  std::printf("| run | state | steps | away from the fold (|det A| > 2e-5) | within 1 LSB (1e-5 Nm) | max diff away | max diff near | fault |\n");
+  std::printf(
+      "| run | state | steps | away from the fold (|det A| > 2e-5) | within 1 LSB (1e-5 Nm) | max diff away | max diff "
+      "near | fault |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   int faults = 0;
   for (std::size_t i = 0; i < runs.size(); ++i) {

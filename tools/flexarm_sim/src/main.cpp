@@ -124,8 +124,10 @@ int print_summaries(const std::vector<std::string>& paths, const std::string& fo
     return 0;
   }
   for (const Summary& s : runs) {
-    if (format == "rows") print_summary_rows(std::cout, s);
-    else print_summary(std::cout, s);
+    if (format == "rows")
+      print_summary_rows(std::cout, s);
+    else
+      print_summary(std::cout, s);
   }
   return 0;
 }
@@ -139,10 +141,12 @@ int merge_shards(const std::vector<std::string>& dirs, const std::string& out_di
     for (const std::string& d : dirs) {
       std::ifstream in(d + "/montecarlo.json");
       nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
-      if (!in || m.is_discarded() || !m.contains("shard")) throw ConfigError(d + "/montecarlo.json: missing or not JSON");
+      if (!in || m.is_discarded() || !m.contains("shard"))
+        throw ConfigError(d + "/montecarlo.json: missing or not JSON");
       m["shard"] = "1/1";
       if (meta.is_null()) meta = m;
-      if (m != meta) throw ConfigError(d + ": a shard of a different run (scenario, profile, draws, seed, noise or control differ)");
+      if (m != meta)
+        throw ConfigError(d + ": a shard of a different run (scenario, profile, draws, seed, noise or control differ)");
     }
     rows = merge_montecarlo(dirs, csv);
     const auto draws = meta["draws"].get<std::size_t>();
@@ -179,16 +183,20 @@ int main(int argc, char** argv) {
   app.add_option("--set", common.sets,
                  "Override NAME=VALUE (repeatable): a control parameter name, scenario.<key> or sim.<key>; "
                  "see --list");
-  app.add_option("--transport", common.transport, "Controller-to-drive transport: ideal; delayed-quantised (1-period delay, "
-                                                    "torque quantisation); canopen (flexarm-ctl's CANopen loop "
-                                                    "against the emulated drives and gauge, in-process lock-step)")
+  app.add_option("--transport", common.transport,
+                 "Controller-to-drive transport: ideal; delayed-quantised (1-period delay, "
+                 "torque quantisation); canopen (flexarm-ctl's CANopen loop "
+                 "against the emulated drives and gauge, in-process lock-step)")
       ->check(CLI::IsMember({"ideal", "delayed-quantised", "canopen", "can"}));
-  app.add_option("--torque-step", common.torque_step, "Torque quantisation step of --transport delayed-quantised [Nm] (default: one CiA 402 torque LSB, 1e-5)")
+  app.add_option(
+         "--torque-step", common.torque_step,
+         "Torque quantisation step of --transport delayed-quantised [Nm] (default: one CiA 402 torque LSB, 1e-5)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--plant", common.plant, "Plant: mujoco (plant_sim) or model (the controller's own rigid model)")
       ->check(CLI::IsMember({"mujoco", "model"}));
   app.add_option("--scalar", common.scalar,
-                 "Controller scalar type: double (default), float or fixed (control law, estimator, cycle; the plant stays double)");
+                 "Controller scalar type: double (default), float or fixed (control law, estimator, cycle; the plant "
+                 "stays double)");
   app.add_option("--out", out_dir, "Output directory (default out/<scenario>-<profile>)");
   app.add_flag("--plot", plot, "Write figure PNGs with tools/plot_run.py (/usr/bin/python3 + matplotlib)");
   app.add_flag("--list", list, "List every settable parameter with its value and range, then exit");
@@ -201,8 +209,10 @@ int main(int argc, char** argv) {
   std::string sweep_scenario;
   unsigned workers = 2;
   bool no_progress = false;
-  sweep->add_option("--lengths", lengths, "Path lengths [m]: a,b,c or start:step:stop (required without --monte-carlo)");
-  sweep->add_option("--durations", durations, "Durations [s]: a,b,c or start:step:stop (required without --monte-carlo)");
+  sweep->add_option("--lengths", lengths,
+                    "Path lengths [m]: a,b,c or start:step:stop (required without --monte-carlo)");
+  sweep->add_option("--durations", durations,
+                    "Durations [s]: a,b,c or start:step:stop (required without --monte-carlo)");
   sweep->add_option("--strategy", strategy, "Strategy under test")
       ->check(CLI::IsMember({"vs_on", "vs_off", "momentum"}))
       ->capture_default_str();
@@ -211,13 +221,17 @@ int main(int argc, char** argv) {
   sweep->add_flag("--no-progress", no_progress, "No progress bar on stderr");
   McOptions mc;
   std::string shard;
-  sweep->add_option("--monte-carlo", mc.draws,
-                    "Monte Carlo: N draws of the plant's parameters around Table I (+-10 % masses and inertias, "
-                    "+-20 % k_b, d_b) with CAN sensor noise, on the --scenario; no --lengths/--durations")
+  sweep
+      ->add_option("--monte-carlo", mc.draws,
+                   "Monte Carlo: N draws of the plant's parameters around Table I (+-10 % masses and inertias, "
+                   "+-20 % k_b, d_b) with CAN sensor noise, on the --scenario; no --lengths/--durations")
       ->check(CLI::Range(std::size_t{1}, kMaxMcDraws));
-  sweep->add_option("--seed", mc.seed, "Monte Carlo base seed (draw i uses splitmix64(seed + i))")->capture_default_str();
-  sweep->add_option("--shard", shard, "Monte Carlo shard K/N: the draws i with i % N == K - 1 (merge with sweep-merge)");
-  sweep->add_option("--draw", mc.single_draw, "Monte Carlo: rerun only draw I (0-based)")->check(CLI::NonNegativeNumber);
+  sweep->add_option("--seed", mc.seed, "Monte Carlo base seed (draw i uses splitmix64(seed + i))")
+      ->capture_default_str();
+  sweep->add_option("--shard", shard,
+                    "Monte Carlo shard K/N: the draws i with i % N == K - 1 (merge with sweep-merge)");
+  sweep->add_option("--draw", mc.single_draw, "Monte Carlo: rerun only draw I (0-based)")
+      ->check(CLI::NonNegativeNumber);
   sweep->add_option("--noise-lsb", mc.noise_lsb, "Monte Carlo sensor noise, standard deviation in CAN LSBs")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
@@ -229,9 +243,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> summary_paths;
   std::string summary_format = "text";
   summary->add_option("runs", summary_paths, "Run output directories (or their summary.json files)")->required();
-  summary->add_option("--format", summary_format,
-                      "text: flexarm-sim's own summary; rows: the demo's key quantities (tools/run-demo.sh); "
-                      "markdown: docs/results.md's table, one row per run (tools/make-results.sh)")
+  summary
+      ->add_option("--format", summary_format,
+                   "text: flexarm-sim's own summary; rows: the demo's key quantities (tools/run-demo.sh); "
+                   "markdown: docs/results.md's table, one row per run (tools/make-results.sh)")
       ->check(CLI::IsMember({"text", "rows", "markdown"}))
       ->capture_default_str();
 
@@ -260,15 +275,26 @@ int main(int argc, char** argv) {
     SimConfig base;
     try {
       if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario NAME|FILE'");
-      if (sweep->count("--strategy") > 0) throw ConfigError("sweep --monte-carlo runs the --scenario's own strategy: no --strategy (use --set scenario.strategy=...)");
-      if (!lengths.empty() || !durations.empty()) throw ConfigError("sweep --monte-carlo runs the --scenario as it is: no --lengths/--durations (use --set scenario.path_length_m=...)");
-      if (!common.plant.empty() && common.plant != "model") throw ConfigError("sweep --monte-carlo runs the model plant with drawn parameters (the MuJoCo plant's model is fixed): not --plant " + common.plant);
+      if (sweep->count("--strategy") > 0)
+        throw ConfigError(
+            "sweep --monte-carlo runs the --scenario's own strategy: no --strategy (use --set scenario.strategy=...)");
+      if (!lengths.empty() || !durations.empty())
+        throw ConfigError(
+            "sweep --monte-carlo runs the --scenario as it is: no --lengths/--durations (use --set "
+            "scenario.path_length_m=...)");
+      if (!common.plant.empty() && common.plant != "model")
+        throw ConfigError(
+            "sweep --monte-carlo runs the model plant with drawn parameters (the MuJoCo plant's model is fixed): not "
+            "--plant " +
+            common.plant);
       base = build_config(common, sweep_scenario);
       check_scalar_ranges(base);
-      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
+      if (base.transport.kind == TransportKind::kCanopen)
+        throw ConfigError("sweep: --transport canopen is not supported (ideal or can)");
       if (!shard.empty()) parse_shard(shard, mc.shard_k, mc.shard_n);
       if (mc.single_draw >= 0 && static_cast<std::size_t>(mc.single_draw) >= mc.draws) {
-        throw ConfigError("--draw " + std::to_string(mc.single_draw) + " is not below --monte-carlo " + std::to_string(mc.draws));
+        throw ConfigError("--draw " + std::to_string(mc.single_draw) + " is not below --monte-carlo " +
+                          std::to_string(mc.draws));
       }
     } catch (const ConfigError& e) {
       std::cerr << "flexarm-sim: error: " << e.what() << '\n';
@@ -292,7 +318,8 @@ int main(int argc, char** argv) {
     SweepOptions opt;
     try {
       if (!scenario_arg.empty()) throw ConfigError("give the sweep's base scenario with 'sweep --scenario FILE'");
-      if (lengths.empty() || durations.empty()) throw ConfigError("sweep needs --lengths and --durations (or --monte-carlo N)");
+      if (lengths.empty() || durations.empty())
+        throw ConfigError("sweep needs --lengths and --durations (or --monte-carlo N)");
       base = build_config(common, sweep_scenario);
       opt.lengths_m = parse_value_list(lengths, "--lengths");
       opt.durations_s = parse_value_list(durations, "--durations");
@@ -312,7 +339,8 @@ int main(int argc, char** argv) {
         }
       }
       opt.strategy = parse_strategy(strategy);
-      if (base.transport.kind == TransportKind::kCanopen) throw ConfigError("sweep: --transport canopen is not supported (ideal or delayed-quantised)");
+      if (base.transport.kind == TransportKind::kCanopen)
+        throw ConfigError("sweep: --transport canopen is not supported (ideal or delayed-quantised)");
     } catch (const ConfigError& e) {
       std::cerr << "flexarm-sim: error: " << e.what() << '\n';
       return 2;
@@ -327,7 +355,8 @@ int main(int argc, char** argv) {
     std::ostringstream csv;
     write_sweep_markdown(md, rows, base, opt);
     write_sweep_csv(csv, rows);
-    if (write_text(out_dir + "/sweep.md", md.str()) != 0 || write_text(out_dir + "/sweep.csv", csv.str()) != 0) return 1;
+    if (write_text(out_dir + "/sweep.md", md.str()) != 0 || write_text(out_dir + "/sweep.csv", csv.str()) != 0)
+      return 1;
     if (!quiet) std::cout << md.str() << "\nwrote " << out_dir << "/sweep.md and sweep.csv\n";
     return 0;
   }
@@ -337,7 +366,9 @@ int main(int argc, char** argv) {
     cfg = build_config(common, scenario_arg);
     check_scalar_ranges(cfg);
     if (cfg.transport.kind == TransportKind::kCanopen && cfg.plant != PlantKind::kMujoco) {
-      throw ConfigError("transport canopen runs the emulated CANopen nodes around the MuJoCo plant: --plant model is not available with it");
+      throw ConfigError(
+          "transport canopen runs the emulated CANopen nodes around the MuJoCo plant: --plant model is not available "
+          "with it");
     }
   } catch (const ConfigError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << '\n';
@@ -368,8 +399,8 @@ int main(int argc, char** argv) {
     r = std::move(cr.run);
     if (r.ok() && !quiet) {
       std::cout << "  canopen           " << cr.cycles << " cycles (" << cr.run_cycles << " running), "
-                << cr.incomplete_cycles << " incomplete, " << cr.syncs << " SYNCs, run from SYNC "
-                << cr.run_start_sync << ", virtual wall " << cr.virtual_wall_s << " s\n";
+                << cr.incomplete_cycles << " incomplete, " << cr.syncs << " SYNCs, run from SYNC " << cr.run_start_sync
+                << ", virtual wall " << cr.virtual_wall_s << " s\n";
     }
   } else {
     r = run_scenario(cfg);
@@ -391,8 +422,10 @@ int main(int argc, char** argv) {
   }
   if (plot) {
     const std::string msg = run_plot_script(out_dir);
-    if (!msg.empty()) std::cerr << "flexarm-sim: " << msg << '\n';
-    else if (!quiet) std::cout << "  plots             " << out_dir << "/fig_*.png\n";
+    if (!msg.empty())
+      std::cerr << "flexarm-sim: " << msg << '\n';
+    else if (!quiet)
+      std::cout << "  plots             " << out_dir << "/fig_*.png\n";
   }
   return r.summary.fault ? 3 : 0;
 }

@@ -49,7 +49,7 @@ OutputFile::~OutputFile() { discard(); }
 std::string OutputFile::open(const std::string& path, Kind kind) {
   discard();
   path_ = path;
-  struct stat st{};
+  struct stat st {};
   errno = 0;
   if (::lstat(path.c_str(), &st) == 0) {
     if (S_ISLNK(st.st_mode)) {

@@ -66,16 +66,16 @@ std::string value_text(const toml::node& n) {
 }
 
 /// A number in [lo, hi]; integers are accepted for floating-point parameters.
-double number_in_range(const toml::node& n, std::string_view name, double lo, double hi,
-                       std::string_view unit, const std::string& origin) {
+double number_in_range(const toml::node& n, std::string_view name, double lo, double hi, std::string_view unit,
+                       const std::string& origin) {
   if (!n.is_number()) {
-    fail(origin, "parameter '" + std::string(name) + "' expects a number in " + range_text(lo, hi, unit) +
-                     ", got " + std::string(type_name(n)) + " (" + value_text(n) + ")");
+    fail(origin, "parameter '" + std::string(name) + "' expects a number in " + range_text(lo, hi, unit) + ", got " +
+                     std::string(type_name(n)) + " (" + value_text(n) + ")");
   }
   const double v = n.value<double>().value_or(std::nan(""));
   if (!std::isfinite(v) || v < lo || hi < v) {
-    fail(origin, "parameter '" + std::string(name) + "' = " + fmt_num(v) + " is out of range " +
-                     range_text(lo, hi, unit));
+    fail(origin,
+         "parameter '" + std::string(name) + "' = " + fmt_num(v) + " is out of range " + range_text(lo, hi, unit));
   }
   if (unit == "count" && v != std::floor(v)) {
     fail(origin, "parameter '" + std::string(name) + "' = " + fmt_num(v) + " is a count: it must be an integer in " +
@@ -89,8 +89,9 @@ double number_in_range(const toml::node& n, std::string_view name, double lo, do
 std::string checked_scenario_name(const std::string& name, const std::string& origin) {
   if (name.empty() || name.find_first_of("/\\") != std::string::npos || name.find("..") != std::string::npos ||
       name.find('\0') != std::string::npos) {
-    fail(origin, "scenario name '" + name + "' must be non-empty and contain no '/', '\\' or '..' "
-                 "(it names the output directory)");
+    fail(origin, "scenario name '" + name +
+                     "' must be non-empty and contain no '/', '\\' or '..' "
+                     "(it names the output directory)");
   }
   return name;
 }
@@ -129,8 +130,8 @@ std::vector<std::pair<int, std::string>> enum_names(std::string_view desc) {
 
 int enum_value(const toml::node& n, std::string_view name, int lo, int hi, std::string_view desc,
                const std::string& origin) {
-  const std::string allowed = "integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]: " +
-                              std::string(desc);
+  const std::string allowed =
+      "integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]: " + std::string(desc);
   if (n.is_string()) {
     const std::string s = *n.value<std::string>();
     for (const auto& [v, word] : enum_names(desc)) {
@@ -139,8 +140,8 @@ int enum_value(const toml::node& n, std::string_view name, int lo, int hi, std::
     fail(origin, "parameter '" + std::string(name) + "' = '" + s + "' is not one of: " + allowed);
   }
   if (!n.is_integer()) {
-    fail(origin, "parameter '" + std::string(name) + "' expects an " + allowed + ", got " +
-                     std::string(type_name(n)) + " (" + value_text(n) + ")");
+    fail(origin, "parameter '" + std::string(name) + "' expects an " + allowed + ", got " + std::string(type_name(n)) +
+                     " (" + value_text(n) + ")");
   }
   const std::int64_t v = *n.value<std::int64_t>();
   if (v < lo || hi < v) {
@@ -187,11 +188,12 @@ std::vector<std::string> all_names() {
   fw::ControlParams<double> p{};
   fw::visit_params(p, [&](const char* n, double&, double, double, const char*) { names.emplace_back(n); });
   fw::visit_enum_params(p, [&](const char* n, int&, int, int, const char*) { names.emplace_back(n); });
-  for (const char* n : {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg", "fold_anticipation",
-                        "fold_planner"}) {
+  for (const char* n :
+       {"name", "strategy", "path_length_m", "duration_s", "hold_s", "q0_deg", "fold_anticipation", "fold_planner"}) {
     names.push_back(std::string("scenario.") + n);
   }
-  for (const char* n : {"transport", "torque_step_Nm", "control_period_s", "plant", "scalar"}) names.push_back(std::string("sim.") + n);
+  for (const char* n : {"transport", "torque_step_Nm", "control_period_s", "plant", "scalar"})
+    names.push_back(std::string("sim.") + n);
   return names;
 }
 
@@ -371,8 +373,8 @@ void apply_table(SimConfig& cfg, const toml::table& root, const std::string& ori
     const std::string_view table = k.str();
     if (table == "description" && v.is_string()) continue;
     if (table != "scenario" && table != "control" && table != "sim") {
-      fail(origin, "unknown table or key '" + std::string(table) +
-                       "' (expected [scenario], [control], [sim] or description)");
+      fail(origin,
+           "unknown table or key '" + std::string(table) + "' (expected [scenario], [control], [sim] or description)");
     }
     const toml::table* t = v.as_table();
     if (t == nullptr) fail(origin, "'" + std::string(table) + "' must be a table");
@@ -419,7 +421,8 @@ std::string_view strategy_name(fw::Strategy s) {
 
 PlantKind parse_plant(std::string_view name) {
   if (name == "mujoco") {
-    if (!mujoco_available()) throw ConfigError("plant 'mujoco' is not built in (target flexarm_plant missing); use 'model'");
+    if (!mujoco_available())
+      throw ConfigError("plant 'mujoco' is not built in (target flexarm_plant missing); use 'model'");
     return PlantKind::kMujoco;
   }
   if (name == "model") return PlantKind::kModel;
@@ -460,8 +463,8 @@ void apply_toml_text(SimConfig& cfg, std::string_view text, const std::string& o
     root = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column << ": TOML syntax error: "
-       << e.description();
+    os << origin << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": TOML syntax error: " << e.description();
     throw ConfigError(os.str());
   }
   apply_table(cfg, root, origin);
@@ -475,8 +478,8 @@ void apply_toml_file(SimConfig& cfg, const std::string& path) {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": TOML syntax error: "
-       << e.description();
+    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": TOML syntax error: " << e.description();
     throw ConfigError(os.str());
   }
   const std::string before = cfg.scenario_name;
@@ -581,8 +584,7 @@ std::vector<std::string> describe_parameters(const SimConfig& cfg) {
 }
 
 namespace {
-template <class T>
-void check_fits(const char* name, double v, const char* unit) {
+template <class T> void check_fits(const char* name, double v, const char* unit) {
   if constexpr (fx::is_fixed_v<T>) {
     if (!fx::representable<T>(v)) {
       throw ConfigError("--scalar fixed: " + std::string(name) + " = " + fmt_num(v) + " " + unit +
@@ -614,4 +616,3 @@ void check_scalar_ranges(const SimConfig& cfg) {
 }
 
 }  // namespace flexarm::sim
-

@@ -34,9 +34,11 @@ RunRecorder::RunRecorder(const SimConfig& cfg, std::string plant, std::string tr
   s.path_length_m = cfg.scenario.path_length_m;
   s.hold_s = cfg.hold_s;
   const fw::FoldPlan<double>& plan = cfg.scenario.fold_plan;
-  if (fw::fold_plan_active(plan)) s.fold_anticipation.assign(plan.anticipation.begin(), plan.anticipation.begin() + plan.folds + 1);
+  if (fw::fold_plan_active(plan))
+    s.fold_anticipation.assign(plan.anticipation.begin(), plan.anticipation.begin() + plan.folds + 1);
   fw::ControlParams<double> cp = cfg.control;
-  fw::visit_params(cp, [&](const char* name, double& v, double, double, const char*) { s.parameters.emplace_back(name, v); });
+  fw::visit_params(
+      cp, [&](const char* name, double& v, double, double, const char*) { s.parameters.emplace_back(name, v); });
   fw::visit_enum_params(cp, [&](const char* name, int& v, int, int, const char*) {
     s.parameters.emplace_back(name, static_cast<double>(v));
   });

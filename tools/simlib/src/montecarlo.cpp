@@ -60,7 +60,8 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 double parse_double(const std::string& t, const std::string& origin) {
   double v = 0.0;
   const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (t.empty() || ec != std::errc() || p != t.data() + t.size()) throw ConfigError(origin + ": '" + t + "' is not a number");
+  if (t.empty() || ec != std::errc() || p != t.data() + t.size())
+    throw ConfigError(origin + ": '" + t + "' is not a number");
   return v;
 }
 
@@ -158,12 +159,13 @@ void write_mc_csv(std::ostream& os, const std::vector<McRow>& rows) {
     std::replace(fault.begin(), fault.end(), '"', '\'');
     char buf[1024];
     const McFactors& f = r.f;
-    std::snprintf(buf, sizeof buf,
-                  "%zu,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%.17g,\"%s\"\n",
-                  r.draw, static_cast<unsigned long long>(r.seed), f.base_mass, f.rod_mass[0], f.rod_mass[1],
-                  f.rod_mass[2], f.distal_mass[0], f.distal_mass[1], f.distal_mass[2], f.inertia[0], f.inertia[1],
-                  f.inertia[2], f.base_stiffness, f.base_damping, r.crossed_cleanly ? 1 : 0, r.det_a_sign_changes,
-                  r.peak_base_deflection_m, fault.c_str());
+    std::snprintf(
+        buf, sizeof buf,
+        "%zu,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%.17g,\"%s\"\n", r.draw,
+        static_cast<unsigned long long>(r.seed), f.base_mass, f.rod_mass[0], f.rod_mass[1], f.rod_mass[2],
+        f.distal_mass[0], f.distal_mass[1], f.distal_mass[2], f.inertia[0], f.inertia[1], f.inertia[2],
+        f.base_stiffness, f.base_damping, r.crossed_cleanly ? 1 : 0, r.det_a_sign_changes, r.peak_base_deflection_m,
+        fault.c_str());
     os << buf;
   }
 }
@@ -217,7 +219,7 @@ void write_mc_markdown(std::ostream& os, const std::vector<McRow>& rows, const s
                 rows.size(), clean, rows.empty() ? 0.0 : static_cast<double>(clean) / static_cast<double>(rows.size()),
                 percentile(peaks, 50), percentile(peaks, 95), peaks.empty() ? std::nan("") : peaks.back(),
                 rows.size() - static_cast<std::size_t>(std::count_if(rows.begin(), rows.end(),
-                                                                      [](const McRow& r) { return r.fault.empty(); })));
+                                                                     [](const McRow& r) { return r.fault.empty(); })));
   os << buf;
   if (!faults.empty()) {
     os << "\nFaults:\n";

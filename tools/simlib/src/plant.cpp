@@ -13,7 +13,9 @@ std::unique_ptr<Plant> make_plant(const SimConfig& cfg, std::string& error) {
   error.clear();
   if (cfg.plant == PlantKind::kModel) return make_model_plant(cfg.plant_arm.value_or(cfg.arm));
   if (cfg.plant_arm) {
-    error = "the MuJoCo plant loads its fixed model (plant_sim/model/flexarm.xml): other plant parameters need --plant model";
+    error =
+        "the MuJoCo plant loads its fixed model (plant_sim/model/flexarm.xml): other plant parameters need --plant "
+        "model";
     return nullptr;
   }
   return make_mujoco_plant(error);

@@ -53,8 +53,10 @@ bool is_figure(const std::filesystem::path& p) {
 std::string shell_quote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
-    if (c == '\'') q += "'\\''";
-    else q += c;
+    if (c == '\'')
+      q += "'\\''";
+    else
+      q += c;
   }
   return q + "'";
 }
@@ -62,12 +64,33 @@ std::string shell_quote(const std::string& s) {
 }  // namespace
 
 const std::vector<std::string>& csv_columns() {
-  static const std::vector<std::string> cols{
-      "t_s",         "com_vx_m_s",    "com_vx_abs_m_s", "base_x_m",      "base_v_m_s",    "base_a_m_s2",
-      "det_a",       "beta",          "q1_rad",         "q2_rad",        "q3_rad",        "q1d_rad_s",
-      "q2d_rad_s",   "q3d_rad_s",     "tau1_Nm",        "tau2_Nm",       "tau3_Nm",       "tau1_applied_Nm",
-      "tau2_applied_Nm", "tau3_applied_Nm", "tip_x_m",  "tip_y_m",       "tip_y_error_m", "tip_vx_m_s",
-      "s",           "mode",          "flags"};
+  static const std::vector<std::string> cols{"t_s",
+                                             "com_vx_m_s",
+                                             "com_vx_abs_m_s",
+                                             "base_x_m",
+                                             "base_v_m_s",
+                                             "base_a_m_s2",
+                                             "det_a",
+                                             "beta",
+                                             "q1_rad",
+                                             "q2_rad",
+                                             "q3_rad",
+                                             "q1d_rad_s",
+                                             "q2d_rad_s",
+                                             "q3d_rad_s",
+                                             "tau1_Nm",
+                                             "tau2_Nm",
+                                             "tau3_Nm",
+                                             "tau1_applied_Nm",
+                                             "tau2_applied_Nm",
+                                             "tau3_applied_Nm",
+                                             "tip_x_m",
+                                             "tip_y_m",
+                                             "tip_y_error_m",
+                                             "tip_vx_m_s",
+                                             "s",
+                                             "mode",
+                                             "flags"};
   return cols;
 }
 
@@ -84,10 +107,31 @@ void write_csv_header(std::ostream& os) {
 void write_csv_row(std::ostream& os, const Sample& x) {
   std::string line;
   line.reserve(512);
-  for (double v : {x.t_s, x.com_vx_m_s, x.com_vx_abs_m_s, x.base_x_m, x.base_v_m_s, x.base_a_m_s2, x.det_a, x.beta,
-                   x.q_rad[0], x.q_rad[1], x.q_rad[2], x.qd_rad_s[0], x.qd_rad_s[1], x.qd_rad_s[2], x.tau_Nm[0],
-                   x.tau_Nm[1], x.tau_Nm[2], x.tau_applied_Nm[0], x.tau_applied_Nm[1], x.tau_applied_Nm[2],
-                   x.tip_x_m, x.tip_y_m, x.tip_y_error_m, x.tip_vx_m_s, x.s}) {
+  for (double v : {x.t_s,
+                   x.com_vx_m_s,
+                   x.com_vx_abs_m_s,
+                   x.base_x_m,
+                   x.base_v_m_s,
+                   x.base_a_m_s2,
+                   x.det_a,
+                   x.beta,
+                   x.q_rad[0],
+                   x.q_rad[1],
+                   x.q_rad[2],
+                   x.qd_rad_s[0],
+                   x.qd_rad_s[1],
+                   x.qd_rad_s[2],
+                   x.tau_Nm[0],
+                   x.tau_Nm[1],
+                   x.tau_Nm[2],
+                   x.tau_applied_Nm[0],
+                   x.tau_applied_Nm[1],
+                   x.tau_applied_Nm[2],
+                   x.tip_x_m,
+                   x.tip_y_m,
+                   x.tip_y_error_m,
+                   x.tip_vx_m_s,
+                   x.s}) {
     put(line, v);
     line += ',';
   }
@@ -124,7 +168,8 @@ nlohmann::json summary_json(const Summary& s) {
   j["t_out_s"] = opt(s.t_out_s);
   nlohmann::json iv = nlohmann::json::array();
   for (const Interval& i : s.neighbourhood) {
-    iv.push_back({{"t_in_s", i.t_in_s}, {"t_out_s", i.t_out_s >= 0.0 ? nlohmann::json(i.t_out_s) : nlohmann::json(nullptr)}});
+    iv.push_back(
+        {{"t_in_s", i.t_in_s}, {"t_out_s", i.t_out_s >= 0.0 ? nlohmann::json(i.t_out_s) : nlohmann::json(nullptr)}});
   }
   j["neighbourhood_intervals"] = iv;
   j["det_a_sign_changes"] = s.det_a_sign_changes;
@@ -152,33 +197,43 @@ nlohmann::json summary_json(const Summary& s) {
 }
 
 void print_summary(std::ostream& os, const Summary& s) {
-  print_line(os, "flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s  scalar %s", s.scenario.c_str(),
-       s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str(), s.scalar.c_str());
-  print_line(os, "  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
-       s.path_length_m, s.duration_s, s.hold_s, s.simulated_s, static_cast<long long>(s.cycles), s.wall_s,
-       s.wall_s > 0.0 ? s.simulated_s / s.wall_s : 0.0);
+  print_line(os, "flexarm-sim  scenario %s  profile %s  strategy %s  plant %s  transport %s  scalar %s",
+             s.scenario.c_str(), s.profile.c_str(), s.strategy.c_str(), s.plant.c_str(), s.transport.c_str(),
+             s.scalar.c_str());
+  print_line(os,
+             "  path %.4g m in %.4g s, hold %.4g s; simulated %.3f s (%lld cycles) in %.2f s wall (%.0fx real time)",
+             s.path_length_m, s.duration_s, s.hold_s, s.simulated_s, static_cast<long long>(s.cycles), s.wall_s,
+             s.wall_s > 0.0 ? s.simulated_s / s.wall_s : 0.0);
   print_line(os, "  base deflection   peak %.4e m   rms %.4e m", s.peak_base_deflection_m, s.rms_base_deflection_m);
   print_line(os, "  base accel        peak %.4e m/s^2", s.peak_base_accel_m_s2);
   if (s.t_in_s) {
-    if (s.t_out_s) print_line(os, "  neighbourhood     t_in %.3f s  t_out %.3f s  (%zu interval(s))", *s.t_in_s, *s.t_out_s, s.neighbourhood.size());
-    else print_line(os, "  neighbourhood     t_in %.3f s  never left  (%zu interval(s))", *s.t_in_s, s.neighbourhood.size());
+    if (s.t_out_s)
+      print_line(os, "  neighbourhood     t_in %.3f s  t_out %.3f s  (%zu interval(s))", *s.t_in_s, *s.t_out_s,
+                 s.neighbourhood.size());
+    else
+      print_line(os, "  neighbourhood     t_in %.3f s  never left  (%zu interval(s))", *s.t_in_s,
+                 s.neighbourhood.size());
   } else {
     print_line(os, "  neighbourhood     never entered");
   }
   print_line(os, "  det A sign changes %d  -> %s", s.det_a_sign_changes,
-       s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
+             s.crossed_cleanly() ? "crossed cleanly" : (s.det_a_sign_changes == 0 ? "not crossed" : "not clean"));
   if (!s.fold_anticipation.empty()) {
     const std::string gains = fold_gains_text(s);
     print_line(os, "  fold plan         c = [%s] (%zu fold(s))  -> %s", gains.c_str(), s.fold_anticipation.size() - 1,
                s.crossed_every_fold_cleanly() ? "every fold crossed cleanly" : "not every fold crossed cleanly");
   }
-  print_line(os, "  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m, s.final_tip_error_m);
-  print_line(os, "  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]);
+  print_line(os, "  tip               max |y error| %.3e m   final error %.3e m", s.max_tip_y_error_m,
+             s.final_tip_error_m);
+  print_line(os, "  peak torque       %.4f %.4f %.4f Nm", s.peak_torque_Nm[0], s.peak_torque_Nm[1],
+             s.peak_torque_Nm[2]);
   print_line(os, "  peak torque rate  %.3f %.3f %.3f Nm/s", s.peak_torque_rate_Nm_s[0], s.peak_torque_rate_Nm_s[1],
-       s.peak_torque_rate_Nm_s[2]);
+             s.peak_torque_rate_Nm_s[2]);
   print_line(os, "  motion time       %.3f s   final CoM speed %.3e m/s", s.motion_time_s, s.final_com_speed_m_s);
-  if (s.fault) print_line(os, "  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
-  else print_line(os, "  fault             none");
+  if (s.fault)
+    print_line(os, "  FAULT at t = %.3f s: %s", s.fault_time_s.value_or(-1.0), s.fault->c_str());
+  else
+    print_line(os, "  fault             none");
 }
 
 namespace {
@@ -212,8 +267,7 @@ std::string method_text(const std::string& scenario) {
   return "paper's method";
 }
 
-template <class T>
-T field(const nlohmann::json& j, const char* name) {
+template <class T> T field(const nlohmann::json& j, const char* name) {
   if (!j.contains(name)) throw std::runtime_error(std::string("summary.json: no field '") + name + "'");
   try {
     return j.at(name).get<T>();
@@ -297,7 +351,8 @@ void print_summary_rows(std::ostream& os, const Summary& s) {
 
 void print_summary_markdown(std::ostream& os, const std::vector<Summary>& runs) {
   os << "| run | method | profile | peak defl. [um] | RMS defl. [um] | peak base acc. [m/s^2] | t_in [s] | t_out [s] | "
-        "det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault |\n"
+        "det A sign changes | max tip y err. [nm] | final tip err. [nm] | peak torque [mNm] | motion time [s] | fault "
+        "|\n"
      << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n";
   for (const Summary& s : runs) {
     const std::string fault = s.fault.value_or("");
@@ -306,8 +361,7 @@ void print_summary_markdown(std::ostream& os, const std::vector<Summary>& runs) 
        << text("%.2e", s.peak_base_accel_m_s2) << " | " << time_text(s.t_in_s) << " | " << time_text(s.t_out_s) << " | "
        << s.det_a_sign_changes << " | " << text("%.1f", s.max_tip_y_error_m * 1e9) << " | "
        << text("%.1g", s.final_tip_error_m * 1e9) << " | " << torques_mNm(s, "/") << " | "
-       << text("%.2f", s.motion_time_s) << " | " << (fault.empty() ? "-" : fault)
-       << " |\n";
+       << text("%.2f", s.motion_time_s) << " | " << (fault.empty() ? "-" : fault) << " |\n";
   }
 }
 

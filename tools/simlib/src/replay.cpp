@@ -28,13 +28,9 @@ fw::Measurement<double> measurement_of(const Sample& s) {
   return m;
 }
 
-template <class T>
-T cv(double v) {
-  return fw::from_double<T>(v);
-}
+template <class T> T cv(double v) { return fw::from_double<T>(v); }
 
-template <class S>
-fw::Quintic<S> convert_plan(const fw::Quintic<double>& q) {
+template <class S> fw::Quintic<S> convert_plan(const fw::Quintic<double>& q) {
   fw::Quintic<S> r{};
   r.t0_s = cv<fw::Time_s<S>>(q.t0_s);
   r.duration_s = cv<fw::Time_s<S>>(q.duration_s);
@@ -59,13 +55,14 @@ fw::Quintic<S> convert_plan(const fw::Quintic<double>& q) {
 }
 
 /// The double controller state in family S, field by field.
-template <class S>
-fw::ControllerState<S> convert_state(const fw::ControllerState<double>& st) {
+template <class S> fw::ControllerState<S> convert_state(const fw::ControllerState<double>& st) {
   fw::ControllerState<S> r{};
   r.scenario = fw::convert_params<S>(st.scenario);
-  r.path.start_m = fw::Vec2<fw::Position_m<S>>(cv<fw::Position_m<S>>(st.path.start_m.x()), cv<fw::Position_m<S>>(st.path.start_m.y()));
+  r.path.start_m = fw::Vec2<fw::Position_m<S>>(cv<fw::Position_m<S>>(st.path.start_m.x()),
+                                               cv<fw::Position_m<S>>(st.path.start_m.y()));
   r.path.length_m = cv<fw::Position_m<S>>(st.path.length_m);
-  r.path.direction = fw::Vec2<fw::Unit_1<S>>(cv<fw::Unit_1<S>>(st.path.direction.x()), cv<fw::Unit_1<S>>(st.path.direction.y()));
+  r.path.direction =
+      fw::Vec2<fw::Unit_1<S>>(cv<fw::Unit_1<S>>(st.path.direction.x()), cv<fw::Unit_1<S>>(st.path.direction.y()));
   r.plan = convert_plan<S>(st.plan);
   r.plan_end_s = cv<fw::Time_s<S>>(st.plan_end_s);
   r.mode = st.mode;
@@ -117,29 +114,32 @@ ReplayAccuracy replay_accuracy_fixed(const SimConfig& cfg, const std::vector<Sam
   ReplayAccuracy acc{};
   acc.run = name;
   acc.sync_state = sync_state;
-  replay<fw::FixedPoint>(cfg, samples, sync_state, [&](const fw::ControlOutput<double>& od,
-                                                       const fw::ControlOutput<fw::FixedPoint>& ox, double t) {
-    ++acc.steps;
-    if (ox.mode == fw::Mode::kFault && !acc.fault && od.mode != fw::Mode::kFault) {
-      acc.fault = std::string(fw::fault_message(ox.fault)) + " at t = " + std::to_string(t) + " s";
-    }
-    if (ox.mode != od.mode) ++acc.mode_mismatches;
-    double d = 0.0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, std::fabs(od.tau_Nm[i] - fw::to_double(ox.tau_Nm[i])));
-    if (std::fabs(od.det_a) > kFarDetA) {
-      ++acc.far_steps;
-      if (d <= hal::units::kTorqueNmPerLsb) ++acc.far_within_lsb;
-      acc.max_far_Nm = std::max(acc.max_far_Nm, d);
-    } else {
-      acc.max_near_Nm = std::max(acc.max_near_Nm, d);
-    }
-  });
+  replay<fw::FixedPoint>(
+      cfg, samples, sync_state,
+      [&](const fw::ControlOutput<double>& od, const fw::ControlOutput<fw::FixedPoint>& ox, double t) {
+        ++acc.steps;
+        if (ox.mode == fw::Mode::kFault && !acc.fault && od.mode != fw::Mode::kFault) {
+          acc.fault = std::string(fw::fault_message(ox.fault)) + " at t = " + std::to_string(t) + " s";
+        }
+        if (ox.mode != od.mode) ++acc.mode_mismatches;
+        double d = 0.0;
+        for (int i = 0; i < 3; ++i) d = std::max(d, std::fabs(od.tau_Nm[i] - fw::to_double(ox.tau_Nm[i])));
+        if (std::fabs(od.det_a) > kFarDetA) {
+          ++acc.far_steps;
+          if (d <= hal::units::kTorqueNmPerLsb) ++acc.far_within_lsb;
+          acc.max_far_Nm = std::max(acc.max_far_Nm, d);
+        } else {
+          acc.max_near_Nm = std::max(acc.max_near_Nm, d);
+        }
+      });
   return acc;
 }
 
 double RangeRow::range() const { return std::ldexp(1.0, 31 + fixed_exp); }
 double RangeRow::lsb() const { return std::ldexp(1.0, fixed_exp); }
-double RangeRow::headroom() const { return max_abs > 0.0 ? range() / max_abs : std::numeric_limits<double>::infinity(); }
+double RangeRow::headroom() const {
+  return max_abs > 0.0 ? range() / max_abs : std::numeric_limits<double>::infinity();
+}
 bool RangeRow::exempt() const { return name == "InvDetA"; }
 
 std::vector<RangeRow> measure_ranges(const std::vector<std::pair<SimConfig, std::vector<Sample>>>& runs) {

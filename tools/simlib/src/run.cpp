@@ -19,8 +19,7 @@ namespace flexarm::sim {
 namespace {
 
 /// The plant's (double) state as the controller's measurement in its scalar S.
-template <class S>
-fw::Measurement<S> measure(const PlantState& ps) {
+template <class S> fw::Measurement<S> measure(const PlantState& ps) {
   fw::Measurement<double> m{};
   for (int i = 0; i < 3; ++i) {
     m.q_rad[i] = ps.q_rad[static_cast<std::size_t>(i)];
@@ -77,8 +76,7 @@ RunResult canopen_not_here() {
 /// The loop with the controller in scalar S: parameters converted member-wise
 /// (fw::convert_params), the plant state in and the torques out through fw::from_double /
 /// fw::to_double; plant, transport and recorder in double.
-template <class S>
-RunResult run_loop(const SimConfig& cfg, Plant& plant) {
+template <class S> RunResult run_loop(const SimConfig& cfg, Plant& plant) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunRecorder rec(cfg, plant.name(), std::string(transport_name(cfg.transport.kind)));
 
@@ -87,7 +85,7 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
   for (std::size_t i = 0; i < 3; ++i) q0[i] = cfg.scenario.q0_rad[static_cast<int>(i)];
   plant.reset(q0, 0.0, 0.0);
   SensorStage sensor(cfg.sensor);
-  PlantState ps = plant.state();  // the true state: recorded (metrics)
+  PlantState ps = plant.state();   // the true state: recorded (metrics)
   PlantState sensed = sensor(ps);  // what the controller measures (= ps without SensorNoise)
   const fw::ArmParams<S> arm = fw::convert_params<S>(cfg.arm);
   const fw::ControlParams<S> cp = fw::convert_params<S>(cfg.control);
@@ -105,8 +103,8 @@ RunResult run_loop(const SimConfig& cfg, Plant& plant) {
     if (fw::hold_is_over(t, cfg.scenario.duration_s, st.plan, cfg.hold_s, dt) || t > t_cap) break;
 
     const fw::Measurement<S> meas = measure<S>(ps);
-    const fw::ControlOutput<S> out =
-        fw::control_step(arm, cp, st, cfg.sensor.enabled ? measure<S>(sensed) : meas, fw::from_double<fw::Time_s<S>>(t));
+    const fw::ControlOutput<S> out = fw::control_step(arm, cp, st, cfg.sensor.enabled ? measure<S>(sensed) : meas,
+                                                      fw::from_double<fw::Time_s<S>>(t));
     const bool faulted = out.mode == fw::Mode::kFault;
     Joint3 tau{};
     for (std::size_t i = 0; i < 3; ++i) tau[i] = fw::to_double(out.tau_Nm[static_cast<int>(i)]);

@@ -68,7 +68,8 @@ std::vector<double> parse_value_list(std::string_view text, std::string_view opt
         throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' needs step > 0 and stop >= start");
       }
       const double n = std::floor((b - a) / step + 1e-9);
-      if (n > 10000.0) throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' has too many values");
+      if (n > 10000.0)
+        throw ConfigError(std::string(option) + ": range '" + std::string(item) + "' has too many values");
       for (long i = 0; i <= static_cast<long>(n); ++i) {
         // 12 significant digits: 0.016 + 2 * 0.012 is 0.04, not 0.040000000000000001.
         char buf[32];
@@ -178,7 +179,8 @@ std::string gains_text(const Summary& s) {
 void write_fold_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, const SimConfig& base) {
   os << "Fold planner, profile " << profile_name(base.profile) << ", plant " << plant_name(base.plant)
      << " (planning on the controller's own model), transport " << transport_name(base.transport.kind) << ", hold "
-     << base.hold_s << " s. Every fold crossed cleanly: no fault, one det A sign change inside each "
+     << base.hold_s
+     << " s. Every fold crossed cleanly: no fault, one det A sign change inside each "
         "neighbourhood, none outside. Goal: that and ratio <= 0.5.\n\n";
   os << "| length [m] | duration [s] | goal met | every fold crossed cleanly | plan c_k (then c after) | "
         "sign changes per neighbourhood | sign changes outside | fault | peak deflection fold-planner [m] | "
@@ -217,11 +219,10 @@ void write_sweep_markdown(std::ostream& os, const std::vector<SweepRow>& rows, c
   os << "|---:|---:|:---:|---:|---|---:|---:|---:|---|\n";
   char buf[512];
   for (const SweepRow& r : rows) {
-    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %d | %s | %.3e | %.3e | %.3g | %s |\n", r.length_m, r.duration_s,
-                  r.test.crossed_cleanly() ? "yes" : "no", r.test.det_a_sign_changes,
+    std::snprintf(buf, sizeof buf, "| %.4g | %.4g | %s | %d | %s | %.3e | %.3e | %.3g | %s |\n", r.length_m,
+                  r.duration_s, r.test.crossed_cleanly() ? "yes" : "no", r.test.det_a_sign_changes,
                   r.test.fault ? r.test.fault->c_str() : "-", r.test.peak_base_deflection_m,
-                  r.baseline.peak_base_deflection_m, r.ratio(),
-                  r.baseline.fault ? r.baseline.fault->c_str() : "-");
+                  r.baseline.peak_base_deflection_m, r.ratio(), r.baseline.fault ? r.baseline.fault->c_str() : "-");
     os << buf;
   }
 }

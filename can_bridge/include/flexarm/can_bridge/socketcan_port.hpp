@@ -68,8 +68,7 @@ struct SocketCanOpenResult {
 class SocketCanPort final : public hal::CanPort {
  public:
   /// Open `ifname` (e.g. "vcan0", "can0"). Never throws on OS errors.
-  [[nodiscard]] static SocketCanOpenResult open(const char* ifname,
-                                                const SocketCanOptions& options = {});
+  [[nodiscard]] static SocketCanOpenResult open(const char* ifname, const SocketCanOptions& options = {});
 
   ~SocketCanPort() override;
 
@@ -170,7 +169,7 @@ class SocketCanPort final : public hal::CanPort {
   std::int64_t real_to_mono_ns_ = 0;
   std::uint64_t newest_rx_ns_ = 0;
   std::uint32_t calls_since_check_ = 0;
-  std::uint64_t rcvtimeo_ns_ = 0;  ///< SO_RCVTIMEO as set (0: none)
+  std::uint64_t rcvtimeo_ns_ = 0;           ///< SO_RCVTIMEO as set (0: none)
   std::array<hal::RxFrame, 32> pending_{};  ///< fetch()'s batch
   std::size_t pending_pos_ = 0, pending_n_ = 0;
   bool fetch_mode_ = false, fetch_drained_ = false;

@@ -28,13 +28,12 @@
 namespace flexarm::fw {
 
 /// Measured (or estimated) state handed to the control law each cycle.
-template <class S>
-struct Measurement {
+template <class S> struct Measurement {
   Vec3<Angle_rad<S>> q_rad = Vec3<Angle_rad<S>>::Zero();
   Vec3<Rate_rad_s<S>> qd_rad_s = Vec3<Rate_rad_s<S>>::Zero();
   Deflection_m<S> base_deflection_m = Deflection_m<S>(0);
   BaseVelocity_m_s<S> base_velocity_m_s = BaseVelocity_m_s<S>(0);
-  BaseAccel_m_s2<S> base_accel_m_s2 = BaseAccel_m_s2<S>(0);   ///< used by the entry test (and eq. (12) if kMeasured)
+  BaseAccel_m_s2<S> base_accel_m_s2 = BaseAccel_m_s2<S>(0);  ///< used by the entry test (and eq. (12) if kMeasured)
 };
 
 enum class Mode : std::uint8_t {
@@ -72,28 +71,27 @@ constexpr const char* fault_message(Fault f) {
 
 /// Status flags (bit set).
 namespace flag {
-inline constexpr std::uint32_t kEnteredOnAccel = 1U << 0;   ///< entry test fired on |a_b|
-inline constexpr std::uint32_t kEnteredOnBeta = 1U << 1;    ///< entry test fired on |beta|
-inline constexpr std::uint32_t kExitArmed = 1U << 2;        ///< |beta| passed exit threshold inside
-inline constexpr std::uint32_t kReplanned = 1U << 3;        ///< trajectory re-planned at exit
-inline constexpr std::uint32_t kMotionDone = 1U << 4;       ///< planned motion finished
-inline constexpr std::uint32_t kBetaLimited = 1U << 5;      ///< beta regularised (|1/det A| > beta_max)
+inline constexpr std::uint32_t kEnteredOnAccel = 1U << 0;  ///< entry test fired on |a_b|
+inline constexpr std::uint32_t kEnteredOnBeta = 1U << 1;   ///< entry test fired on |beta|
+inline constexpr std::uint32_t kExitArmed = 1U << 2;       ///< |beta| passed exit threshold inside
+inline constexpr std::uint32_t kReplanned = 1U << 3;       ///< trajectory re-planned at exit
+inline constexpr std::uint32_t kMotionDone = 1U << 4;      ///< planned motion finished
+inline constexpr std::uint32_t kBetaLimited = 1U << 5;     ///< beta regularised (|1/det A| > beta_max)
 }  // namespace flag
 
 /// Everything the control law remembers between cycles.
-template <class S>
-struct ControllerState {
+template <class S> struct ControllerState {
   ScenarioParams<S> scenario{};
   LinePath<S> path{};
-  Quintic<S> plan{};        ///< active time scaling (original, then re-planned)
-  Time_s<S> plan_end_s = Time_s<S>(0);      ///< end time of the original plan
+  Quintic<S> plan{};                    ///< active time scaling (original, then re-planned)
+  Time_s<S> plan_end_s = Time_s<S>(0);  ///< end time of the original plan
   Mode mode = Mode::kVibrationSuppression;
   Fault fault = Fault::kNone;
   std::uint32_t flags = 0;
   Time_s<S> t_in_s = Time_s<S>(-1);
   Time_s<S> t_out_s = Time_s<S>(-1);
-  ComSpeed_m_s<S> vcx_hold_m_s = ComSpeed_m_s<S>(0);    ///< v_cx_bar
-  SpeedRamp<S> com_ref{};   ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
+  ComSpeed_m_s<S> vcx_hold_m_s = ComSpeed_m_s<S>(0);  ///< v_cx_bar
+  SpeedRamp<S> com_ref{};                             ///< CoM speed reference v_cx^ref(t) (0 unless a ramp is set)
   Vec2<TipAccel_m_s2<S>> last_tip_accel_m_s2 = Vec2<TipAccel_m_s2<S>>::Zero();
   std::uint32_t entries = 0;
   // Fold plan only (scenario.fold_plan, fold_plan.hpp): det A of the previous cycle and
@@ -103,17 +101,16 @@ struct ControllerState {
 };
 
 /// Output of one step: torques and everything the paper's figures plot.
-template <class S>
-struct ControlOutput {
+template <class S> struct ControlOutput {
   Vec3<Torque_Nm<S>> tau_Nm = Vec3<Torque_Nm<S>>::Zero();
   Mode mode = Mode::kVibrationSuppression;
   Fault fault = Fault::kNone;
   std::uint32_t flags = 0;
   DetA_kgm3<S> det_a = DetA_kgm3<S>(0);
   Beta_inv_kgm3<S> beta = Beta_inv_kgm3<S>(0);
-  ComSpeed_m_s<S> com_speed_m_s = ComSpeed_m_s<S>(0);       ///< v_cx relative to the base (l_m / m_tot)
+  ComSpeed_m_s<S> com_speed_m_s = ComSpeed_m_s<S>(0);  ///< v_cx relative to the base (l_m / m_tot)
   BaseAccel_m_s2<S> base_accel_used_m_s2 = BaseAccel_m_s2<S>(0);
-  Vec2<Position_m<S>> tip_m = Vec2<Position_m<S>>::Zero();       ///< absolute tip position
+  Vec2<Position_m<S>> tip_m = Vec2<Position_m<S>>::Zero();  ///< absolute tip position
   Vec2<TipVelocity_m_s<S>> tip_v_m_s = Vec2<TipVelocity_m_s<S>>::Zero();
   Vec2<Position_m<S>> tip_desired_m = Vec2<Position_m<S>>::Zero();
   PathParam_1<S> s = PathParam_1<S>(0);
@@ -122,15 +119,14 @@ struct ControlOutput {
 
 /// Initialise at t = 0 from the first measurement: the path starts at the current tip.
 template <class S>
-ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc,
-                                const Measurement<S>& m0) {
+ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc, const Measurement<S>& m0) {
   using P = Position_m<S>;
   ControllerState<S> st{};
   st.scenario = sc;
   st.path.start_m = (tip_position(arm, m0.q_rad) + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
   st.path.length_m = sc.path_length_m;
-  st.plan = quintic_to_rest<S>(Time_s<S>(0), sc.duration_s, PathParam_1<S>(0), PathRate_1_s<S>(0),
-                               PathAccel_1_s2<S>(0), PathParam_1<S>(1));
+  st.plan = quintic_to_rest<S>(Time_s<S>(0), sc.duration_s, PathParam_1<S>(0), PathRate_1_s<S>(0), PathAccel_1_s2<S>(0),
+                               PathParam_1<S>(1));
   st.plan_end_s = sc.duration_s;
   return st;
 }
@@ -138,8 +134,7 @@ ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>
 /// 1 / det A for the neighbourhood thresholds, 0 at det A = 0. Fixed point: clamped to
 /// the Beta format's range without flagging (every threshold lies well inside it, so the
 /// comparisons are exact); it never enters the torque.
-template <class S>
-constexpr InvDetA_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
+template <class S> constexpr InvDetA_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_a) {
   using B = InvDetA_inv_kgm3<S>;
   if (det_a == DetA_kgm3<S>(0)) return B(0);
   if constexpr (kIsFixed<S>) {
@@ -164,10 +159,9 @@ constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_i
 
 /// The joint reference acceleration, affine in the base acceleration:
 /// qdd_r = qdd0 + a_b * qdd1.
-template <class S>
-struct AffineAccel {
+template <class S> struct AffineAccel {
   Vec3<JointAccel_rad_s2<S>> qdd0;
-  Vec3<Pinv_1_m<S>> qdd1;    ///< rad/s^2 per m/s^2 of base acceleration
+  Vec3<Pinv_1_m<S>> qdd1;  ///< rad/s^2 per m/s^2 of base acceleration
 };
 
 /// Eq. (13) with the null vector n = k (w_m^r - hdot_bm qdot - h_bm J_e^+ u).
@@ -207,8 +201,7 @@ bool eq18_reference(const ModelTerms<S>& m, TipAccel_m_s2<S> vdot_ey_ref, TipAcc
 /// gamma = (h_bm J_e^+)_x / m_tot: CoM x speed per tip x speed for motion without
 /// self-motion (qdot = J_e^+ v_e). At the fold h_bm = a J_ex + b J_ey exactly, so there
 /// gamma = a / m_tot is the only possible ratio (notes: tip speed ~ 8.7 x CoM speed).
-template <class S>
-Ratio_1<S> com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv) {
+template <class S> Ratio_1<S> com_tip_speed_ratio(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S>>& je_pinv) {
   const Eigen::Matrix<Mass_kg<S>, 1, 2> ab = (m.h_bm * je_pinv).template cast<Mass_kg<S>>();
   return divide<Ratio_1<S>>(ab(0, 0), m.inv_m_tot);
 }
@@ -220,8 +213,7 @@ ComSpeed_m_s<S> passage_com_speed(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S
   return ComSpeed_m_s<S>(com_tip_speed_ratio(m, je_pinv) * planned_tip_vx_m_s);
 }
 
-template <class S>
-ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> out) {
+template <class S> ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> out) {
   if (st.fault == Fault::kNone) st.fault = f;
   st.mode = Mode::kFault;
   out.tau_Nm.setZero();
@@ -243,9 +235,8 @@ TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_
 /// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
 /// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
-ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
-                              const ModelTerms<S>& m) {
+ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp, ControllerState<S>& st,
+                              const Measurement<S>& meas, Time_s<S> t_s, const ModelTerms<S>& m) {
   using P = Position_m<S>;
   using V = TipVelocity_m_s<S>;
   using TA = TipAccel_m_s2<S>;
@@ -267,7 +258,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   for (int i = 0; i < 3; ++i) {
     if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i])) return fault_output(st, Fault::kJointSpeedLimit, out);
   }
-  if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m)) return fault_output(st, Fault::kBaseDeflectionLimit, out);
+  if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m))
+    return fault_output(st, Fault::kBaseDeflectionLimit, out);
 
   Mat32<Pinv_1_m<S>> je_pinv;
   if (!right_pinv<S>(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
@@ -290,9 +282,9 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
     return CS(cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x()));
   };
-  const bool may_enter = st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s &&
-                         t_s < st.plan_end_s &&
-                         fold_entry_allowed<S>(st.scenario.fold_plan, st.entries, cp.max_entries, m.det_a, st.prev_det_a);
+  const bool may_enter =
+      st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s && t_s < st.plan_end_s &&
+      fold_entry_allowed<S>(st.scenario.fold_plan, st.entries, cp.max_entries, m.det_a, st.prev_det_a);
   if (may_enter) {
     const bool on_accel = cp.entry_base_accel_m_s2 <= math::abs(meas.base_accel_m_s2);
     const bool on_beta = B(0) < cp.entry_beta_inv_kgm3 && cp.entry_beta_inv_kgm3 <= math::abs(inv_det);
@@ -340,8 +332,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     // Reparameterisation s = s(x_ex): the tip's x is free, y tracks the line.
     pp = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
     des = tip_target(st.path, pp);
-    const TA vdot_ey = tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2,
-                                       des.x_m.y(), tip.y());
+    const TA vdot_ey =
+        tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2, des.x_m.y(), tip.y());
     CS vref = CS(0);
     TA vff = TA(0);
     evaluate(st.com_ref, t_s, vref, vff);
@@ -361,9 +353,9 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     // sets the gain per fold and blends at each exit.
     const bool anticipate = cp.anticipation_after_exit == AfterExit::kAnticipate || st.entries == 0;
     if (momentum && !inside && fold_plan_active(st.scenario.fold_plan)) {
-      const Ratio_1<S> gamma = Ratio_1<S>(
-          fold_anticipation_gain<S>(st.scenario.fold_plan, st.entries, cp.com_anticipation_gain) *
-          com_tip_speed_ratio(m, je_pinv));
+      const Ratio_1<S> gamma =
+          Ratio_1<S>(fold_anticipation_gain<S>(st.scenario.fold_plan, st.entries, cp.com_anticipation_gain) *
+                     com_tip_speed_ratio(m, je_pinv));
       fold_speed_reference<S>(st.com_ref, st.fold_blend_pending, gamma, des.v_m_s.x(), des.a_m_s2.x(), vcx, t_s,
                               cp.release_ramp_s, vref, vff);
     } else if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside && anticipate) {
@@ -381,7 +373,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   BaseAccel_m_s2<S> ab = meas.base_accel_m_s2;
   if (cp.base_accel_source == BaseAccelSource::kModel) {
     const Mass_kg<S> den = Mass_kg<S>(m.hb + Mass_kg<S>(m.h_bm.dot(ref.qdd1.transpose())));
-    if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb))) return fault_output(st, Fault::kAlgebraicLoopSingular, out);
+    if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb)))
+      return fault_output(st, Fault::kAlgebraicLoopSingular, out);
     ab = quotient<BaseAccel_m_s2<S>>(
         -F(F(F(F(arm.base_stiffness_N_m * xb) + F(arm.base_damping_Ns_m * vb)) + F(m.h_bm.dot(ref.qdd0.transpose()))) +
            m.h_bm_dot_qd),
@@ -399,7 +392,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
                    .template cast<Torque_Nm<S>>();
 
   st.last_tip_accel_m_s2 =
-      ((((m.je * qdd).template cast<TA>() + m.je_dot_qd).template cast<TA>() + Vec2<TA>(TA(ab), TA(0)))).template cast<TA>();
+      ((((m.je * qdd).template cast<TA>() + m.je_dot_qd).template cast<TA>() + Vec2<TA>(TA(ab), TA(0))))
+          .template cast<TA>();
   out.mode = st.mode;
   out.flags = st.flags;
   out.det_a = m.det_a;
@@ -424,8 +418,8 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
 /// One control cycle at time t_s (evaluates the model itself). Fixed point: clears the
 /// sticky status first, so a saturation anywhere in this cycle is this cycle's fault.
 template <class S>
-ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s) {
+ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp, ControllerState<S>& st,
+                              const Measurement<S>& meas, Time_s<S> t_s) {
   if constexpr (kIsFixed<S>) fx::clear_status();
   return control_step(arm, cp, st, meas, t_s, compute_model(arm, meas.q_rad, meas.qd_rad_s));
 }

@@ -35,8 +35,7 @@ concept LoopPlatform = requires(P& p, const P& cp, std::uint64_t t) {
   p.sleep_until(t);
 };
 
-template <class P>
-[[nodiscard]] bool stop_requested(const P& p) {
+template <class P> [[nodiscard]] bool stop_requested(const P& p) {
   if constexpr (requires { p.stop_requested(); }) {
     return p.stop_requested();
   } else {
@@ -44,8 +43,7 @@ template <class P>
   }
 }
 
-template <class P>
-[[nodiscard]] std::uint64_t kernel_calls(const P& p) {
+template <class P> [[nodiscard]] std::uint64_t kernel_calls(const P& p) {
   if constexpr (requires { p.kernel_calls(); }) {
     return p.kernel_calls();
   } else {
@@ -69,8 +67,7 @@ class LoopClock final : public hal::Clock {
     return t_;
   }
   /// Real time from here on: the wall clock of platform (which outlives the clock).
-  template <class P>
-  void use_wall_clock(const P& platform) {
+  template <class P> void use_wall_clock(const P& platform) {
     platform_ = &platform;
     read_ = [](const void* p) -> std::uint64_t { return static_cast<const P*>(p)->wall_ns(); };
     stale_ = true;
@@ -112,7 +109,8 @@ class LoopPort final : public hal::CanPort {
     const std::size_t n = inner_.receive(out);
     if (!clock_.real_time()) {
       if (n == 0) return 0;
-      const std::uint64_t t = clock_.now_ns();  // one time for the whole burst: simulated time does not move during a call
+      const std::uint64_t t =
+          clock_.now_ns();  // one time for the whole burst: simulated time does not move during a call
       for (std::size_t i = 0; i < n; ++i) out[i].t_ns = t;
       return n;
     }
@@ -137,7 +135,7 @@ class LoopPort final : public hal::CanPort {
 /// does not grow with the run (1920 buckets, 7.5 KiB).
 class LogHistogram {
  public:
-  static constexpr unsigned kSubBits = 5;                         ///< 2^5 buckets per octave
+  static constexpr unsigned kSubBits = 5;                          ///< 2^5 buckets per octave
   static constexpr std::size_t kSub = std::size_t{1} << kSubBits;  ///< buckets per octave
   static constexpr std::size_t kExact = 2 * kSub;                  ///< values below are exact
   static constexpr std::size_t kBins = kExact + (std::size_t{64} - kSubBits - 1) * kSub;
@@ -150,7 +148,9 @@ class LogHistogram {
   }
   [[nodiscard]] std::uint64_t count() const { return count_; }
   [[nodiscard]] std::uint64_t max() const { return max_; }
-  [[nodiscard]] double mean() const { return count_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(count_); }
+  [[nodiscard]] double mean() const {
+    return count_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(count_);
+  }
   /// The nearest-rank value at fraction p of the sorted values (rank round(p (n - 1)),
   /// 0-based), as the lower end of its bucket; 0 when empty.
   [[nodiscard]] std::uint64_t percentile(double p) const {
@@ -168,7 +168,7 @@ class LogHistogram {
   [[nodiscard]] static constexpr std::size_t index(std::uint64_t v) {
     if (v < kExact) return static_cast<std::size_t>(v);
     const std::size_t shift = static_cast<std::size_t>(std::bit_width(v)) - (kSubBits + 1);  // >= 1
-    const auto top = static_cast<std::size_t>(v >> shift);                                  // [32, 64)
+    const auto top = static_cast<std::size_t>(v >> shift);                                   // [32, 64)
     return kExact + (shift - 1) * kSub + (top - kSub);
   }
   [[nodiscard]] static constexpr std::uint64_t lower(std::size_t i) {

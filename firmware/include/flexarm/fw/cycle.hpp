@@ -48,8 +48,7 @@
 
 namespace flexarm::fw {
 
-template <class S, CycleBus Bus, class Observer = NoCycleObserver>
-class BasicCycle {
+template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCycle {
  public:
   static constexpr std::uint8_t kAllArrived = hal::canopen::kAllArrivedMask;
 
@@ -178,8 +177,7 @@ class BasicCycle {
   /// One whole cycle: begin, then poll/wait until all arrived or the collect deadline,
   /// then finish. wait(deadline_ns) blocks in the platform (or lets a simulated plant
   /// run) and returns false to stop waiting (lock-step wall-clock timeout).
-  template <class Wait>
-  const CycleReport<S>& run_once(std::uint64_t t_start_ns, Wait&& wait) {
+  template <class Wait> const CycleReport<S>& run_once(std::uint64_t t_start_ns, Wait&& wait) {
     begin(t_start_ns);
     while (!poll()) {
       if (clock_.now_ns() >= collect_deadline_ns()) break;

@@ -75,8 +75,7 @@ inline constexpr std::uint8_t kGaugeArrivalBit = [] {
 }();
 
 /// The device of kNodes[K] on the bus (a drive or the gauge), chosen at compile time.
-template <std::size_t K, class Bus>
-constexpr decltype(auto) node_device(Bus& bus) {
+template <std::size_t K, class Bus> constexpr decltype(auto) node_device(Bus& bus) {
   if constexpr (kNodes[K].role == NodeRole::kDrive) {
     return bus.drive(kNodes[K].index);
   } else {
@@ -87,11 +86,11 @@ constexpr decltype(auto) node_device(Bus& bus) {
 /// f(std::integral_constant<std::size_t, K>) for every node K of the table, in table
 /// order, until f returns true (a found fault); true if one did. Unrolled at compile time,
 /// so each node's checks are the code of its role, with no table look-up.
-template <class F>
-constexpr bool any_node(F&& f) {
+template <class F> constexpr bool any_node(F&& f) {
   return [&]<std::size_t... K>(std::index_sequence<K...> /*unused*/) {
     return (f(std::integral_constant<std::size_t, K>{}) || ...);
-  }(std::make_index_sequence<kNodeCount>{});
+  }
+  (std::make_index_sequence<kNodeCount>{});
 }
 
 }  // namespace flexarm::fw

@@ -28,8 +28,7 @@ constexpr const char* phase_name(CyclePhase p) {
   return "unknown";
 }
 
-template <class S>
-struct CycleConfig {
+template <class S> struct CycleConfig {
   ArmParams<S> arm{};
   ControlParams<S> control = robust_profile<S>();
   ScenarioParams<S> scenario{};
@@ -37,7 +36,7 @@ struct CycleConfig {
   /// 0x1006, the one period of the cycle: the slot grid, the SYNC producer and the
   /// estimator's sample period (estimator_params) all follow it.
   std::uint64_t period_ns = hal::canopen::kCyclePeriod_ns;
-  std::uint64_t collect_window_ns = 700'000;     ///< wait for feedback at most this after SYNC
+  std::uint64_t collect_window_ns = 700'000;  ///< wait for feedback at most this after SYNC
   std::uint64_t feedback_deadline_ns = hal::canopen::kFeedbackDeadline_ns;  ///< 3 ms
   std::uint64_t enable_timeout_ns = 2'000'000'000;
   std::uint64_t disable_timeout_ns = 500'000'000;
@@ -52,32 +51,30 @@ struct CycleConfig {
 
 /// The estimator's parameters with the cycle's period (CycleConfig::period_ns, the one
 /// source): cfg.estimator.period_s is replaced.
-template <class S>
-EstimatorParams<S> estimator_params(const CycleConfig<S>& cfg) {
+template <class S> EstimatorParams<S> estimator_params(const CycleConfig<S>& cfg) {
   using R = typename EstimatorParams<S>::R;
   EstimatorParams<S> p = cfg.estimator;
   p.period_s = R(static_cast<double>(cfg.period_ns) / 1e9);
   return p;
 }
 
-template <class S>
-struct CycleReport {
+template <class S> struct CycleReport {
   std::uint64_t cycle = 0;
   CyclePhase phase = CyclePhase::kIdle;
-  std::uint64_t t_start_ns = 0;     ///< slot on the grid (SYNC time)
-  std::uint64_t finish_ns = 0;      ///< clock at finish (after the command batch)
-  std::uint8_t arrived_mask = 0;    ///< bit kNodes[k].arrival_bit: node k's TPDO1 of this SYNC arrived
+  std::uint64_t t_start_ns = 0;   ///< slot on the grid (SYNC time)
+  std::uint64_t finish_ns = 0;    ///< clock at finish (after the command batch)
+  std::uint8_t arrived_mask = 0;  ///< bit kNodes[k].arrival_bit: node k's TPDO1 of this SYNC arrived
   bool all_arrived = false;
   bool sync_sent = false;
   bool law_ran = false;
-  std::uint64_t node_frames = 0;    ///< frames from the nodes received in this cycle
+  std::uint64_t node_frames = 0;  ///< frames from the nodes received in this cycle
   bool overrun = false;
-  std::size_t commands_sent = 0;    ///< frames the port accepted in the command batch
-  Time_s<S> t_s = Time_s<S>(0);     ///< control-law time
-  Measurement<S> meas{};            ///< what the law got (the observers' estimates)
-  Vec3<Angle_rad<S>> q_meas_rad = Vec3<Angle_rad<S>>::Zero();    ///< joint positions as received
+  std::size_t commands_sent = 0;                                    ///< frames the port accepted in the command batch
+  Time_s<S> t_s = Time_s<S>(0);                                     ///< control-law time
+  Measurement<S> meas{};                                            ///< what the law got (the observers' estimates)
+  Vec3<Angle_rad<S>> q_meas_rad = Vec3<Angle_rad<S>>::Zero();       ///< joint positions as received
   Vec3<Rate_rad_s<S>> qd_meas_rad_s = Vec3<Rate_rad_s<S>>::Zero();  ///< joint velocities as received
-  Deflection_m<S> gauge_m = Deflection_m<S>(0);  ///< raw gauge deflection
+  Deflection_m<S> gauge_m = Deflection_m<S>(0);                     ///< raw gauge deflection
   ControlOutput<S> out{};
 };
 

@@ -15,8 +15,7 @@
 
 namespace flexarm::fw {
 
-template <class S>
-class CycleEstimator {
+template <class S> class CycleEstimator {
  public:
   CycleEstimator(const ArmParams<S>& arm, const Estimators<S>& e)
       : bodies_(link_bodies(arm)), base_(e.base), joints_(e.joints), ok_(e.ok) {}
@@ -61,7 +60,7 @@ class CycleEstimator {
   }
 
   [[nodiscard]] const LinkBodies<S>& bodies() const { return bodies_; }  ///< compute_model's parameter-only part
-  [[nodiscard]] bool ok() const { return ok_; }  ///< both observer designs usable
+  [[nodiscard]] bool ok() const { return ok_; }                          ///< both observer designs usable
   [[nodiscard]] const BaseEstimator<S>& base_estimator() const { return base_; }
   [[nodiscard]] const JointObserver<S>& joint_observer() const { return joints_; }
   [[nodiscard]] const BaseEstimate<S>& estimate() const { return est_; }

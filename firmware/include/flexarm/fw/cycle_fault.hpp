@@ -13,26 +13,26 @@ namespace flexarm::fw {
 /// Why the cycle went to the safe state.
 enum class FaultCause : std::uint8_t {
   kNone = 0,
-  kHeartbeatLost,      ///< no heartbeat for > 0x1016 consumer time (250 ms)
-  kNodeNotOperational, ///< heartbeat says the node left NMT operational
-  kEmcy,               ///< drive sent an EMCY with a nonzero error code
-  kDriveFault,         ///< CiA 402 fault / fault reaction active
-  kDriveNotEnabled,    ///< drive left operation enabled while running
-  kPdoMissing,         ///< drive feedback TPDO1 older than the deadline (3 ms)
-  kGaugeStale,         ///< gauge TPDO1 older than the deadline (3 ms)
-  kControlLaw,         ///< fw::control_step reported a Fault (torque/speed limit, ...)
-  kBusOff,             ///< CanPort::bus_state() bus-off
-  kBusErrorPassive,    ///< CanPort::bus_state() error passive
-  kInterfaceDown,      ///< CanPort::bus_state() interface down
-  kEnableTimeout,      ///< drive did not reach operation enabled in time
-  kSendFailed,         ///< the port refused cycle frames (SYNC / commands)
-  kPlantNotAnswering,  ///< lock-step: a cycle ended (platform's wall bound) with no frame from any node
-  kStopRequested,      ///< platform: SIGINT / SIGTERM
-  kEstimator,          ///< estimator could not be initialised (bad parameters)
-  kForeignMaster,      ///< a SYNC or NMT frame from another master on the bus
-  kFramesLost,         ///< the port's receive queue overflowed (rx_overflow)
-  kDuplicateNode,      ///< lock-step: two TPDO1 of one node for one SYNC (node id twice)
-  kGaugeSensorFault,   ///< the gauge sent its sensor-fault value (no valid reading) or an EMCY
+  kHeartbeatLost,       ///< no heartbeat for > 0x1016 consumer time (250 ms)
+  kNodeNotOperational,  ///< heartbeat says the node left NMT operational
+  kEmcy,                ///< drive sent an EMCY with a nonzero error code
+  kDriveFault,          ///< CiA 402 fault / fault reaction active
+  kDriveNotEnabled,     ///< drive left operation enabled while running
+  kPdoMissing,          ///< drive feedback TPDO1 older than the deadline (3 ms)
+  kGaugeStale,          ///< gauge TPDO1 older than the deadline (3 ms)
+  kControlLaw,          ///< fw::control_step reported a Fault (torque/speed limit, ...)
+  kBusOff,              ///< CanPort::bus_state() bus-off
+  kBusErrorPassive,     ///< CanPort::bus_state() error passive
+  kInterfaceDown,       ///< CanPort::bus_state() interface down
+  kEnableTimeout,       ///< drive did not reach operation enabled in time
+  kSendFailed,          ///< the port refused cycle frames (SYNC / commands)
+  kPlantNotAnswering,   ///< lock-step: a cycle ended (platform's wall bound) with no frame from any node
+  kStopRequested,       ///< platform: SIGINT / SIGTERM
+  kEstimator,           ///< estimator could not be initialised (bad parameters)
+  kForeignMaster,       ///< a SYNC or NMT frame from another master on the bus
+  kFramesLost,          ///< the port's receive queue overflowed (rx_overflow)
+  kDuplicateNode,       ///< lock-step: two TPDO1 of one node for one SYNC (node id twice)
+  kGaugeSensorFault,    ///< the gauge sent its sensor-fault value (no valid reading) or an EMCY
 };
 
 constexpr const char* fault_cause_message(FaultCause c) {
@@ -64,11 +64,11 @@ constexpr const char* fault_cause_message(FaultCause c) {
 
 struct CycleFault {
   FaultCause cause = FaultCause::kNone;
-  std::uint8_t node = 0;           ///< CANopen node id (0: not node-specific)
-  Fault law = Fault::kNone;        ///< kControlLaw: which
-  std::uint16_t emcy_code = 0;     ///< kEmcy: error code
-  std::uint64_t t_ns = 0;          ///< detection time (clock)
-  std::uint64_t cycle = 0;         ///< detection cycle
+  std::uint8_t node = 0;        ///< CANopen node id (0: not node-specific)
+  Fault law = Fault::kNone;     ///< kControlLaw: which
+  std::uint16_t emcy_code = 0;  ///< kEmcy: error code
+  std::uint64_t t_ns = 0;       ///< detection time (clock)
+  std::uint64_t cycle = 0;      ///< detection cycle
 };
 
 /// The safe phase after a fault (both modes): zero torque and quick stop go out in the

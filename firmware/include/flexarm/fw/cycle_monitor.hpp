@@ -42,8 +42,7 @@ struct Detected {
 class CycleMonitor {
  public:
   /// At enable(): the counters the whole run compares with.
-  template <CycleBus Bus>
-  void arm(const Bus& bus) {
+  template <CycleBus Bus> void arm(const Bus& bus) {
     any_node([&](auto k) {
       const auto& hb = node_device<k()>(bus).heartbeat();
       boot_ups_[k()] = hb.boot_ups;
@@ -57,8 +56,7 @@ class CycleMonitor {
     link_down_ = pc.link_down_events;
   }
   /// At begin(): the counters one cycle compares with.
-  template <CycleBus Bus>
-  void begin_cycle(const Bus& bus) {
+  template <CycleBus Bus> void begin_cycle(const Bus& bus) {
     any_node([&](auto k) {
       feedback_at_begin_[k()] = node_device<k()>(bus).feedback_count();
       return false;
@@ -66,14 +64,12 @@ class CycleMonitor {
     node_frames_at_begin_ = bus.node_frames();
   }
   /// Frames the nodes sent since begin_cycle().
-  template <CycleBus Bus>
-  [[nodiscard]] std::uint64_t node_frames_this_cycle(const Bus& bus) const {
+  template <CycleBus Bus> [[nodiscard]] std::uint64_t node_frames_this_cycle(const Bus& bus) const {
     return bus.node_frames() - node_frames_at_begin_;
   }
 
   /// Bit kNodes[K].arrival_bit: node K's synchronous TPDO of the SYNC at sync_t_ns arrived.
-  template <CycleBus Bus>
-  [[nodiscard]] static std::uint8_t arrived_mask(const Bus& bus, std::uint64_t sync_t_ns) {
+  template <CycleBus Bus> [[nodiscard]] static std::uint8_t arrived_mask(const Bus& bus, std::uint64_t sync_t_ns) {
     unsigned mask = 0;
     any_node([&](auto k) {
       const auto& s = node_device<k()>(bus).latest();

@@ -40,18 +40,18 @@ namespace flexarm::fw {
 
 /// Design-time parameters (the design runs in double): S for double and float, double
 /// for the fixed-point family, whose formats would round sigma_y = 2.9e-10 m.
-template <class S>
-using EstimatorReal = std::conditional_t<std::is_arithmetic_v<S>, S, double>;
+template <class S> using EstimatorReal = std::conditional_t<std::is_arithmetic_v<S>, S, double>;
 
 /// Standard deviation of a uniform rounding error, per LSB: 1 / sqrt(12).
 inline constexpr double kQuantisationSigmaPerLsb = 0.28867513459481287;
 
-template <class S>
-struct EstimatorParams {
+template <class S> struct EstimatorParams {
   using R = EstimatorReal<S>;
-  R period_s = R(hal::canopen::kCyclePeriod_s);  ///< sample period (one control cycle; fw::Cycle sets it from CycleConfig::period_ns)
+  R period_s =
+      R(hal::canopen::
+            kCyclePeriod_s);  ///< sample period (one control cycle; fw::Cycle sets it from CycleConfig::period_ns)
   // --- base (gauge) -------------------------------------------------------------------
-  R force_noise_N = R(1e-3);      ///< sigma_w: unmodelled base force per sample
+  R force_noise_N = R(1e-3);                   ///< sigma_w: unmodelled base force per sample
   R meas_noise_m = R(2.8867513459481287e-10);  ///< sigma_y: 1 nm / sqrt(12)
   /// Explicit gains [l_x, l_v] (l_v in 1/s); used instead of the Kalman gain if l_x > 0.
   R gain_x = R(0);
@@ -68,8 +68,7 @@ struct EstimatorParams {
   R joint_vel_noise_rad_s = R(hal::units::kRadPerSecPerLsb * kQuantisationSigmaPerLsb);
 };
 
-template <class S>
-struct BaseEstimate {
+template <class S> struct BaseEstimate {
   Deflection_m<S> deflection_m = Deflection_m<S>(0);
   BaseVelocity_m_s<S> velocity_m_s = BaseVelocity_m_s<S>(0);
   BaseAccel_m_s2<S> accel_m_s2 = BaseAccel_m_s2<S>(0);
@@ -255,8 +254,7 @@ constexpr ScalarEstimatorDesign design_estimator_scalar(double hb, double kb, do
 
 namespace detail {
 /// A parameter of any scalar family as double, constexpr.
-template <class T>
-constexpr double param_double(T v) {
+template <class T> constexpr double param_double(T v) {
   if constexpr (fx::is_fixed_v<T>) {
     return ldexp_exact(static_cast<double>(v.raw()), T::kExponent);
   } else {
@@ -264,8 +262,7 @@ constexpr double param_double(T v) {
   }
 }
 /// EstimatorParams<S> as EstimatorParams<double>.
-template <class S>
-constexpr EstimatorParams<double> params_double(const EstimatorParams<S>& p) {
+template <class S> constexpr EstimatorParams<double> params_double(const EstimatorParams<S>& p) {
   EstimatorParams<double> pd{};
   pd.period_s = param_double(p.period_s);
   pd.force_noise_N = param_double(p.force_noise_N);
@@ -292,8 +289,7 @@ constexpr ScalarEstimatorDesign design_estimator_scalar(const ArmParams<S>& arm,
 /// (a10 = a11 = 0: eq. (12) cancels D_m qdot and c_m, so the drives realise the reference
 /// acceleration), input the reference acceleration whose torque acted, measurements the
 /// encoder position and the 0x2010 velocity.
-template <class S>
-constexpr ObserverDesign design_joint_observer(const EstimatorParams<S>& p) {
+template <class S> constexpr ObserverDesign design_joint_observer(const EstimatorParams<S>& p) {
   const EstimatorParams<double> pd = detail::params_double(p);
   return design_observer(0.0, 0.0, pd.period_s, pd.joint_accel_noise_rad_s2, pd.joint_pos_noise_rad,
                          pd.joint_vel_noise_rad_s);
@@ -301,8 +297,7 @@ constexpr ObserverDesign design_joint_observer(const EstimatorParams<S>& p) {
 
 /// v converted to quantity Q: from_double's rounding (nearest, ties away from zero),
 /// constexpr, for values inside Q's range.
-template <class Q>
-constexpr Q constexpr_from_double(double v) {
+template <class Q> constexpr Q constexpr_from_double(double v) {
   if constexpr (fx::is_fixed_v<Q>) {
     const double s = detail::ldexp_exact(v, -Q::kExponent);
     auto t = static_cast<std::int64_t>(s);
@@ -315,8 +310,7 @@ constexpr Q constexpr_from_double(double v) {
   }
 }
 
-template <class S>
-class BaseEstimator {
+template <class S> class BaseEstimator {
  public:
   /// Designs (design_estimator_scalar) and takes the constants. Returns false if the
   /// Riccati iteration did not converge or the parameters are not usable (non-positive
@@ -396,22 +390,18 @@ class BaseEstimator {
   // (Member templates, so that an explicit instantiation for a fixed-point family does not
   // instantiate them.)
   template <class T = S>
-    requires std::is_arithmetic_v<T>
-  [[nodiscard]] Vec2<T> gain() const {
-    return Vec2<T>(gain_x_, gain_v_);
-  }
+  requires std::is_arithmetic_v<T>
+  [[nodiscard]] Vec2<T> gain() const { return Vec2<T>(gain_x_, gain_v_); }
   template <class T = S>
-    requires std::is_arithmetic_v<T>
+  requires std::is_arithmetic_v<T>
   [[nodiscard]] Mat2<T> phi() const {
     Mat2<T> m;
     m << phi00_, phi01_, phi10_, phi11_;
     return m;
   }
   template <class T = S>
-    requires std::is_arithmetic_v<T>
-  [[nodiscard]] Vec2<T> gamma() const {
-    return Vec2<T>(gamma0_, gamma1_);
-  }
+  requires std::is_arithmetic_v<T>
+  [[nodiscard]] Vec2<T> gamma() const { return Vec2<T>(gamma0_, gamma1_); }
 
  private:
   Unit_1<S> phi00_ = Unit_1<S>(1);
@@ -431,8 +421,7 @@ class BaseEstimator {
   bool started_ = false;
 };
 
-template <class S>
-struct JointEstimate {
+template <class S> struct JointEstimate {
   Vec3<Angle_rad<S>> q_rad = Vec3<Angle_rad<S>>::Zero();
   Vec3<Rate_rad_s<S>> qd_rad_s = Vec3<Rate_rad_s<S>>::Zero();
 };
@@ -443,8 +432,7 @@ struct JointEstimate {
 ///   correct  [q; qd] += L [q_meas - q; qd_meas - qd]      (encoder, 0x2010 velocity)
 /// Element by element in every scalar, each product rounded to the state's format.
 /// Disabled (EstimatorParams::joint_observer false): the measurements pass through.
-template <class S>
-class JointObserver {
+template <class S> class JointObserver {
  public:
   constexpr bool init(const ObserverDesign& d, bool enabled) {
     enabled_ = enabled;
@@ -515,8 +503,7 @@ class JointObserver {
 };
 
 /// Both observers of the cycle, from one design function (design_observer).
-template <class S>
-struct Estimators {
+template <class S> struct Estimators {
   BaseEstimator<S> base{};
   JointObserver<S> joints{};
   bool ok = false;  ///< both designs usable
@@ -527,8 +514,7 @@ struct Estimators {
 
 /// The cycle's observers for these parameters: constexpr for every family (the M3 image
 /// evaluates it at compile time), the same bits at run time.
-template <class S>
-constexpr Estimators<S> make_estimators(const ArmParams<S>& arm, const EstimatorParams<S>& p) {
+template <class S> constexpr Estimators<S> make_estimators(const ArmParams<S>& arm, const EstimatorParams<S>& p) {
   Estimators<S> e{};
   const bool base_ok = e.base.init(design_estimator_scalar(arm, p));
   const bool joints_ok = e.joints.init(design_joint_observer(p), p.joint_observer);
@@ -537,8 +523,7 @@ constexpr Estimators<S> make_estimators(const ArmParams<S>& arm, const Estimator
 }
 
 /// Imposed force w_m = h_bm qdd + hdot_bm qdot at a model state.
-template <class S>
-Force_N<S> imposed_force_N(const ModelTerms<S>& m, const Vec3<JointAccel_rad_s2<S>>& qdd) {
+template <class S> Force_N<S> imposed_force_N(const ModelTerms<S>& m, const Vec3<JointAccel_rad_s2<S>>& qdd) {
   return Force_N<S>(Force_N<S>(m.h_bm.dot(qdd.transpose())) + m.h_bm_dot_qd);
 }
 

@@ -42,8 +42,7 @@ inline void flag_div_by_zero() {
   g_status.overflow = true;
 }
 
-template <class Rep>
-inline constexpr std::int64_t kMax = static_cast<std::int64_t>(std::numeric_limits<Rep>::max());
+template <class Rep> inline constexpr std::int64_t kMax = static_cast<std::int64_t>(std::numeric_limits<Rep>::max());
 
 constexpr std::uint64_t magnitude(std::int64_t v) {
   return v < 0 ? static_cast<std::uint64_t>(-(v + 1)) + 1U : static_cast<std::uint64_t>(v);
@@ -61,15 +60,13 @@ constexpr std::int64_t with_sign(std::uint64_t mag, bool negative) {
 
 /// The saturated value of v for Rep (|v| > kMax<Rep>), flagged. Out of line: never the
 /// path a healthy cycle takes.
-template <class Rep>
-[[gnu::cold, gnu::noinline]] constexpr std::int64_t saturated(std::int64_t v) {
+template <class Rep> [[gnu::cold, gnu::noinline]] constexpr std::int64_t saturated(std::int64_t v) {
   flag_overflow();
   return v < 0 ? -kMax<Rep> : kMax<Rep>;
 }
 
 /// Clamp to [-kMax<Rep>, kMax<Rep>], flagging a saturation.
-template <class Rep>
-[[gnu::always_inline]] constexpr std::int64_t saturate(std::int64_t v) {
+template <class Rep> [[gnu::always_inline]] constexpr std::int64_t saturate(std::int64_t v) {
   if constexpr (std::is_same_v<Rep, std::int32_t>) {
     // Fits int32 and is not INT32_MIN: one compare of the high word with the low word's
     // sign (cmp hi, lo, asr #31) and one of the low word.
@@ -112,8 +109,7 @@ inline constexpr std::int64_t kTop64 = std::numeric_limits<std::int64_t>::max();
 
 /// raw * 2^K, K >= 0: exact (no test) for an int32 raw and K <= 31 (|result| < 2^62),
 /// else saturating.
-template <int K, class R>
-[[gnu::always_inline]] constexpr std::int64_t aligned(R raw) {
+template <int K, class R> [[gnu::always_inline]] constexpr std::int64_t aligned(R raw) {
   static_assert(K >= 0);
   if constexpr (std::is_same_v<R, std::int32_t> && K <= 31) {
     return static_cast<std::int64_t>(raw) * (std::int64_t{1} << K);
@@ -122,8 +118,7 @@ template <int K, class R>
   }
 }
 /// True when aligned<K>(raw of R) is exact without a test.
-template <int K, class R>
-inline constexpr bool kAlignedExact = std::is_same_v<R, std::int32_t> && K >= 0 && K <= 31;
+template <int K, class R> inline constexpr bool kAlignedExact = std::is_same_v<R, std::int32_t>&& K >= 0 && K <= 31;
 
 /// v * 2^k for any k (left: saturating, right: rounded).
 [[gnu::always_inline]] constexpr std::int64_t rescale(std::int64_t v, int k) {
@@ -161,7 +156,7 @@ constexpr std::int64_t div_round(std::int64_t n, std::int64_t d) {
 /// 2nd ed., 9-4, divlu). Inline and about 40 instructions on a Cortex-M3, where the
 /// library's 64-bit division (__aeabi_uldivmod) does the same behind two calls.
 [[gnu::always_inline]] constexpr std::uint32_t div_64_32(std::uint32_t u1, std::uint32_t u0, std::uint32_t v,
-                                                          std::uint32_t& rem) {
+                                                         std::uint32_t& rem) {
   constexpr std::uint32_t kB = 65536;
   const int s = __builtin_clz(v);  // v > u1 >= 0
   v <<= s;
@@ -198,8 +193,7 @@ inline Status status() { return detail::g_status; }
 /// Clears the sticky status (the control law does so at the start of every step).
 inline void clear_status() { detail::g_status = Status{}; }
 
-template <class Rep, int Exp>
-class Fixed {
+template <class Rep, int Exp> class Fixed {
   static_assert(std::is_same_v<Rep, std::int32_t> || std::is_same_v<Rep, std::int64_t>,
                 "Fixed: storage is int32_t (stored quantities) or int64_t (exact intermediates)");
 
@@ -249,10 +243,8 @@ class Fixed {
   }
   constexpr Fixed operator+() const { return *this; }
 
-  template <class R2, int E2>
-  constexpr Fixed& operator+=(Fixed<R2, E2> o) { return *this = Fixed(*this + o); }
-  template <class R2, int E2>
-  constexpr Fixed& operator-=(Fixed<R2, E2> o) { return *this = Fixed(*this - o); }
+  template <class R2, int E2> constexpr Fixed& operator+=(Fixed<R2, E2> o) { return *this = Fixed(*this + o); }
+  template <class R2, int E2> constexpr Fixed& operator-=(Fixed<R2, E2> o) { return *this = Fixed(*this - o); }
 
  private:
   static consteval Rep literal(double v) {
@@ -269,8 +261,7 @@ class Fixed {
   }
 
   /// raw of Fixed<R2, E2> in this format: rounded (ties away), saturated.
-  template <class R2, int E2>
-  [[gnu::always_inline]] static constexpr Rep convert(R2 r) {
+  template <class R2, int E2> [[gnu::always_inline]] static constexpr Rep convert(R2 r) {
     constexpr int k = E2 - Exp;
     if constexpr (k >= 0) {
       return static_cast<Rep>(detail::saturate<Rep>(detail::aligned<k>(r)));
@@ -287,12 +278,9 @@ class Fixed {
   Rep raw_;  // no initialiser: see the default constructor
 };
 
-template <class T>
-struct is_fixed : std::false_type {};
-template <class R, int E>
-struct is_fixed<Fixed<R, E>> : std::true_type {};
-template <class T>
-inline constexpr bool is_fixed_v = is_fixed<T>::value;
+template <class T> struct is_fixed : std::false_type {};
+template <class R, int E> struct is_fixed<Fixed<R, E>> : std::true_type {};
+template <class T> inline constexpr bool is_fixed_v = is_fixed<T>::value;
 
 // --- arithmetic --------------------------------------------------------------------------
 
@@ -310,7 +298,8 @@ template <class R1, int E1, class R2, int E2>
     // Saturating in 32 bits: an overflow (both operands of a's sign) or INT32_MIN.
     std::int32_t r = 0;
     if (__builtin_add_overflow(a.raw(), b.raw(), &r) || r == std::numeric_limits<std::int32_t>::min()) {
-      return Fixed<std::int32_t, E1>::from_raw_exact(static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
+      return Fixed<std::int32_t, E1>::from_raw_exact(
+          static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
     }
     return Fixed<std::int32_t, E1>::from_raw_exact(r);
   } else {
@@ -330,7 +319,8 @@ template <class R1, int E1, class R2, int E2>
   if constexpr (E1 == E2 && std::is_same_v<R1, std::int32_t> && std::is_same_v<R2, std::int32_t>) {
     std::int32_t r = 0;
     if (__builtin_sub_overflow(a.raw(), b.raw(), &r) || r == std::numeric_limits<std::int32_t>::min()) {
-      return Fixed<std::int32_t, E1>::from_raw_exact(static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
+      return Fixed<std::int32_t, E1>::from_raw_exact(
+          static_cast<std::int32_t>(detail::saturated<std::int32_t>(a.raw())));
     }
     return Fixed<std::int32_t, E1>::from_raw_exact(r);
   } else {
@@ -360,24 +350,29 @@ template <class R1, int E1, class R2, int E2>
   }
   return x < y ? -1 : (y < x ? 1 : 0);
 }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator<(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) < 0; }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator>(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) > 0; }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator<=(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) <= 0; }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator>=(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) >= 0; }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator==(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) == 0; }
-template <class R1, int E1, class R2, int E2>
-constexpr bool operator!=(Fixed<R1, E1> a, Fixed<R2, E2> b) { return compare(a, b) != 0; }
+template <class R1, int E1, class R2, int E2> constexpr bool operator<(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) < 0;
+}
+template <class R1, int E1, class R2, int E2> constexpr bool operator>(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) > 0;
+}
+template <class R1, int E1, class R2, int E2> constexpr bool operator<=(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) <= 0;
+}
+template <class R1, int E1, class R2, int E2> constexpr bool operator>=(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) >= 0;
+}
+template <class R1, int E1, class R2, int E2> constexpr bool operator==(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) == 0;
+}
+template <class R1, int E1, class R2, int E2> constexpr bool operator!=(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+  return compare(a, b) != 0;
+}
 
 /// a / b in T's format, rounded to nearest (ties away). b == 0: T's saturated value with
 /// a's sign (0 for 0 / 0), and the status flags overflow and div_by_zero are set.
 /// Error bound: 0.5 LSB of T for exact operands.
-template <class T, class R1, int E1, class R2, int E2>
-constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
+template <class T, class R1, int E1, class R2, int E2> constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   using RT = typename T::rep_type;
   constexpr int kET = T::kExponent;
   if (b.raw() == 0) {
@@ -386,8 +381,7 @@ constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   }
   // raw_T = round(a.raw * 2^(E1 - E2 - ET) / b.raw)
   constexpr int k = E1 - E2 - kET;
-  if constexpr (std::is_same_v<RT, std::int32_t> && std::is_same_v<R2, std::int32_t> &&
-                detail::kAlignedExact<k, R1>) {
+  if constexpr (std::is_same_v<RT, std::int32_t> && std::is_same_v<R2, std::int32_t> && detail::kAlignedExact<k, R1>) {
     // The firmware's case (int32 operands, k = 21..29): |a| * 2^k is exact in 62 bits and
     // |b| fits 32 bits. A quotient of 2^32 or more saturates T anyway; below, one
     // 64/32 division gives it and its remainder. The same value as div_round.
@@ -399,7 +393,8 @@ constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
     std::uint32_t rem = 0;
     const std::uint32_t q = detail::div_64_32(hi, static_cast<std::uint32_t>(mn), md, rem);
     const std::uint64_t r = std::uint64_t{q} + ((rem >= md - rem) ? 1U : 0U);  // rem >= b / 2, ties away
-    if (r > static_cast<std::uint64_t>(T::kRawMax)) return T::from_raw_exact(static_cast<RT>(detail::saturated<RT>(neg ? -1 : 1)));
+    if (r > static_cast<std::uint64_t>(T::kRawMax))
+      return T::from_raw_exact(static_cast<RT>(detail::saturated<RT>(neg ? -1 : 1)));
     const auto r32 = static_cast<std::int32_t>(r);
     return T::from_raw_exact(neg ? -r32 : r32);
   }
@@ -420,10 +415,8 @@ constexpr T quotient(Fixed<R1, E1> a, Fixed<R2, E2> b) {
   return T::from_raw(detail::saturate<RT>(detail::div_round(n, d)));
 }
 
-template <class R, int E>
-constexpr Fixed<R, E> abs(Fixed<R, E> x) { return x.raw() < 0 ? -x : x; }
-template <class R, int E>
-constexpr bool isfinite(Fixed<R, E> /*x*/) { return true; }  // saturation is flagged instead
+template <class R, int E> constexpr Fixed<R, E> abs(Fixed<R, E> x) { return x.raw() < 0 ? -x : x; }
+template <class R, int E> constexpr bool isfinite(Fixed<R, E> /*x*/) { return true; }  // saturation is flagged instead
 
 // --- sine and cosine ---------------------------------------------------------------------
 // Argument: an int32 format in radians, Q2.29 or finer (E <= -29: |angle| < 4 rad).
@@ -437,8 +430,8 @@ constexpr bool isfinite(Fixed<R, E> /*x*/) { return true; }  // saturation is fl
 using Trig = Fixed<std::int32_t, -30>;
 
 namespace detail {
-inline constexpr std::int64_t kHalfPiQ60 = 1811004864519280711;     // round(pi/2 * 2^60)
-inline constexpr std::int64_t kQuarterPiQ60 = 905502432259640355;   // round(pi/4 * 2^60)
+inline constexpr std::int64_t kHalfPiQ60 = 1811004864519280711;    // round(pi/2 * 2^60)
+inline constexpr std::int64_t kQuarterPiQ60 = 905502432259640355;  // round(pi/4 * 2^60)
 // round(2^31 / k) for the Taylor denominators k = (2i)(2i+1) (sin) and (2i-1)(2i) (cos).
 inline constexpr std::int64_t kInv2 = 1073741824;
 inline constexpr std::int64_t kInv6 = 357913941;
@@ -462,8 +455,7 @@ inline constexpr std::int64_t kOneQ30 = std::int64_t{1} << 30;
   return static_cast<std::int32_t>(shift_right_round(static_cast<std::int64_t>(a) * b, 30));
 }
 /// round(a * b / 2^k) for a, b >= 0 (half rounds up, as ties away from zero).
-template <int K>
-[[gnu::always_inline]] constexpr std::int32_t mul_pos_round(std::uint32_t a, std::uint32_t b) {
+template <int K> [[gnu::always_inline]] constexpr std::int32_t mul_pos_round(std::uint32_t a, std::uint32_t b) {
   const std::uint64_t p = static_cast<std::uint64_t>(a) * b + (std::uint64_t{1} << (K - 1));
   // The shift from the two words: written as a 64-bit shift, GCC keeps the result's high
   // word and multiplies the next product in 64 bits.
@@ -474,12 +466,12 @@ template <int K>
 /// 1 - (z / k) * t, all Q-30, z >= 0, 0 < t <= 1 (so every product is >= 0).
 [[gnu::always_inline]] constexpr std::int32_t horner_step(std::int32_t z, std::int64_t inv_k, std::int32_t t) {
   const std::int32_t zk = mul_pos_round<31>(static_cast<std::uint32_t>(z), static_cast<std::uint32_t>(inv_k));
-  return static_cast<std::int32_t>(kOneQ30) - mul_pos_round<30>(static_cast<std::uint32_t>(zk), static_cast<std::uint32_t>(t));
+  return static_cast<std::int32_t>(kOneQ30) -
+         mul_pos_round<30>(static_cast<std::uint32_t>(zk), static_cast<std::uint32_t>(t));
 }
 }  // namespace detail
 
-template <class R, int E>
-constexpr void sincos(Fixed<R, E> angle, Trig& sin_out, Trig& cos_out) {
+template <class R, int E> constexpr void sincos(Fixed<R, E> angle, Trig& sin_out, Trig& cos_out) {
   // The angle goes exactly to Q-60 in int64: 31 + 60 + E bits, so E <= -29 (|angle| < 4 rad).
   static_assert(std::is_same_v<R, std::int32_t> && E <= -29 && E >= -60,
                 "sincos: a 32-bit angle format of at most 2 integer bits");
@@ -511,21 +503,31 @@ constexpr void sincos(Fixed<R, E> angle, Trig& sin_out, Trig& cos_out) {
   c = detail::horner_step(z, detail::kInv2, c);
   // |s|, |c| <= 2^30: inside Q1.30, no saturation test.
   switch (n & 3) {
-    case 0: sin_out = Trig::from_raw_exact(s); cos_out = Trig::from_raw_exact(c); break;
-    case 1: sin_out = Trig::from_raw_exact(c); cos_out = Trig::from_raw_exact(-s); break;
-    case 2: sin_out = Trig::from_raw_exact(-s); cos_out = Trig::from_raw_exact(-c); break;
-    default: sin_out = Trig::from_raw_exact(-c); cos_out = Trig::from_raw_exact(s); break;
+    case 0:
+      sin_out = Trig::from_raw_exact(s);
+      cos_out = Trig::from_raw_exact(c);
+      break;
+    case 1:
+      sin_out = Trig::from_raw_exact(c);
+      cos_out = Trig::from_raw_exact(-s);
+      break;
+    case 2:
+      sin_out = Trig::from_raw_exact(-s);
+      cos_out = Trig::from_raw_exact(-c);
+      break;
+    default:
+      sin_out = Trig::from_raw_exact(-c);
+      cos_out = Trig::from_raw_exact(s);
+      break;
   }
 }
-template <class R, int E>
-constexpr Trig sin(Fixed<R, E> angle) {
+template <class R, int E> constexpr Trig sin(Fixed<R, E> angle) {
   Trig s;
   Trig c;
   sincos(angle, s, c);
   return s;
 }
-template <class R, int E>
-constexpr Trig cos(Fixed<R, E> angle) {
+template <class R, int E> constexpr Trig cos(Fixed<R, E> angle) {
   Trig s;
   Trig c;
   sincos(angle, s, c);

@@ -12,15 +12,11 @@
 
 namespace flexarm::fx {
 
-template <class R, int E>
-double to_double(Fixed<R, E> x) {
-  return std::ldexp(static_cast<double>(x.raw()), E);
-}
+template <class R, int E> double to_double(Fixed<R, E> x) { return std::ldexp(static_cast<double>(x.raw()), E); }
 
 /// Round to nearest (ties away from zero), saturating; NaN gives 0. Both set the status
 /// flag overflow, as the arithmetic does.
-template <class F>
-F from_double(double v) {
+template <class F> F from_double(double v) {
   static_assert(std::is_same_v<typename F::rep_type, std::int32_t>, "from_double: a stored (int32) format");
   const double scaled = std::ldexp(v, -F::kExponent);
   if (std::isnan(scaled)) {
@@ -28,14 +24,13 @@ F from_double(double v) {
     return F::from_raw(0);
   }
   const double lim = static_cast<double>(F::kRawMax);
-  if (scaled > lim) return F::from_raw(F::kRawMax + 1);   // saturates and flags
+  if (scaled > lim) return F::from_raw(F::kRawMax + 1);  // saturates and flags
   if (scaled < -lim) return F::from_raw(-F::kRawMax - 1);
   return F::from_raw(static_cast<std::int64_t>(std::round(scaled)));  // std::round: ties away
 }
 
 /// True if v is inside F's range (no saturation on conversion).
-template <class F>
-bool representable(double v) {
+template <class F> bool representable(double v) {
   const double scaled = std::ldexp(v, -F::kExponent);
   const double lim = static_cast<double>(F::kRawMax);
   return std::isfinite(scaled) && scaled <= lim + 0.5 && scaled >= -lim - 0.5;

@@ -11,8 +11,7 @@
 
 namespace Eigen {
 
-template <class R, int E>
-struct NumTraits<flexarm::fx::Fixed<R, E>> : GenericNumTraits<flexarm::fx::Fixed<R, E>> {
+template <class R, int E> struct NumTraits<flexarm::fx::Fixed<R, E>> : GenericNumTraits<flexarm::fx::Fixed<R, E>> {
   using F = flexarm::fx::Fixed<R, E>;
   using Real = F;
   using NonInteger = F;
@@ -35,24 +34,22 @@ struct NumTraits<flexarm::fx::Fixed<R, E>> : GenericNumTraits<flexarm::fx::Fixed
 };
 
 namespace internal {
-template <class A, class B>
-using fx_product_t = decltype(std::declval<A>() * std::declval<B>());
-template <class A, class B>
-using fx_sum_t = decltype(std::declval<A>() + std::declval<B>());
+template <class A, class B> using fx_product_t = decltype(std::declval<A>() * std::declval<B>());
+template <class A, class B> using fx_sum_t = decltype(std::declval<A>() + std::declval<B>());
 }  // namespace internal
 
 // One specialisation per (operation, same format) and (operation, mixed formats): the
 // same-format ones are more specialised than Eigen's ScalarBinaryOpTraits<T, T, Op>.
-#define FLEXARM_FX_BINARY_TRAITS(OP, RESULT)                                                      \
-  template <class R, int E>                                                                    \
-  struct ScalarBinaryOpTraits<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>,               \
-                              internal::OP<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>>> { \
-    using ReturnType = internal::RESULT<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>>;      \
-  };                                                                                           \
-  template <class R1, int E1, class R2, int E2>                                                \
-  struct ScalarBinaryOpTraits<flexarm::fx::Fixed<R1, E1>, flexarm::fx::Fixed<R2, E2>,           \
+#define FLEXARM_FX_BINARY_TRAITS(OP, RESULT)                                                          \
+  template <class R, int E>                                                                           \
+  struct ScalarBinaryOpTraits<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>,                     \
+                              internal::OP<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>>> {     \
+    using ReturnType = internal::RESULT<flexarm::fx::Fixed<R, E>, flexarm::fx::Fixed<R, E>>;          \
+  };                                                                                                  \
+  template <class R1, int E1, class R2, int E2>                                                       \
+  struct ScalarBinaryOpTraits<flexarm::fx::Fixed<R1, E1>, flexarm::fx::Fixed<R2, E2>,                 \
                               internal::OP<flexarm::fx::Fixed<R1, E1>, flexarm::fx::Fixed<R2, E2>>> { \
-    using ReturnType = internal::RESULT<flexarm::fx::Fixed<R1, E1>, flexarm::fx::Fixed<R2, E2>>;  \
+    using ReturnType = internal::RESULT<flexarm::fx::Fixed<R1, E1>, flexarm::fx::Fixed<R2, E2>>;      \
   };
 FLEXARM_FX_BINARY_TRAITS(scalar_product_op, fx_product_t)
 FLEXARM_FX_BINARY_TRAITS(scalar_conj_product_op, fx_product_t)

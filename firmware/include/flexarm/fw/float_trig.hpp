@@ -16,7 +16,7 @@ namespace flexarm::fw::math {
 
 namespace detail {
 inline constexpr float kFourOverPi = 1.27323954473516f;
-inline constexpr float kDp1 = 0.78515625f;                   // pi/4 = kDp1 + kDp2 + kDp3
+inline constexpr float kDp1 = 0.78515625f;  // pi/4 = kDp1 + kDp2 + kDp3
 inline constexpr float kDp2 = 2.4187564849853515625e-4f;
 inline constexpr float kDp3 = 3.77489497744594108e-8f;
 
@@ -33,8 +33,7 @@ inline float sin_poly(float r) {
 }
 inline float cos_poly(float r) {
   const float z = r * r;
-  return ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z -
-         0.5f * z + 1.0f;
+  return ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z - 0.5f * z + 1.0f;
 }
 }  // namespace detail
 

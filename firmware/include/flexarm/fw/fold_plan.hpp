@@ -19,8 +19,7 @@ namespace flexarm::fw {
 /// changes of det A along the vs_off runs (docs/results.md); 8 leaves room.
 inline constexpr std::size_t kMaxPlannedFolds = 8;
 
-template <class S>
-struct FoldPlan {
+template <class S> struct FoldPlan {
   /// Planned folds, one neighbourhood each; 0: no plan.
   std::uint32_t folds = 0;
   /// anticipation[k], k < folds: c on the approach to fold k (before its entry, after
@@ -28,10 +27,7 @@ struct FoldPlan {
   std::array<Ratio_1<S>, kMaxPlannedFolds + 1> anticipation{};
 };
 
-template <class S>
-constexpr bool fold_plan_active(const FoldPlan<S>& plan) {
-  return plan.folds != 0U;
-}
+template <class S> constexpr bool fold_plan_active(const FoldPlan<S>& plan) { return plan.folds != 0U; }
 
 /// May the neighbourhood be entered (besides the guard time and the entry thresholds)?
 /// No plan: fewer than max_entries entries so far. With a plan: fewer entries than
@@ -61,8 +57,7 @@ constexpr Ratio_1<S> fold_anticipation_gain(const FoldPlan<S>& plan, std::uint32
 template <class S>
 constexpr void fold_speed_reference(SpeedRamp<S>& blend, bool& blend_pending, Ratio_1<S> gamma_c,
                                     TipVelocity_m_s<S> v_ex_d, TipAccel_m_s2<S> a_ex_d, ComSpeed_m_s<S> vcx,
-                                    Time_s<S> t_s, Time_s<S> ramp_s, ComSpeed_m_s<S>& vref,
-                                    TipAccel_m_s2<S>& vff) {
+                                    Time_s<S> t_s, Time_s<S> ramp_s, ComSpeed_m_s<S>& vref, TipAccel_m_s2<S>& vff) {
   using CS = ComSpeed_m_s<S>;
   using TA = TipAccel_m_s2<S>;
   const CS target = CS(gamma_c * v_ex_d);

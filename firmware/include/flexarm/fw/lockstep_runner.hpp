@@ -41,8 +41,8 @@ struct LockstepRunConfig {
   /// any more, so this is not a lock-step bound: a slow answer only ends the phase
   /// sooner). With fw::kSafeMaxCycles it bounds the safe phase: <= 50 x 20 ms of waiting.
   std::uint64_t safe_wait_ns = 20'000'000ULL;
-  double scenario_duration_s = 3.5;                   ///< SimConfig scenario.duration_s
-  double hold_s = 1.0;                                ///< SimConfig hold_s
+  double scenario_duration_s = 3.5;  ///< SimConfig scenario.duration_s
+  double hold_s = 1.0;               ///< SimConfig hold_s
   /// The same two in ns, for the fixed-point family (its stop test is integer: no floating
   /// point in the image); keep them equal to the two above.
   std::uint64_t scenario_duration_ns = 3'500'000'000ULL;
@@ -56,7 +56,7 @@ struct LockstepRunConfig {
 
 struct LockstepRunResult {
   bool started = false;
-  bool interrupted = false;  ///< stop requested during start-up (then nothing ran)
+  bool interrupted = false;      ///< stop requested during start-up (then nothing ran)
   StartupError startup_error{};  ///< !started && !interrupted
   std::uint64_t cycles = 0, run_cycles = 0, overruns = 0, skipped_slots = 0, incomplete_cycles = 0, safe_cycles = 0;
   bool faulted = false;
@@ -65,8 +65,7 @@ struct LockstepRunResult {
 
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
 /// run() does all three. A board calls step() from its periodic interrupt.
-template <class S, class Observer = NoCycleObserver>
-class LockstepRunner {
+template <class S, class Observer = NoCycleObserver> class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {
@@ -90,8 +89,7 @@ class LockstepRunner {
   [[nodiscard]] const LogHistogram& latency() const { return latency_; }
 
   /// The whole run. on_cycle(const CycleReport<S>&) after every cycle.
-  template <LoopPlatform Platform, class OnCycle>
-  LockstepRunResult run(Platform& platform, OnCycle&& on_cycle) {
+  template <LoopPlatform Platform, class OnCycle> LockstepRunResult run(Platform& platform, OnCycle&& on_cycle) {
     if (!start(platform)) return res_;
     while (step(platform, on_cycle)) {
     }
@@ -103,8 +101,7 @@ class LockstepRunner {
   /// answer the sequencer is waiting for (boot-up, SDO response) up to the plant timeout.
   /// Only when nothing came that long does simulated time jump by the wall time that
   /// passed, so the sequencer's own timeouts (SDO 50 ms, boot 5 s) name the silent node.
-  template <LoopPlatform Platform>
-  bool start(Platform& platform) {
+  template <LoopPlatform Platform> bool start(Platform& platform) {
     res_ = LockstepRunResult{};
     latency_ = LogHistogram{};
     if (!rc_.lockstep) clock_.use_wall_clock(platform);
@@ -125,8 +122,10 @@ class LockstepRunner {
       }
     }
     if (ss != Startup::Status::kDone) {
-      if (stop_requested(platform)) res_.interrupted = true;
-      else res_.startup_error = startup.error();
+      if (stop_requested(platform))
+        res_.interrupted = true;
+      else
+        res_.startup_error = startup.error();
       return false;
     }
     res_.started = true;
@@ -236,8 +235,8 @@ class LockstepRunner {
     if constexpr (!kIsFixed<S>) period_s_ = static_cast<double>(cycle_.config().period_ns) / 1e9;
   }
 
-  LoopClock clock_;    ///< simulated time; real time: the platform's wall clock (start())
-  LoopPort restamp_;   ///< lock-step: restamps received frames with clock_
+  LoopClock clock_;   ///< simulated time; real time: the platform's wall clock (start())
+  LoopPort restamp_;  ///< lock-step: restamps received frames with clock_
   Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
   LockstepRunResult res_{};
@@ -249,8 +248,7 @@ class LockstepRunner {
 
 /// The replay platform: a virtual wall clock; a frame is "readable" when the trace port
 /// has one due; waiting for one it does not have lets the whole timeout pass.
-template <class Port>
-class TraceReplayPlatform {
+template <class Port> class TraceReplayPlatform {
  public:
   explicit TraceReplayPlatform(Port& port) : port_(port) {}
   [[nodiscard]] std::uint64_t wall_ns() const { return w_; }

@@ -19,15 +19,13 @@
 namespace flexarm::fw {
 
 /// Rigid body of link j as derived from Table I (see ArmParams).
-template <class S>
-struct LinkBody {
+template <class S> struct LinkBody {
   Mass_kg<S> mass_kg;
-  Position_m<S> com_m;                 ///< CoM distance from joint j along the link
-  Inertia_kgm2<S> inertia_com_kgm2;    ///< about the CoM (parallel-axis theorem from I_j)
+  Position_m<S> com_m;               ///< CoM distance from joint j along the link
+  Inertia_kgm2<S> inertia_com_kgm2;  ///< about the CoM (parallel-axis theorem from I_j)
 };
 
-template <class S>
-constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
+template <class S> constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
   const Mass_kg<S> m = Mass_kg<S>(p.rod_mass_kg[j] + p.distal_mass_kg[j]);
   const Position_m<S> c = quotient<Position_m<S>>(
       Coupling_kgm<S>(p.rod_mass_kg[j] * p.rod_com_m[j] + p.distal_mass_kg[j] * p.length_m[j]), m);
@@ -41,15 +39,13 @@ constexpr LinkBody<S> link_body(const ArmParams<S>& p, int j) {
 /// plus |a / d| * 2^-30 relative (docs/fixed-point.md "Precomputed reciprocals");
 /// saturation is flagged as in fx::quotient, a zero divisor takes fx::quotient's path.
 /// double and float: the divisor only, the division stays (bit-identical).
-template <class D>
-struct Reciprocal {
+template <class D> struct Reciprocal {
   D divisor{};
   std::int64_t mantissa = 0;  ///< fixed point: r (0: divide instead)
   int shift = 0;              ///< fixed point: k
 };
 
-template <class D>
-constexpr Reciprocal<D> make_reciprocal(D d) {
+template <class D> constexpr Reciprocal<D> make_reciprocal(D d) {
   Reciprocal<D> r{};
   r.divisor = d;
   if constexpr (fx::is_fixed_v<D>) {
@@ -57,7 +53,7 @@ constexpr Reciprocal<D> make_reciprocal(D d) {
     const auto mag = static_cast<std::uint64_t>(d.raw() < 0 ? -static_cast<std::int64_t>(d.raw()) : d.raw());
     if (mag == 0) return r;
     const int bits = 64 - std::countl_zero(mag);  // 2^(bits-1) <= mag < 2^bits
-    const int k = bits + 30;             // 2^30 < 2^k / mag <= 2^31
+    const int k = bits + 30;                      // 2^30 < 2^k / mag <= 2^31
     const std::uint64_t q = ((std::uint64_t{1} << k) + mag / 2U) / mag;
     r.mantissa = d.raw() < 0 ? -static_cast<std::int64_t>(q) : static_cast<std::int64_t>(q);
     r.shift = k;
@@ -67,8 +63,7 @@ constexpr Reciprocal<D> make_reciprocal(D d) {
 
 /// a / d as quantity T (d given by its Reciprocal): fixed point by the product above,
 /// double and float by the division (quotient).
-template <class T, class A, class D>
-constexpr T divide(A a, const Reciprocal<D>& d) {
+template <class T, class A, class D> constexpr T divide(A a, const Reciprocal<D>& d) {
   if constexpr (fx::is_fixed_v<T>) {
     static_assert(std::is_same_v<typename A::rep_type, std::int32_t>, "divide: a 32-bit dividend");
     if (d.mantissa == 0) return fx::quotient<T>(a, d.divisor);
@@ -84,15 +79,13 @@ constexpr T divide(A a, const Reciprocal<D>& d) {
 /// The three link bodies and the arm mass: functions of the parameters only (a quotient
 /// each), so a cycle computes them once (Cycle's constructor) instead of in every
 /// compute_model call.
-template <class S>
-struct LinkBodies {
+template <class S> struct LinkBodies {
   std::array<LinkBody<S>, 3> link{};
-  Mass_kg<S> m_tot = Mass_kg<S>(0);          ///< sum of the link masses, in link order
-  Reciprocal<Mass_kg<S>> inv_m_tot{};        ///< divisions by m_tot
+  Mass_kg<S> m_tot = Mass_kg<S>(0);    ///< sum of the link masses, in link order
+  Reciprocal<Mass_kg<S>> inv_m_tot{};  ///< divisions by m_tot
   constexpr const LinkBody<S>& operator[](std::size_t j) const { return link[j]; }
 };
-template <class S>
-constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
+template <class S> constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
   LinkBodies<S> b{};
   b.link = {link_body(p, 0), link_body(p, 1), link_body(p, 2)};
   for (const LinkBody<S>& l : b.link) b.m_tot = Mass_kg<S>(b.m_tot + l.mass_kg);
@@ -100,39 +93,37 @@ constexpr LinkBodies<S> link_bodies(const ArmParams<S>& p) {
   return b;
 }
 
-template <class S>
-constexpr Mass_kg<S> arm_mass_kg(const ArmParams<S>& p) {
+template <class S> constexpr Mass_kg<S> arm_mass_kg(const ArmParams<S>& p) {
   Mass_kg<S> m = Mass_kg<S>(0);
   for (int j = 0; j < 3; ++j) m = Mass_kg<S>(m + Mass_kg<S>(p.rod_mass_kg[j] + p.distal_mass_kg[j]));
   return m;
 }
 
 /// H_b: base + arm mass seen by the base translation.
-template <class S>
-constexpr Mass_kg<S> base_inertia_kg(const ArmParams<S>& p) { return Mass_kg<S>(p.base_mass_kg + arm_mass_kg(p)); }
+template <class S> constexpr Mass_kg<S> base_inertia_kg(const ArmParams<S>& p) {
+  return Mass_kg<S>(p.base_mass_kg + arm_mass_kg(p));
+}
 
 /// Everything the control law needs at one state, computed once per cycle.
-template <class S>
-struct ModelTerms {
-  Vec2<Position_m<S>> tip_m;               ///< tip position relative to joint 1
-  Mat23<Position_m<S>> je;                 ///< tip Jacobian J_e
-  Vec2<PointAccel_m_s2<S>> je_dot_qd;      ///< Jdot_e qdot
-  Position_m<S> com_x_m;                   ///< arm CoM x relative to joint 1
-  Row3<Coupling_kgm<S>> h_bm;              ///< coupling row, m_tot J_cx
-  Force_N<S> h_bm_dot_qd;                  ///< hdot_bm qdot
-  Mat3<Inertia_kgm2<S>> hm;                ///< arm inertia matrix H_m
-  Vec3<Torque_Nm<S>> cm;                   ///< Coriolis/centrifugal c_m (independent of base motion)
-  Mass_kg<S> hb;                           ///< H_b
-  Mass_kg<S> m_tot;                        ///< arm mass
-  Reciprocal<Mass_kg<S>> inv_m_tot;        ///< divisions by m_tot (LinkBodies::inv_m_tot)
-  DetA_kgm3<S> det_a;                      ///< det [J_e; h_bm]
-  Vec3<Kernel_m2<S>> kernel;               ///< k = J_e.row(0) x J_e.row(1)
-  Momentum_Ns<S> coupling_momentum_Ns;     ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
+template <class S> struct ModelTerms {
+  Vec2<Position_m<S>> tip_m;            ///< tip position relative to joint 1
+  Mat23<Position_m<S>> je;              ///< tip Jacobian J_e
+  Vec2<PointAccel_m_s2<S>> je_dot_qd;   ///< Jdot_e qdot
+  Position_m<S> com_x_m;                ///< arm CoM x relative to joint 1
+  Row3<Coupling_kgm<S>> h_bm;           ///< coupling row, m_tot J_cx
+  Force_N<S> h_bm_dot_qd;               ///< hdot_bm qdot
+  Mat3<Inertia_kgm2<S>> hm;             ///< arm inertia matrix H_m
+  Vec3<Torque_Nm<S>> cm;                ///< Coriolis/centrifugal c_m (independent of base motion)
+  Mass_kg<S> hb;                        ///< H_b
+  Mass_kg<S> m_tot;                     ///< arm mass
+  Reciprocal<Mass_kg<S>> inv_m_tot;     ///< divisions by m_tot (LinkBodies::inv_m_tot)
+  DetA_kgm3<S> det_a;                   ///< det [J_e; h_bm]
+  Vec3<Kernel_m2<S>> kernel;            ///< k = J_e.row(0) x J_e.row(1)
+  Momentum_Ns<S> coupling_momentum_Ns;  ///< l_m = h_bm qdot (= m_tot v_cx, CoM speed relative to base)
 };
 
 namespace detail {
-template <class S>
-Vec2<Unit_1<S>> dir(Angle_rad<S> th) {
+template <class S> Vec2<Unit_1<S>> dir(Angle_rad<S> th) {
   if constexpr (kIsFixed<S>) {
     fx::Trig s;
     fx::Trig c;
@@ -151,8 +142,7 @@ template <class T> Vec2<T> perp(const Vec2<T>& v) { return {-v.y(), v.x()}; }
 }  // namespace detail
 
 /// Tip position relative to joint 1 (forward kinematics only).
-template <class S>
-Vec2<Position_m<S>> tip_position(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q) {
+template <class S> Vec2<Position_m<S>> tip_position(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q) {
   using P = Position_m<S>;
   Angle_rad<S> th = Angle_rad<S>(0);
   Vec2<P> x = Vec2<P>::Zero();
@@ -186,8 +176,8 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
     om[j] = w;
     e[j] = detail::dir<S>(a);
   }
-  std::array<Vec2<P>, 4> joint;   // joint positions, joint[3] = tip
-  std::array<Vec2<PA>, 4> jvp;    // velocity-product accelerations of those points
+  std::array<Vec2<P>, 4> joint;  // joint positions, joint[3] = tip
+  std::array<Vec2<PA>, 4> jvp;   // velocity-product accelerations of those points
   joint[0] = Vec2<P>::Zero();
   jvp[0] = Vec2<PA>::Zero();
 #pragma GCC unroll 3
@@ -235,13 +225,13 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
         const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
         m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
       }
-      m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));   // planar: no omega x I omega term
+      m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));  // planar: no omega x I omega term
       m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
     }
     m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
   }
-  m.m_tot = bodies.m_tot;   // the same sum, in the same order
+  m.m_tot = bodies.m_tot;  // the same sum, in the same order
   m.inv_m_tot = bodies.inv_m_tot;
   m.com_x_m = divide<P>(mass_moment_x, m.inv_m_tot);
   m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
@@ -257,14 +247,12 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
 }
 
 template <class S>
-ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q,
-                            const Vec3<Rate_rad_s<S>>& qd) {
+ModelTerms<S> compute_model(const ArmParams<S>& p, const Vec3<Angle_rad<S>>& q, const Vec3<Rate_rad_s<S>>& qd) {
   return compute_model(p, link_bodies(p), q, qd);
 }
 
 /// Full generalized mass matrix over (x_b, q1, q2, q3): [[H_b, h_bm], [h_bm^T, H_m]].
-template <class S>
-Eigen::Matrix<S, 4, 4> full_mass_matrix(const ModelTerms<S>& m) {
+template <class S> Eigen::Matrix<S, 4, 4> full_mass_matrix(const ModelTerms<S>& m) {
   Eigen::Matrix<S, 4, 4> M;
   M(0, 0) = m.hb;
   M.template block<1, 3>(0, 1) = m.h_bm;
@@ -275,8 +263,7 @@ Eigen::Matrix<S, 4, 4> full_mass_matrix(const ModelTerms<S>& m) {
 
 /// Velocity-product (bias) forces over (x_b, q): [hdot_bm qdot; c_m] (no gravity: the
 /// arm moves in a horizontal plane).
-template <class S>
-Eigen::Matrix<S, 4, 1> full_bias(const ModelTerms<S>& m) {
+template <class S> Eigen::Matrix<S, 4, 1> full_bias(const ModelTerms<S>& m) {
   Eigen::Matrix<S, 4, 1> c;
   c[0] = m.h_bm_dot_qd;
   c.template tail<3>() = m.cm;
@@ -284,16 +271,13 @@ Eigen::Matrix<S, 4, 1> full_bias(const ModelTerms<S>& m) {
 }
 
 /// Kinetic energy of base + arm.
-template <class S>
-S kinetic_energy_J(const ModelTerms<S>& m, S vb_m_s, const Vec3<S>& qd) {
-  return S(0.5) * m.hb * vb_m_s * vb_m_s + vb_m_s * m.h_bm.dot(qd.transpose()) +
-         S(0.5) * qd.dot(m.hm * qd);
+template <class S> S kinetic_energy_J(const ModelTerms<S>& m, S vb_m_s, const Vec3<S>& qd) {
+  return S(0.5) * m.hb * vb_m_s * vb_m_s + vb_m_s * m.h_bm.dot(qd.transpose()) + S(0.5) * qd.dot(m.hm * qd);
 }
 
 /// Right pseudoinverse of a 2x3 Jacobian (entries in m), J^T (J J^T)^-1, explicit 2x2
 /// inverse. Returns false (and zero) when J J^T is singular (kinematic singularity).
-template <class S>
-bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
+template <class S> bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
   using G = Gram_m2<S>;
   using GD = GramDet_m4<S>;
   using GI = GramInv_1_m2<S>;

@@ -16,17 +16,18 @@ namespace flexarm::fw {
 /// Table I, read as in docs/interpretation.md section "Table I": link j is a rod of mass
 /// m(2j-1) with its CoM at l_gj from joint j plus a point mass m(2j) at its distal end;
 /// I_j is the total inertia of link j (rod + distal mass) about joint j.
-template <class S>
-struct ArmParams {
-  Mass_kg<S> base_mass_kg = Mass_kg<S>(0.4);               // m_b, Table I
-  Stiffness_N_m<S> base_stiffness_N_m = Stiffness_N_m<S>(191.0);       // k_b, Table I
-  Damping_Ns_m<S> base_damping_Ns_m = Damping_Ns_m<S>(0.33);         // d_b, Table I
-  std::array<Mass_kg<S>, 3> rod_mass_kg{Mass_kg<S>(0.025), Mass_kg<S>(0.025), Mass_kg<S>(0.025)};      // m1, m3, m5
-  std::array<Mass_kg<S>, 3> distal_mass_kg{Mass_kg<S>(0.285), Mass_kg<S>(0.285), Mass_kg<S>(0.095)};   // m2, m4, m6
-  std::array<Position_m<S>, 3> length_m{Position_m<S>(0.1), Position_m<S>(0.1), Position_m<S>(0.1)};               // l1..l3
-  std::array<Position_m<S>, 3> rod_com_m{Position_m<S>(0.05), Position_m<S>(0.05), Position_m<S>(0.05)};           // lg1..lg3
-  std::array<Inertia_kgm2<S>, 3> inertia_about_joint_kgm2{Inertia_kgm2<S>(0.0135), Inertia_kgm2<S>(0.0135), Inertia_kgm2<S>(0.00307)};  // I1..I3
-  std::array<JointDamping_Nms_rad<S>, 3> joint_damping_Nms_rad{JointDamping_Nms_rad<S>(0.05), JointDamping_Nms_rad<S>(0.05), JointDamping_Nms_rad<S>(0.05)};  // D_m, Sec. IV.C
+template <class S> struct ArmParams {
+  Mass_kg<S> base_mass_kg = Mass_kg<S>(0.4);                                                          // m_b, Table I
+  Stiffness_N_m<S> base_stiffness_N_m = Stiffness_N_m<S>(191.0);                                      // k_b, Table I
+  Damping_Ns_m<S> base_damping_Ns_m = Damping_Ns_m<S>(0.33);                                          // d_b, Table I
+  std::array<Mass_kg<S>, 3> rod_mass_kg{Mass_kg<S>(0.025), Mass_kg<S>(0.025), Mass_kg<S>(0.025)};     // m1, m3, m5
+  std::array<Mass_kg<S>, 3> distal_mass_kg{Mass_kg<S>(0.285), Mass_kg<S>(0.285), Mass_kg<S>(0.095)};  // m2, m4, m6
+  std::array<Position_m<S>, 3> length_m{Position_m<S>(0.1), Position_m<S>(0.1), Position_m<S>(0.1)};  // l1..l3
+  std::array<Position_m<S>, 3> rod_com_m{Position_m<S>(0.05), Position_m<S>(0.05), Position_m<S>(0.05)};  // lg1..lg3
+  std::array<Inertia_kgm2<S>, 3> inertia_about_joint_kgm2{Inertia_kgm2<S>(0.0135), Inertia_kgm2<S>(0.0135),
+                                                          Inertia_kgm2<S>(0.00307)};  // I1..I3
+  std::array<JointDamping_Nms_rad<S>, 3> joint_damping_Nms_rad{
+      JointDamping_Nms_rad<S>(0.05), JointDamping_Nms_rad<S>(0.05), JointDamping_Nms_rad<S>(0.05)};  // D_m, Sec. IV.C
 };
 
 /// Which of the paper's strategies runs inside the singularity neighbourhood.
@@ -63,8 +64,7 @@ enum class BaseAccelSource : std::uint8_t {
 /// peak joint torque of the four runs (40 mNm, docs/can-protocol.md).
 inline constexpr double kTorqueLimit_Nm = 0.3;
 
-template <class S>
-struct ControlParams {
+template <class S> struct ControlParams {
   // Eq. (14): tip feedback. Sec. IV.C: K_d = diag(2, 2) x 10^2 1/s, K_p = diag(2, 2) x 10^4 1/s^2.
   Gain_1_s<S> kd_x_1_s = Gain_1_s<S>(200.0);
   Gain_1_s<S> kd_y_1_s = Gain_1_s<S>(200.0);
@@ -97,7 +97,7 @@ struct ControlParams {
   Time_s<S> entry_guard_s = Time_s<S>(0.1);
   // Momentum conservation: held CoM speed choice and its smooth ramp (robust).
   HoldSpeed hold_speed = HoldSpeed::kSampled;
-  Ratio_1<S> hold_speed_gain = Ratio_1<S>(1.0);        // scales the passage speed
+  Ratio_1<S> hold_speed_gain = Ratio_1<S>(1.0);  // scales the passage speed
   // Smooth (quintic) ramp of the CoM speed to v_cx_bar, s; 0: step through k_m (paper).
   Time_s<S> hold_ramp_s = Time_s<S>(0.5);
   // Anticipation (robust, momentum strategy only): outside the neighbourhood the CoM
@@ -126,29 +126,27 @@ struct ControlParams {
 };
 
 /// A run of Section IV.C: the straight path parallel to x, heading in -x.
-template <class S>
-struct ScenarioParams {
+template <class S> struct ScenarioParams {
   Strategy strategy = Strategy::kMomentumConservation;
-  Vec3<Angle_rad<S>> q0_rad{Angle_rad<S>(0.0), Angle_rad<S>(0.349065850398865915), Angle_rad<S>(0.349065850398865915)};  // [0 20 20] deg
-  Position_m<S> path_length_m = Position_m<S>(0.028);   // not given by the paper; docs/interpretation.md
-  Time_s<S> duration_s = Time_s<S>(3.5);        // 9 s (Figs. 3, 4) or 3.5 s (Figs. 6, 7)
+  Vec3<Angle_rad<S>> q0_rad{Angle_rad<S>(0.0), Angle_rad<S>(0.349065850398865915),
+                            Angle_rad<S>(0.349065850398865915)};  // [0 20 20] deg
+  Position_m<S> path_length_m = Position_m<S>(0.028);             // not given by the paper; docs/interpretation.md
+  Time_s<S> duration_s = Time_s<S>(3.5);                          // 9 s (Figs. 3, 4) or 3.5 s (Figs. 6, 7)
   // Per-fold neighbourhoods and anticipation gains for this path (fold_plan.hpp), set by
   // the fold planner before the motion; folds = 0 (default): no plan.
   FoldPlan<S> fold_plan{};
 };
 
-template <class S>
-constexpr ControlParams<S> robust_profile() { return ControlParams<S>{}; }
+template <class S> constexpr ControlParams<S> robust_profile() { return ControlParams<S>{}; }
 
-template <class S>
-constexpr ControlParams<S> paper_profile() {
+template <class S> constexpr ControlParams<S> paper_profile() {
   ControlParams<S> p{};
   p.momentum_bleed_1_s = Gain_1_s<S>(0.0);
-  p.entry_base_accel_m_s2 = BaseAccel_m_s2<S>(0.2);     // a_max, Sec. IV.C
-  p.entry_beta_inv_kgm3 = Beta_inv_kgm3<S>(0.0);       // no backup test
-  p.exit_beta_inv_kgm3 = Beta_inv_kgm3<S>(1.5e3);      // d_max as printed, read on |beta|
-  p.beta_max_inv_kgm3 = Beta_inv_kgm3<S>(0.0);         // unclamped
-  p.hold_speed = HoldSpeed::kSampled;   // v_cx_bar = v_cx(t_in)
+  p.entry_base_accel_m_s2 = BaseAccel_m_s2<S>(0.2);  // a_max, Sec. IV.C
+  p.entry_beta_inv_kgm3 = Beta_inv_kgm3<S>(0.0);     // no backup test
+  p.exit_beta_inv_kgm3 = Beta_inv_kgm3<S>(1.5e3);    // d_max as printed, read on |beta|
+  p.beta_max_inv_kgm3 = Beta_inv_kgm3<S>(0.0);       // unclamped
+  p.hold_speed = HoldSpeed::kSampled;                // v_cx_bar = v_cx(t_in)
   p.hold_ramp_s = Time_s<S>(0.0);
   p.com_anticipation_gain = Ratio_1<S>(0.0);
   p.release_ramp_s = Time_s<S>(0.0);
@@ -160,8 +158,7 @@ constexpr ControlParams<S> paper_profile() {
 /// can set them by name (--set name=value) and reject unknown names and bad values.
 /// f(name, Q& value, lo, hi, unit) for scalars (each value has its own quantity type); enums are visited as integers via
 /// visit_enum_params.
-template <class S, class F>
-constexpr void visit_params(ControlParams<S>& p, F&& f) {
+template <class S, class F> constexpr void visit_params(ControlParams<S>& p, F&& f) {
   f("kd_x", p.kd_x_1_s, 0.0, 1e4, "1/s");
   f("kd_y", p.kd_y_1_s, 0.0, 1e4, "1/s");
   f("kp_x", p.kp_x_1_s2, 0.0, 1e7, "1/s^2");
@@ -186,8 +183,7 @@ constexpr void visit_params(ControlParams<S>& p, F&& f) {
 }
 
 /// Enum-valued parameters: f(name, int value, lo, hi) -> the caller writes back.
-template <class S, class F>
-constexpr void visit_enum_params(ControlParams<S>& p, F&& f) {
+template <class S, class F> constexpr void visit_enum_params(ControlParams<S>& p, F&& f) {
   auto hs = static_cast<int>(p.hold_speed);
   f("hold_speed", hs, 0, 1, "0 sampled (paper), 1 passage");
   p.hold_speed = static_cast<HoldSpeed>(hs);

@@ -15,20 +15,17 @@
 namespace flexarm::fw {
 
 namespace convert_detail {
-template <class S, std::size_t N>
-std::array<S, N> array(const std::array<double, N>& a) {
+template <class S, std::size_t N> std::array<S, N> array(const std::array<double, N>& a) {
   std::array<S, N> r{};
   for (std::size_t i = 0; i < N; ++i) r[i] = from_double<S>(a[i]);
   return r;
 }
-template <class S>
-Vec3<S> vec3(const Vec3<double>& v) {
+template <class S> Vec3<S> vec3(const Vec3<double>& v) {
   return Vec3<S>(from_double<S>(v[0]), from_double<S>(v[1]), from_double<S>(v[2]));
 }
 }  // namespace convert_detail
 
-template <class S>
-ArmParams<S> convert_params(const ArmParams<double>& p) {
+template <class S> ArmParams<S> convert_params(const ArmParams<double>& p) {
   using convert_detail::array;
   ArmParams<S> r{};
   r.base_mass_kg = from_double<decltype(r.base_mass_kg)>(p.base_mass_kg);
@@ -38,13 +35,13 @@ ArmParams<S> convert_params(const ArmParams<double>& p) {
   r.distal_mass_kg = array<typename decltype(r.distal_mass_kg)::value_type>(p.distal_mass_kg);
   r.length_m = array<typename decltype(r.length_m)::value_type>(p.length_m);
   r.rod_com_m = array<typename decltype(r.rod_com_m)::value_type>(p.rod_com_m);
-  r.inertia_about_joint_kgm2 = array<typename decltype(r.inertia_about_joint_kgm2)::value_type>(p.inertia_about_joint_kgm2);
+  r.inertia_about_joint_kgm2 =
+      array<typename decltype(r.inertia_about_joint_kgm2)::value_type>(p.inertia_about_joint_kgm2);
   r.joint_damping_Nms_rad = array<typename decltype(r.joint_damping_Nms_rad)::value_type>(p.joint_damping_Nms_rad);
   return r;
 }
 
-template <class S>
-ControlParams<S> convert_params(const ControlParams<double>& p) {
+template <class S> ControlParams<S> convert_params(const ControlParams<double>& p) {
   ControlParams<S> r{};
   r.kd_x_1_s = from_double<decltype(r.kd_x_1_s)>(p.kd_x_1_s);
   r.kd_y_1_s = from_double<decltype(r.kd_y_1_s)>(p.kd_y_1_s);
@@ -73,8 +70,7 @@ ControlParams<S> convert_params(const ControlParams<double>& p) {
   return r;
 }
 
-template <class S>
-ScenarioParams<S> convert_params(const ScenarioParams<double>& p) {
+template <class S> ScenarioParams<S> convert_params(const ScenarioParams<double>& p) {
   ScenarioParams<S> r{};
   r.strategy = p.strategy;
   r.q0_rad = convert_detail::vec3<Angle_rad<S>>(p.q0_rad);

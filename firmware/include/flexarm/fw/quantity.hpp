@@ -27,104 +27,95 @@ struct FixedPoint {};
 /// Quantity tags: name, unit and fixed-point exponent (value = raw * 2^kFixedExp, int32
 /// raw, so the range is +-2^(31 + kFixedExp)). Exponents: docs/fixed-point.md, range table.
 namespace tag {
-#define FLEXARM_QUANTITY(NAME, UNIT, EXP)             \
-  struct NAME {                                      \
-    static constexpr const char* kName = #NAME;      \
-    static constexpr const char* kUnit = UNIT;       \
-    static constexpr int kFixedExp = EXP;            \
+#define FLEXARM_QUANTITY(NAME, UNIT, EXP)       \
+  struct NAME {                                 \
+    static constexpr const char* kName = #NAME; \
+    static constexpr const char* kUnit = UNIT;  \
+    static constexpr int kFixedExp = EXP;       \
   };
 // --- model ---------------------------------------------------------------------------
-FLEXARM_QUANTITY(Angle, "rad", -29)              // joint and absolute link angles
-FLEXARM_QUANTITY(Rate, "rad/s", -27)             // joint and absolute link speeds
-FLEXARM_QUANTITY(Unit, "1", -30)                 // sin, cos, unit vectors, 0/1 selectors
-FLEXARM_QUANTITY(Position, "m", -31)             // arm geometry, joint/CoM/tip positions, J_e
-FLEXARM_QUANTITY(PointAccel, "m/s^2", -27)       // velocity-product accelerations, Jdot_e qdot
+FLEXARM_QUANTITY(Angle, "rad", -29)         // joint and absolute link angles
+FLEXARM_QUANTITY(Rate, "rad/s", -27)        // joint and absolute link speeds
+FLEXARM_QUANTITY(Unit, "1", -30)            // sin, cos, unit vectors, 0/1 selectors
+FLEXARM_QUANTITY(Position, "m", -31)        // arm geometry, joint/CoM/tip positions, J_e
+FLEXARM_QUANTITY(PointAccel, "m/s^2", -27)  // velocity-product accelerations, Jdot_e qdot
 FLEXARM_QUANTITY(Mass, "kg", -28)
-FLEXARM_QUANTITY(Area, "m^2", -30)               // J_c^T J_c entries
-FLEXARM_QUANTITY(Inertia, "kg m^2", -33)         // H_m, link inertias
-FLEXARM_QUANTITY(Coupling, "kg m", -32)          // h_bm, mass moments
-FLEXARM_QUANTITY(Force, "N", -26)                // hdot_bm qdot, w_m, base forces
-FLEXARM_QUANTITY(Torque, "Nm", -30)              // c_m, tau
-FLEXARM_QUANTITY(Kernel, "m^2", -34)             // k = J_e row 0 x row 1
-FLEXARM_QUANTITY(DetA, "kg m^3", -37)            // det A, lambda
-FLEXARM_QUANTITY(Momentum, "Ns", -30)            // l_m = h_bm qdot
+FLEXARM_QUANTITY(Area, "m^2", -30)        // J_c^T J_c entries
+FLEXARM_QUANTITY(Inertia, "kg m^2", -33)  // H_m, link inertias
+FLEXARM_QUANTITY(Coupling, "kg m", -32)   // h_bm, mass moments
+FLEXARM_QUANTITY(Force, "N", -26)         // hdot_bm qdot, w_m, base forces
+FLEXARM_QUANTITY(Torque, "Nm", -30)       // c_m, tau
+FLEXARM_QUANTITY(Kernel, "m^2", -34)      // k = J_e row 0 x row 1
+FLEXARM_QUANTITY(DetA, "kg m^3", -37)     // det A, lambda
+FLEXARM_QUANTITY(Momentum, "Ns", -30)     // l_m = h_bm qdot
 // --- pseudo-inverses -----------------------------------------------------------------
-FLEXARM_QUANTITY(Gram, "m^2", -32)               // J J^T
-FLEXARM_QUANTITY(GramDet, "m^4", -40)            // det(J J^T)
-FLEXARM_QUANTITY(GramInv, "1/m^2", -15)          // (J J^T)^-1
-FLEXARM_QUANTITY(Pinv, "1/m", -22)               // J^+ entries, dqdd/d(a_b)
+FLEXARM_QUANTITY(Gram, "m^2", -32)       // J J^T
+FLEXARM_QUANTITY(GramDet, "m^4", -40)    // det(J J^T)
+FLEXARM_QUANTITY(GramInv, "1/m^2", -15)  // (J J^T)^-1
+FLEXARM_QUANTITY(Pinv, "1/m", -22)       // J^+ entries, dqdd/d(a_b)
 // --- law -----------------------------------------------------------------------------
-FLEXARM_QUANTITY(Deflection, "m", -33)           // base deflection x_b
-FLEXARM_QUANTITY(BaseVelocity, "m/s", -32)       // base speed v_b
-FLEXARM_QUANTITY(BaseAccel, "m/s^2", -27)        // base acceleration a_b
-FLEXARM_QUANTITY(TipVelocity, "m/s", -30)        // tip speed (absolute), path speeds
-FLEXARM_QUANTITY(TipAccel, "m/s^2", -27)         // vdot_e^r, tip and CoM accelerations
-FLEXARM_QUANTITY(ComSpeed, "m/s", -30)           // v_cx, its references
-FLEXARM_QUANTITY(JointAccel, "rad/s^2", -24)     // qdd
-FLEXARM_QUANTITY(NullCoef, "1/(m^2 s^2)", -15)   // beta (w_m^r - hdot qdot - h_bm J^+ u)
-FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -14) // beta h_bm dqdd/d(a_b)
-FLEXARM_QUANTITY(Beta, "1/(kg m^3)", -14)        // beta and its thresholds
-FLEXARM_QUANTITY(InvDetA, "1/(kg m^3)", -14)     // 1/det A for the threshold tests: clamped, never saturates (exempt)
-FLEXARM_QUANTITY(BetaDen, "kg^2 m^6", -50)       // det A^2 + lambda^2
-FLEXARM_QUANTITY(Ratio, "1", -28)                // gamma, gains without unit
-FLEXARM_QUANTITY(Time, "s", -25)                 // t, durations (range 64 s: see docs/fixed-point.md)
-FLEXARM_QUANTITY(PathParam, "1", -29)            // s
-FLEXARM_QUANTITY(PathRate, "1/s", -25)           // ds/dt
-FLEXARM_QUANTITY(PathAccel, "1/s^2", -25)        // d2s/dt2
-FLEXARM_QUANTITY(InvTime, "1/s", -24)            // 1/duration
-FLEXARM_QUANTITY(QuinticCoef, "1", -23)          // quintic boundary terms v0 d, a0 d^2 and ds/dr
-FLEXARM_QUANTITY(QuinticDeriv, "1", -26)         // quintic basis derivatives, smoothstep Horner sums
-FLEXARM_QUANTITY(Integer, "1", 0)                // small integer coefficients
-FLEXARM_QUANTITY(InvLength, "1/m", -23)          // 1 / path length
+FLEXARM_QUANTITY(Deflection, "m", -33)            // base deflection x_b
+FLEXARM_QUANTITY(BaseVelocity, "m/s", -32)        // base speed v_b
+FLEXARM_QUANTITY(BaseAccel, "m/s^2", -27)         // base acceleration a_b
+FLEXARM_QUANTITY(TipVelocity, "m/s", -30)         // tip speed (absolute), path speeds
+FLEXARM_QUANTITY(TipAccel, "m/s^2", -27)          // vdot_e^r, tip and CoM accelerations
+FLEXARM_QUANTITY(ComSpeed, "m/s", -30)            // v_cx, its references
+FLEXARM_QUANTITY(JointAccel, "rad/s^2", -24)      // qdd
+FLEXARM_QUANTITY(NullCoef, "1/(m^2 s^2)", -15)    // beta (w_m^r - hdot qdot - h_bm J^+ u)
+FLEXARM_QUANTITY(NullCoefPerAccel, "1/m^3", -14)  // beta h_bm dqdd/d(a_b)
+FLEXARM_QUANTITY(Beta, "1/(kg m^3)", -14)         // beta and its thresholds
+FLEXARM_QUANTITY(InvDetA, "1/(kg m^3)", -14)      // 1/det A for the threshold tests: clamped, never saturates (exempt)
+FLEXARM_QUANTITY(BetaDen, "kg^2 m^6", -50)        // det A^2 + lambda^2
+FLEXARM_QUANTITY(Ratio, "1", -28)                 // gamma, gains without unit
+FLEXARM_QUANTITY(Time, "s", -25)                  // t, durations (range 64 s: see docs/fixed-point.md)
+FLEXARM_QUANTITY(PathParam, "1", -29)             // s
+FLEXARM_QUANTITY(PathRate, "1/s", -25)            // ds/dt
+FLEXARM_QUANTITY(PathAccel, "1/s^2", -25)         // d2s/dt2
+FLEXARM_QUANTITY(InvTime, "1/s", -24)             // 1/duration
+FLEXARM_QUANTITY(QuinticCoef, "1", -23)           // quintic boundary terms v0 d, a0 d^2 and ds/dr
+FLEXARM_QUANTITY(QuinticDeriv, "1", -26)          // quintic basis derivatives, smoothstep Horner sums
+FLEXARM_QUANTITY(Integer, "1", 0)                 // small integer coefficients
+FLEXARM_QUANTITY(InvLength, "1/m", -23)           // 1 / path length
 // --- base estimator (Phi, Gamma, L element by element) ------------------------------
-FLEXARM_QUANTITY(EstPhi01, "s", -40)             // Phi(0,1) ~ 1e-3
-FLEXARM_QUANTITY(EstPhi10, "1/s", -31)           // Phi(1,0) ~ -k_b / H_b dt
-FLEXARM_QUANTITY(EstGamma0, "s^2", -50)          // Gamma(0) ~ dt^2 / 2
-FLEXARM_QUANTITY(EstGamma1, "s", -40)            // Gamma(1) ~ dt
-FLEXARM_QUANTITY(EstGainV, "1/s", -20)           // L(1)
+FLEXARM_QUANTITY(EstPhi01, "s", -40)     // Phi(0,1) ~ 1e-3
+FLEXARM_QUANTITY(EstPhi10, "1/s", -31)   // Phi(1,0) ~ -k_b / H_b dt
+FLEXARM_QUANTITY(EstGamma0, "s^2", -50)  // Gamma(0) ~ dt^2 / 2
+FLEXARM_QUANTITY(EstGamma1, "s", -40)    // Gamma(1) ~ dt
+FLEXARM_QUANTITY(EstGainV, "1/s", -20)   // L(1)
 // --- parameters ------------------------------------------------------------------------
-FLEXARM_QUANTITY(Gain_1_s, "1/s", -20)           // K_d, k_m, k_l
-FLEXARM_QUANTITY(Gain_1_s2, "1/s^2", -12)        // K_p
-FLEXARM_QUANTITY(Damping, "Ns/m", -24)           // g_b, d_b
-FLEXARM_QUANTITY(Stiffness, "N/m", -21)          // k_b
-FLEXARM_QUANTITY(JointDamping, "Nms/rad", -30)   // D_m
-FLEXARM_QUANTITY(Count, "1", -16)                // max_entries
+FLEXARM_QUANTITY(Gain_1_s, "1/s", -20)          // K_d, k_m, k_l
+FLEXARM_QUANTITY(Gain_1_s2, "1/s^2", -12)       // K_p
+FLEXARM_QUANTITY(Damping, "Ns/m", -24)          // g_b, d_b
+FLEXARM_QUANTITY(Stiffness, "N/m", -21)         // k_b
+FLEXARM_QUANTITY(JointDamping, "Nms/rad", -30)  // D_m
+FLEXARM_QUANTITY(Count, "1", -16)               // max_entries
 #undef FLEXARM_QUANTITY
 }  // namespace tag
 
-template <class S, class Tag>
-struct QuantityType {
+template <class S, class Tag> struct QuantityType {
   static_assert(std::is_arithmetic_v<S>, "unknown scalar family (specialise QuantityType)");
   using type = S;
 };
-template <class Tag>
-struct QuantityType<FixedPoint, Tag> {
-  using type = fx::Fixed<std::int32_t, Tag::kFixedExp>;
-};
+template <class Tag> struct QuantityType<FixedPoint, Tag> { using type = fx::Fixed<std::int32_t, Tag::kFixedExp>; };
 
 /// The type of quantity Tag in scalar family S.
-template <class S, class Tag>
-using Q = typename QuantityType<S, Tag>::type;
+template <class S, class Tag> using Q = typename QuantityType<S, Tag>::type;
 
 /// What a scalar family changes besides the types.
 ///  - kFixedArithmetic: fx::Fixed arithmetic (sticky status -> fault, fx::sincos);
 ///  - kFixedFormulas: the formulas written for fixed point where the double ones lose
 ///    range or precision there (the normalised quintic). The instrumented host family
 ///    takes them too, so that it measures the quantities the fixed-point code computes.
-template <class S>
-struct FamilyTraits {
+template <class S> struct FamilyTraits {
   static constexpr bool kFixedArithmetic = false;
   static constexpr bool kFixedFormulas = false;
 };
-template <>
-struct FamilyTraits<FixedPoint> {
+template <> struct FamilyTraits<FixedPoint> {
   static constexpr bool kFixedArithmetic = true;
   static constexpr bool kFixedFormulas = true;
 };
-template <class S>
-inline constexpr bool kIsFixed = FamilyTraits<S>::kFixedArithmetic;
-template <class S>
-inline constexpr bool kFixedFormulas = FamilyTraits<S>::kFixedFormulas;
+template <class S> inline constexpr bool kIsFixed = FamilyTraits<S>::kFixedArithmetic;
+template <class S> inline constexpr bool kFixedFormulas = FamilyTraits<S>::kFixedFormulas;
 
 // Unit-named aliases.
 template <class S> using Angle_rad = Q<S, tag::Angle>;
@@ -179,8 +170,7 @@ template <class S> using EstGamma1_s = Q<S, tag::EstGamma1>;
 template <class S> using EstGainV_1_s = Q<S, tag::EstGainV>;
 
 /// a / b as quantity T: plain division for double/float, fx::quotient for fixed point.
-template <class T, class A, class B>
-constexpr T quotient(A a, B b) {
+template <class T, class A, class B> constexpr T quotient(A a, B b) {
   if constexpr (fx::is_fixed_v<T>) {
     return fx::quotient<T>(a, b);
   } else {

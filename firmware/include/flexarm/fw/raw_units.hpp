@@ -22,8 +22,7 @@
 namespace flexarm::fw {
 
 namespace raw_detail {
-template <class T>
-constexpr void require_arithmetic() {
+template <class T> constexpr void require_arithmetic() {
   static_assert(std::is_arithmetic_v<T>, "fw raw_units: add a specialisation for this scalar type");
 }
 
@@ -37,8 +36,14 @@ struct Scale {
 constexpr Scale make_scale(double k) {  // used only to initialise constexpr constants
   double a = k < 0.0 ? -k : k;
   int e = 0;
-  while (a >= 2147483648.0) { a /= 2.0; --e; }
-  while (a < 1073741824.0) { a *= 2.0; ++e; }
+  while (a >= 2147483648.0) {
+    a /= 2.0;
+    --e;
+  }
+  while (a < 1073741824.0) {
+    a *= 2.0;
+    ++e;
+  }
   const auto t = static_cast<std::int64_t>(a);
   const std::int64_t r = (a - static_cast<double>(t)) >= 0.5 ? t + 1 : t;
   return {k < 0.0 ? -r : r, e};
@@ -49,16 +54,14 @@ constexpr double pow2(int e) {
   for (int i = 0; i < -e; ++i) r /= 2.0;
   return r;
 }
-template <class T>
-constexpr T scaled_fixed(std::int64_t raw, Scale k) {
+template <class T> constexpr T scaled_fixed(std::int64_t raw, Scale k) {
   // value = raw * k.raw * 2^-k.e; T's raw = value * 2^-T::kExponent
   return T::from_raw(fx::detail::rescale(raw * k.raw, -k.e - T::kExponent));
 }
 }  // namespace raw_detail
 
 /// Joint position (0x6064 encoder increments at the joint output) -> rad.
-template <class T>
-constexpr T position_rad(std::int32_t counts) {
+template <class T> constexpr T position_rad(std::int32_t counts) {
   if constexpr (fx::is_fixed_v<T>) {
     constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kRadPerCount);
     return raw_detail::scaled_fixed<T>(counts, kScale);
@@ -70,8 +73,7 @@ constexpr T position_rad(std::int32_t counts) {
 }
 
 /// Joint speed (0x2010, kVelocityCountsPerSecPerLsb counts/s per LSB) -> rad/s.
-template <class T>
-constexpr T velocity_rad_s(std::int16_t lsb) {
+template <class T> constexpr T velocity_rad_s(std::int16_t lsb) {
   if constexpr (fx::is_fixed_v<T>) {
     constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kRadPerSecPerLsb);
     return raw_detail::scaled_fixed<T>(lsb, kScale);
@@ -83,8 +85,7 @@ constexpr T velocity_rad_s(std::int16_t lsb) {
 }
 
 /// Base deflection (gauge 0x2100, kDeflectionNmPerLsb nm per LSB) -> m.
-template <class T>
-constexpr T deflection_m(std::int32_t lsb) {
+template <class T> constexpr T deflection_m(std::int32_t lsb) {
   if constexpr (fx::is_fixed_v<T>) {
     constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kDeflectionMPerLsb);
     return raw_detail::scaled_fixed<T>(lsb, kScale);
@@ -96,8 +97,7 @@ constexpr T deflection_m(std::int32_t lsb) {
 }
 
 /// Torque (0x6077 actual / 0x6071 target, per mille of 0x6076 rated torque) -> Nm.
-template <class T>
-constexpr T torque_Nm(std::int16_t permille) {
+template <class T> constexpr T torque_Nm(std::int16_t permille) {
   if constexpr (fx::is_fixed_v<T>) {
     constexpr raw_detail::Scale kScale = raw_detail::make_scale(hal::units::kTorqueNmPerLsb);
     return raw_detail::scaled_fixed<T>(permille, kScale);
@@ -114,8 +114,7 @@ constexpr T torque_Nm(std::int16_t permille) {
 /// Same arithmetic as the HAL's former torque_to_permille (and hal::units::
 /// torque_to_permille, which the emulated drives use): division by the LSB, then the
 /// +-0.5 offset and truncation.
-template <class T>
-constexpr std::int16_t torque_permille(T tau_Nm) {
+template <class T> constexpr std::int16_t torque_permille(T tau_Nm) {
   if constexpr (fx::is_fixed_v<T>) {
     // tau / LSB in integer arithmetic (ties away), then the PDO's symmetric range.
     constexpr raw_detail::Scale kPerRawLsb =
@@ -139,8 +138,7 @@ constexpr std::int16_t torque_permille(T tau_Nm) {
 }
 
 /// Time since an instant of the HAL clock (hal::Clock::now_ns, the 1 ms SYNC grid) -> s.
-template <class T>
-constexpr T time_s(std::uint64_t ns) {
+template <class T> constexpr T time_s(std::uint64_t ns) {
   if constexpr (fx::is_fixed_v<T>) {
     // ns * 2^-E / 10^9 = (ns * 2^(-E - 9)) / 5^9, exact integer arithmetic, rounded.
     static_assert(T::kExponent <= -9, "time_s: a format finer than 2^-9 s");

@@ -12,8 +12,7 @@
 namespace flexarm::fw {
 
 /// double -> T (T = a quantity type of the controller scalar family).
-template <class T>
-T from_double(double v) {
+template <class T> T from_double(double v) {
   if constexpr (fx::is_fixed_v<T>) {
     return fx::from_double<T>(v);  // round to nearest, ties away; saturates with the status flag
   } else {
@@ -22,8 +21,7 @@ T from_double(double v) {
 }
 
 /// S -> double.
-template <class S>
-double to_double(S v) {
+template <class S> double to_double(S v) {
   if constexpr (fx::is_fixed_v<S>) {
     return fx::to_double(v);
   } else {

@@ -35,15 +35,15 @@ namespace flexarm::fw {
 /// Every step of the controller's life that can fail, in order (start-up and cycle).
 enum class Step : std::uint8_t {
   kNone = 0,
-  kWaitBoot,        ///< boot-up / heartbeat of the node not seen
-  kWriteMode,       ///< 0x6060 = 10
-  kWriteMaxTorque,  ///< 0x6072
+  kWaitBoot,                ///< boot-up / heartbeat of the node not seen
+  kWriteMode,               ///< 0x6060 = 10
+  kWriteMaxTorque,          ///< 0x6072
   kWriteHeartbeatConsumer,  ///< 0x1016:01
   kWriteRpdoDeadline,       ///< 0x1400:05
   kWriteAbortOption,        ///< 0x6007 = 3
   kWriteProducerHeartbeat,  ///< 0x1017 (gauge)
-  kReadBack,        ///< value read back differs from the written one
-  kNmtStart,        ///< NMT start could not be sent
+  kReadBack,                ///< value read back differs from the written one
+  kNmtStart,                ///< NMT start could not be sent
 };
 
 constexpr const char* step_name(Step s) {
@@ -116,10 +116,10 @@ struct StartupParams {
   /// platform sets it from ControlParams::torque_limit_Nm (max_torque_permille_for).
   std::uint16_t max_torque_permille = kMaxTorquePermille;
   std::uint16_t heartbeat_consumer_ms = hal::canopen::kHeartbeatConsumer_ms;  ///< 0x1016
-  std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;          ///< 0x1400:05
-  std::int16_t abort_connection_option = 3;       ///< 0x6007: quick stop
+  std::uint16_t rpdo_deadline_ms = hal::canopen::kRpdoDeadline_ms;            ///< 0x1400:05
+  std::int16_t abort_connection_option = 3;                                   ///< 0x6007: quick stop
   std::uint16_t producer_heartbeat_ms = hal::canopen::kHeartbeatProducer_ms;  ///< 0x1017
-  bool reset_communication = false;  ///< step 0: NMT reset communication first
+  bool reset_communication = false;                                           ///< step 0: NMT reset communication first
 };
 
 /// One SDO configuration item.
@@ -222,16 +222,14 @@ class Startup {
   [[nodiscard]] std::uint8_t booted_again() const {
     for (std::size_t i = 0; i < kNodes; ++i) {
       const std::uint64_t n = heartbeat(i).boot_ups;
-      const bool again = p_.reset_communication ? n > boot_ups0_[i] + 1
-                                                : phase_ != Phase::kWaitBoot && n != boot_ups_seen_[i];
+      const bool again =
+          p_.reset_communication ? n > boot_ups0_[i] + 1 : phase_ != Phase::kWaitBoot && n != boot_ups_seen_[i];
       if (again) return node_def(i).id;
     }
     return 0;
   }
   /// The SDO items of a node by its role: the drive items, or the gauge's one.
-  [[nodiscard]] static std::size_t items_of(std::size_t node_index) {
-    return is_drive(node_index) ? kDriveItems : 1;
-  }
+  [[nodiscard]] static std::size_t items_of(std::size_t node_index) { return is_drive(node_index) ? kDriveItems : 1; }
   [[nodiscard]] const ConfigItem& item(std::size_t node_index, std::size_t k) const {
     if (is_drive(node_index)) return drive_items_[k];
     return gauge_item_;

@@ -12,8 +12,7 @@
 namespace flexarm::fw {
 
 /// Path parameter and its first two time derivatives.
-template <class S>
-struct PathPoint {
+template <class S> struct PathPoint {
   PathParam_1<S> s = PathParam_1<S>(0);
   PathRate_1_s<S> sd_1_s = PathRate_1_s<S>(0);
   PathAccel_1_s2<S> sdd_1_s2 = PathAccel_1_s2<S>(0);
@@ -31,24 +30,23 @@ struct PathPoint {
 ///    (~1e-4 1/s^5) and tau^5 (9^5) in one 32-bit format, and even normalised its
 ///    coefficients need range 160 and resolution 3e-8 at once (docs/fixed-point.md,
 ///    "Where precision is lost").
-template <class S>
-struct Quintic {
+template <class S> struct Quintic {
   Time_s<S> t0_s = Time_s<S>(0);
   Time_s<S> duration_s = Time_s<S>(1);
   std::array<QuinticCoef_1<S>, 6> c{QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0),
                                     QuinticCoef_1<S>(0), QuinticCoef_1<S>(0), QuinticCoef_1<S>(0)};  ///< double, float
   // Fixed point (kFixedFormulas):
   PathParam_1<S> s0 = PathParam_1<S>(0);
-  PathParam_1<S> h = PathParam_1<S>(0);             ///< s1 - s0
-  QuinticCoef_1<S> v0_d = QuinticCoef_1<S>(0);      ///< v0 duration
-  QuinticCoef_1<S> a0_d2 = QuinticCoef_1<S>(0);     ///< a0 duration^2
+  PathParam_1<S> h = PathParam_1<S>(0);          ///< s1 - s0
+  QuinticCoef_1<S> v0_d = QuinticCoef_1<S>(0);   ///< v0 duration
+  QuinticCoef_1<S> a0_d2 = QuinticCoef_1<S>(0);  ///< a0 duration^2
   InvTime_1_s<S> inv_duration_1_s = InvTime_1_s<S>(1);
 };
 
 /// Quintic from (s0, v0, a0) at t0 to (s1, 0, 0) at t0 + duration.
 template <class S>
-constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathParam_1<S> s0,
-                                     PathRate_1_s<S> v0, PathAccel_1_s2<S> a0, PathParam_1<S> s1) {
+constexpr Quintic<S> quintic_to_rest(Time_s<S> t0_s, Time_s<S> duration_s, PathParam_1<S> s0, PathRate_1_s<S> v0,
+                                     PathAccel_1_s2<S> a0, PathParam_1<S> s1) {
   Quintic<S> q{};
   q.t0_s = t0_s;
   q.duration_s = duration_s;
@@ -85,16 +83,17 @@ namespace detail {
 /// to a shift (out of line: a run-time conversion per coefficient and a 64-bit division,
 /// docs/cross.md).
 template <class S, class T>
-[[gnu::always_inline]] constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4, int k5, bool half) {
+[[gnu::always_inline]] constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4,
+                                         int k5, bool half) {
   using I = Q<S, tag::Integer>;
-  const auto sum = ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
+  const auto sum =
+      ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
   if (!half) return T(sum);
   return quotient<T>(T(sum), I(2));
 }
 }  // namespace detail
 
-template <class S>
-constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
+template <class S> constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
   PathPoint<S> p{};
   if constexpr (kFixedFormulas<S>) {
     using U = Unit_1<S>;
@@ -102,7 +101,7 @@ constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
     using PP = PathParam_1<S>;
     const Time_s<S> tau = Time_s<S>(t_s - q.t0_s);
     const bool after = q.duration_s < tau;
-    U r = after ? U(1) : U(tau * q.inv_duration_1_s);   // r in [0, 1]: Q1.30
+    U r = after ? U(1) : U(tau * q.inv_duration_1_s);  // r in [0, 1]: Q1.30
     if (r < U(0)) r = U(0);
     if (U(1) < r) r = U(1);
     std::array<U, 6> rp{U(1), r, U(0), U(0), U(0), U(0)};
@@ -142,26 +141,23 @@ constexpr PathPoint<S> evaluate(const Quintic<S>& q, Time_s<S> t_s) {
 }
 
 /// The desired path: x_e^d(s) = start + s * length * direction (direction = -x).
-template <class S>
-struct LinePath {
+template <class S> struct LinePath {
   Vec2<Position_m<S>> start_m = Vec2<Position_m<S>>::Zero();
   Position_m<S> length_m = Position_m<S>(0.028);
   Vec2<Unit_1<S>> direction = Vec2<Unit_1<S>>(Unit_1<S>(-1), Unit_1<S>(0));
 };
 
 /// Tip position, speed and acceleration on the path for a given path point.
-template <class S>
-struct TipTarget {
+template <class S> struct TipTarget {
   Vec2<Position_m<S>> x_m;
   Vec2<TipVelocity_m_s<S>> v_m_s;
   Vec2<TipAccel_m_s2<S>> a_m_s2;
 };
 
-template <class S>
-TipTarget<S> tip_target(const LinePath<S>& path, const PathPoint<S>& p) {
+template <class S> TipTarget<S> tip_target(const LinePath<S>& path, const PathPoint<S>& p) {
   const Vec2<Position_m<S>> u = (path.length_m * path.direction).template cast<Position_m<S>>();
-  return {(path.start_m + p.s * u).template cast<Position_m<S>>(),
-          (p.sd_1_s * u).template cast<TipVelocity_m_s<S>>(), (p.sdd_1_s2 * u).template cast<TipAccel_m_s2<S>>()};
+  return {(path.start_m + p.s * u).template cast<Position_m<S>>(), (p.sd_1_s * u).template cast<TipVelocity_m_s<S>>(),
+          (p.sdd_1_s2 * u).template cast<TipAccel_m_s2<S>>()};
 }
 
 /// Reparameterisation s = s(x_ex): project a tip state onto the path.
@@ -176,11 +172,18 @@ PathPoint<S> project_onto_path(const LinePath<S>& path, const Vec2<Position_m<S>
 }
 
 /// Quintic smoothstep sigma(r) = 10 r^3 - 15 r^4 + 6 r^5 on [0, 1] and its derivative.
-template <class S>
-constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) {
+template <class S> constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) {
   using R = Ratio_1<S>;
-  if (r <= R(0)) { sigma = R(0); dsigma = R(0); return; }
-  if (R(1) <= r) { sigma = R(1); dsigma = R(0); return; }
+  if (r <= R(0)) {
+    sigma = R(0);
+    dsigma = R(0);
+    return;
+  }
+  if (R(1) <= r) {
+    sigma = R(1);
+    dsigma = R(0);
+    return;
+  }
   if constexpr (kFixedFormulas<S>) {
     using U = Unit_1<S>;
     std::array<U, 6> rp{U(1), U(r), U(0), U(0), U(0), U(0)};
@@ -195,8 +198,7 @@ constexpr void smoothstep5(Ratio_1<S> r, Ratio_1<S>& sigma, Ratio_1<S>& dsigma) 
 }
 
 /// A smooth speed ramp from `from` at t0 to `to` at t0 + duration (held after).
-template <class S>
-struct SpeedRamp {
+template <class S> struct SpeedRamp {
   Time_s<S> t0_s = Time_s<S>(0);
   Time_s<S> duration_s = Time_s<S>(0);
   ComSpeed_m_s<S> from_m_s = ComSpeed_m_s<S>(0);

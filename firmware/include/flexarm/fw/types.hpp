@@ -13,9 +13,9 @@
 namespace flexarm::fw {
 
 /// Joints of the arm. The maths needs exactly three: the null-space kernel of J_e (2x3)
-/// is the cross product of its two rows (compute_model in model.hpp, where a static_assert checks it), and Vec3/Mat3 below are the
-/// joint-space vectors and matrices. The bus has one drive per joint (fw/cycle_bus.hpp
-/// checks the node table against it).
+/// is the cross product of its two rows (compute_model in model.hpp, where a
+/// static_assert checks it), and Vec3/Mat3 below are the joint-space vectors and matrices.
+/// The bus has one drive per joint (fw/cycle_bus.hpp checks the node table against it).
 inline constexpr int kJoints = 3;
 
 template <class S> using Vec2 = Eigen::Matrix<S, 2, 1>;
@@ -29,10 +29,19 @@ template <class S> using Mat32 = Eigen::Matrix<S, 3, 2>;
 namespace math {
 // float: float_trig.hpp (non-templates, preferred); double: the C library's (the HIL
 // trace and the simulator's results were computed with glibc's).
-template <class S> auto sin(S x) { using std::sin; return sin(x); }
-template <class S> auto cos(S x) { using std::cos; return cos(x); }
+template <class S> auto sin(S x) {
+  using std::sin;
+  return sin(x);
+}
+template <class S> auto cos(S x) {
+  using std::cos;
+  return cos(x);
+}
 template <class S> S abs(S x) { return x < S(0) ? -x : x; }
-template <class S> bool isfinite(S x) { using std::isfinite; return isfinite(x); }
+template <class S> bool isfinite(S x) {
+  using std::isfinite;
+  return isfinite(x);
+}
 }  // namespace math
 
 }  // namespace flexarm::fw

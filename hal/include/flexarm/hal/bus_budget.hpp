@@ -12,7 +12,7 @@
 namespace flexarm::hal::budget {
 
 inline constexpr std::uint32_t kBitrate_bit_s = 1000000;  ///< 1 Mbit/s
-inline constexpr double kMaxCyclicLoad = 0.80;           ///< design limit (tested)
+inline constexpr double kMaxCyclicLoad = 0.80;            ///< design limit (tested)
 
 constexpr std::uint32_t worst_bits(std::uint32_t data_bytes) { return 55 + 10 * data_bytes; }
 constexpr std::uint32_t best_bits(std::uint32_t data_bytes) { return 47 + 8 * data_bytes; }
@@ -41,9 +41,7 @@ constexpr std::uint32_t cyclic_best_bits() {
   for (const auto& f : kCyclic) b += f.count * best_bits(f.dlc);
   return b;
 }
-constexpr std::uint32_t bits_per_cycle() {
-  return kBitrate_bit_s / (1000000 / canopen::kCyclePeriod_us);
-}
+constexpr std::uint32_t bits_per_cycle() { return kBitrate_bit_s / (1000000 / canopen::kCyclePeriod_us); }
 
 /// Sporadic traffic, as average bits per cycle at its maximum rate:
 /// heartbeats of 5 producers (3 drives, gauge, master) every 0x1017 ms; the three
@@ -53,8 +51,7 @@ constexpr double heartbeat_bits_per_cycle() {
   return 5.0 * worst_bits(1) * canopen::kCyclePeriod_us / (canopen::kHeartbeatProducer_ms * 1000.0);
 }
 constexpr double status_worst_bits_per_cycle() {
-  return 3.0 * worst_bits(pdo::kDriveTpdo2.dlc) * canopen::kCyclePeriod_us /
-         (canopen::kStatusInhibit_100us * 100.0);
+  return 3.0 * worst_bits(pdo::kDriveTpdo2.dlc) * canopen::kCyclePeriod_us / (canopen::kStatusInhibit_100us * 100.0);
 }
 
 }  // namespace flexarm::hal::budget

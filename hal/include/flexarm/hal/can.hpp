@@ -14,10 +14,10 @@ struct CanFrame {
   static constexpr std::size_t kMaxClassicalLen = 8;
   static constexpr std::size_t kMaxFdLen = 64;
 
-  std::uint32_t id = 0;          ///< 11-bit identifier (COB-ID)
-  std::uint8_t len = 0;          ///< payload length in bytes (DLC decoded)
-  bool fd = false;               ///< CAN FD frame (len may exceed 8)
-  bool rtr = false;              ///< remote transmission request
+  std::uint32_t id = 0;  ///< 11-bit identifier (COB-ID)
+  std::uint8_t len = 0;  ///< payload length in bytes (DLC decoded)
+  bool fd = false;       ///< CAN FD frame (len may exceed 8)
+  bool rtr = false;      ///< remote transmission request
   std::array<std::uint8_t, kMaxFdLen> data{};
 
   friend bool operator==(const CanFrame&, const CanFrame&) = default;
@@ -56,9 +56,9 @@ enum class CanBusState : std::uint8_t {
 struct CanPortCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t rx_frames = 0;
-  std::uint64_t tx_dropped = 0;      ///< send refused (buffer full, interface down)
-  std::uint64_t rx_filtered = 0;     ///< frames dropped by the (user-space) filter
-  std::uint64_t error_frames = 0;    ///< error frames / controller error reports seen
+  std::uint64_t tx_dropped = 0;    ///< send refused (buffer full, interface down)
+  std::uint64_t rx_filtered = 0;   ///< frames dropped by the (user-space) filter
+  std::uint64_t error_frames = 0;  ///< error frames / controller error reports seen
   /// Frames the receive queue lost (SocketCAN: SO_RXQ_OVFL; memory port: ring full).
   /// A lost frame is a fault for the cycle: it may have been any node's feedback.
   std::uint64_t rx_overflow = 0;

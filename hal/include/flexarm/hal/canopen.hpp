@@ -75,12 +75,11 @@ constexpr bool node_table_ok() {
 static_assert(node_table_ok(), "kNodes: ids 1..126 distinct, per-role indices 0..n-1, distinct arrival bits < 8");
 static_assert(kGaugeCount == 1, "the cycle's base estimator reads one gauge");
 
-template <std::size_t... I>
-constexpr std::array<NodeId, sizeof...(I)> drive_ids(std::index_sequence<I...> /*unused*/) {
+template <std::size_t... I> constexpr std::array<NodeId, sizeof...(I)> drive_ids(std::index_sequence<I...> /*unused*/) {
   return {node_id_of(NodeRole::kDrive, I)...};
 }
 inline constexpr std::array<NodeId, kDriveCount> kDriveNodeIds =
-    drive_ids(std::make_index_sequence<kDriveCount>{});  ///< joint 1..n drives (CiA 402)
+    drive_ids(std::make_index_sequence<kDriveCount>{});                  ///< joint 1..n drives (CiA 402)
 inline constexpr NodeId kGaugeNodeId = node_id_of(NodeRole::kGauge, 0);  ///< base strain gauge (CiA 301)
 /// Node id -> its position in kNodes plus one (0: not a node of the table); the
 /// master's receive path looks a frame's device up here.
@@ -113,14 +112,25 @@ inline constexpr std::uint32_t kHeartbeat = 0x700;
 inline constexpr std::uint32_t kMaxStdId = 0x7FF;
 }  // namespace cob
 
-constexpr std::uint32_t cob_id(std::uint32_t function_base, NodeId node) {
-  return function_base + node;
-}
+constexpr std::uint32_t cob_id(std::uint32_t function_base, NodeId node) { return function_base + node; }
 
 /// Which communication object a received COB-ID is (predefined connection set).
 enum class CobKind : std::uint8_t {
-  kUnknown, kNmt, kSync, kEmcy, kTpdo1, kRpdo1, kTpdo2, kRpdo2, kTpdo3, kRpdo3, kTpdo4,
-  kRpdo4, kSdoTx, kSdoRx, kHeartbeat,
+  kUnknown,
+  kNmt,
+  kSync,
+  kEmcy,
+  kTpdo1,
+  kRpdo1,
+  kTpdo2,
+  kRpdo2,
+  kTpdo3,
+  kRpdo3,
+  kTpdo4,
+  kRpdo4,
+  kSdoTx,
+  kSdoRx,
+  kHeartbeat,
 };
 struct CobInfo {
   CobKind kind = CobKind::kUnknown;
@@ -153,15 +163,15 @@ constexpr CobInfo classify(std::uint32_t id) {
 }
 
 // ---------------------------------------------------------------- timing (one place)
-inline constexpr std::uint32_t kCyclePeriod_us = 1000;    ///< 0x1006, 1 kHz control cycle
-inline constexpr std::uint32_t kSyncWindow_us = 900;      ///< 0x1007, synchronous window
-inline constexpr std::uint8_t kSyncCounterOverflow = 240;  ///< 0x1019 (counter 1..240)
+inline constexpr std::uint32_t kCyclePeriod_us = 1000;       ///< 0x1006, 1 kHz control cycle
+inline constexpr std::uint32_t kSyncWindow_us = 900;         ///< 0x1007, synchronous window
+inline constexpr std::uint8_t kSyncCounterOverflow = 240;    ///< 0x1019 (counter 1..240)
 inline constexpr std::uint16_t kHeartbeatProducer_ms = 100;  ///< 0x1017, every node
 inline constexpr std::uint16_t kHeartbeatConsumer_ms = 250;  ///< 0x1016, 2.5 periods
-inline constexpr std::uint16_t kRpdoDeadline_ms = 3;  ///< 0x1400:05 on the drives; 3 cycles
-inline constexpr std::uint16_t kStatusInhibit_100us = 100;  ///< 0x1801:03, 10 ms
-inline constexpr std::uint16_t kStatusEventTimer_ms = 100;  ///< 0x1801:05, refresh
-inline constexpr std::uint32_t kSdoTimeout_ms = 50;         ///< client-side SDO timeout
+inline constexpr std::uint16_t kRpdoDeadline_ms = 3;         ///< 0x1400:05 on the drives; 3 cycles
+inline constexpr std::uint16_t kStatusInhibit_100us = 100;   ///< 0x1801:03, 10 ms
+inline constexpr std::uint16_t kStatusEventTimer_ms = 100;   ///< 0x1801:05, refresh
+inline constexpr std::uint32_t kSdoTimeout_ms = 50;          ///< client-side SDO timeout
 
 inline constexpr std::uint64_t kNsPerUs = 1000;
 inline constexpr std::uint64_t kNsPerMs = 1000000;
@@ -188,9 +198,7 @@ struct RxStats {
   std::uint64_t rtr = 0;
   std::uint64_t out_of_range = 0;
   std::uint64_t late = 0;  ///< synchronous PDO outside the SYNC window (0x1007)
-  [[nodiscard]] std::uint64_t rejected() const {
-    return wrong_id + wrong_len + rtr + out_of_range + late;
-  }
+  [[nodiscard]] std::uint64_t rejected() const { return wrong_id + wrong_len + rtr + out_of_range + late; }
 };
 /// Inline: called for every received frame.
 constexpr void count(RxStats& s, DecodeStatus st) {
@@ -253,8 +261,7 @@ void encode_sync_into(CanFrame& f, const Sync& s);
 /// Accepts DLC 0 (counter 0) and DLC 1 with counter 1..kSyncCounterOverflow.
 DecodeStatus decode_sync(const CanFrame& f, Sync& out);
 /// Next counter value: 1, 2, ..., overflow, 1, ... (CiA 301 0x1019).
-constexpr std::uint8_t next_sync_counter(std::uint8_t c,
-                                         std::uint8_t overflow = kSyncCounterOverflow) {
+constexpr std::uint8_t next_sync_counter(std::uint8_t c, std::uint8_t overflow = kSyncCounterOverflow) {
   return (c >= overflow || c == 0) ? std::uint8_t{1} : static_cast<std::uint8_t>(c + 1);
 }
 
@@ -283,16 +290,16 @@ inline constexpr std::uint16_t kCanOverrun = 0x8110;  ///< CAN overrun (objects 
 inline constexpr std::uint16_t kCanErrorPassive = 0x8120;
 inline constexpr std::uint16_t kHeartbeatError = 0x8130;  ///< life guard / heartbeat
 inline constexpr std::uint16_t kBusOffRecovered = 0x8140;
-inline constexpr std::uint16_t kPdoLength = 0x8210;  ///< PDO not processed, length error
+inline constexpr std::uint16_t kPdoLength = 0x8210;          ///< PDO not processed, length error
 inline constexpr std::uint16_t kPdoLengthExceeded = 0x8220;  ///< PDO longer than mapped
-inline constexpr std::uint16_t kSyncLength = 0x8240;  ///< unexpected SYNC data length
+inline constexpr std::uint16_t kSyncLength = 0x8240;         ///< unexpected SYNC data length
 inline constexpr std::uint16_t kRpdoTimeout = 0x8250;
 }  // namespace emcy_code
 
 struct Emcy {
   NodeId node = 0;
-  std::uint16_t error_code = 0;       ///< CiA 301 Table 21
-  std::uint8_t error_register = 0;    ///< 0x1001
+  std::uint16_t error_code = 0;     ///< CiA 301 Table 21
+  std::uint8_t error_register = 0;  ///< 0x1001
   std::array<std::uint8_t, 5> manufacturer{};
   friend bool operator==(const Emcy&, const Emcy&) = default;
 };

@@ -41,7 +41,7 @@ class CanopenJointDrive {
   void enable() { sm_.goal = cia402::Goal::kEnabled; }
   void disable() { sm_.goal = cia402::Goal::kDisabled; }
   void quick_stop() { sm_.goal = cia402::Goal::kQuickStop; }
-  void set_halt(bool halt) { sm_.halt = halt; }  ///< controlword bit 8; no state change
+  void set_halt(bool halt) { sm_.halt = halt; }      ///< controlword bit 8; no state change
   void fault_reset() { sm_.request_fault_reset(); }  ///< one rising edge of controlword bit 7 (15)
 
   /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
@@ -166,8 +166,8 @@ class Master {
 
   /// SDO client (one expedited transfer at a time). Responses on 0x580+N are routed to
   /// it by receive(); an abort it generates is sent right away.
-  bool sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data,
-                    std::uint8_t size, std::uint64_t now_ns);
+  bool sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data, std::uint8_t size,
+                    std::uint64_t now_ns);
   bool sdo_upload(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint64_t now_ns);
   /// Timeout check of the running transfer (sends the 0x05040000 abort once).
   void sdo_poll(std::uint64_t now_ns);

@@ -65,11 +65,11 @@ std::uint16_t statusword_bits(State s);
 
 // ---------------------------------------------------------------- commands
 enum class Command : std::uint8_t {
-  kShutdown,          ///< 0b0xx110: transitions 2, 6, 8
-  kSwitchOn,          ///< 0b0x0111: 3 (also "disable operation", 5)
-  kEnableOperation,   ///< 0b0x1111: 4, 16; from ready to switch on 3+4
-  kDisableVoltage,    ///< 0bxxxx0x: 7, 9, 10, 12
-  kQuickStop,         ///< 0bxxx01x: 7, 10, 11
+  kShutdown,         ///< 0b0xx110: transitions 2, 6, 8
+  kSwitchOn,         ///< 0b0x0111: 3 (also "disable operation", 5)
+  kEnableOperation,  ///< 0b0x1111: 4, 16; from ready to switch on 3+4
+  kDisableVoltage,   ///< 0bxxxx0x: 7, 9, 10, 12
+  kQuickStop,        ///< 0bxxx01x: 7, 10, 11
 };
 /// The command coded in bits 0-3 (bit 7 edge is handled by the state machine).
 Command decode_controlword(std::uint16_t controlword);

@@ -19,7 +19,7 @@ struct JointDriveState {
   std::int32_t position_counts = 0;  ///< joint output angle, encoder increments (0x6064)
   std::int16_t velocity_lsb = 0;     ///< joint speed, units::kVelocityCountsPerSecPerLsb counts/s (0x2010)
   std::int16_t torque_permille = 0;  ///< measured torque, per mille of 0x6076 rated torque (0x6077)
-  std::uint16_t statusword = 0; ///< last 0x6041
+  std::uint16_t statusword = 0;      ///< last 0x6041
   cia402::State state = cia402::State::kUnknown;
   std::uint64_t feedback_t_ns = 0;  ///< reception time of the last accepted feedback PDO
   std::uint64_t status_t_ns = 0;    ///< reception time of the last statusword
@@ -36,12 +36,12 @@ constexpr std::uint64_t age_ns(std::uint64_t sample_t_ns, std::uint64_t now_ns) 
 
 struct StrainGaugeState {
   std::int32_t deflection_lsb = 0;  ///< base deflection, units::kDeflectionNmPerLsb nm (gauge 0x2100)
-  std::uint64_t t_ns = 0;     ///< reception time of the last accepted sample
+  std::uint64_t t_ns = 0;           ///< reception time of the last accepted sample
   bool has_sample = false;
   /// The last TPDO1 carried the gauge's sensor-fault value (units::kInt32Invalid): no
   /// valid reading until the next valid sample.
   bool sensor_fault = false;
-  bool usable = false;        ///< fresh, heartbeat alive, node operational, no sensor fault
+  bool usable = false;  ///< fresh, heartbeat alive, node operational, no sensor fault
 };
 
 // ---------------------------------------------------------------- device concepts
@@ -66,10 +66,10 @@ template <class D>
 concept JointDrive = MonitoredNode<D> && requires(D& d, const D& cd, std::uint64_t now_ns, std::int16_t torque) {
   { cd.evaluate(now_ns) } -> std::same_as<JointDriveState>;  ///< `usable` evaluated at now_ns
   { cd.latest() } -> std::same_as<const JointDriveState&>;   ///< as received, `usable` not evaluated
-  { d.set_target_torque(torque) } -> std::same_as<bool>;    ///< for the next SYNC (0x6071)
-  d.enable();      ///< towards operation enabled (2, 3, 4)
-  d.disable();     ///< disable voltage: switch on disabled (7, 9, 10, 12)
-  d.quick_stop();  ///< quick stop (11): the drive ramps down per 0x605A
+  { d.set_target_torque(torque) } -> std::same_as<bool>;     ///< for the next SYNC (0x6071)
+  d.enable();                                                ///< towards operation enabled (2, 3, 4)
+  d.disable();                                               ///< disable voltage: switch on disabled (7, 9, 10, 12)
+  d.quick_stop();                                            ///< quick stop (11): the drive ramps down per 0x605A
 };
 
 /// The base strain gauge; sensor_faults(): TPDO1s with the sensor-fault value so far.

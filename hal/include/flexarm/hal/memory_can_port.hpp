@@ -13,8 +13,7 @@
 namespace flexarm::hal {
 
 /// Fixed-capacity FIFO ring of T.
-template <class T, std::size_t N>
-class Ring {
+template <class T, std::size_t N> class Ring {
  public:
   bool push(const T& v) {
     if (size_ == N) return false;
@@ -42,16 +41,14 @@ class Ring {
 /// The test side injects frames with inject() (stamped with the clock) and takes what the
 /// owner sent with take_tx(). Frames with a bad id/len are accepted on send (a bus would
 /// carry them) but counted in tx_dropped if the ring is full or the port is down.
-template <std::size_t N = 256>
-class MemoryCanPort final : public CanPort {
+template <std::size_t N = 256> class MemoryCanPort final : public CanPort {
  public:
   explicit MemoryCanPort(const Clock& clock) : clock_(clock) {}
 
   std::size_t send(std::span<const CanFrame> frames) override {
     std::size_t n = 0;
     for (const auto& f : frames) {
-      if (state_ == CanBusState::kBusOff || state_ == CanBusState::kInterfaceDown ||
-          !tx_.push(f)) {
+      if (state_ == CanBusState::kBusOff || state_ == CanBusState::kInterfaceDown || !tx_.push(f)) {
         ++counters_.tx_dropped;
         continue;
       }

@@ -24,7 +24,10 @@ struct Deadline {
     armed = true;
     reported = false;
   }
-  void disarm() { armed = false; reported = false; }
+  void disarm() {
+    armed = false;
+    reported = false;
+  }
   [[nodiscard]] bool expired(std::uint64_t now_ns) const {
     return armed && now_ns > last_ns && now_ns - last_ns > timeout_ns;
   }
@@ -50,9 +53,7 @@ struct HeartbeatConsumer {
   std::uint64_t count = 0;     ///< heartbeats (boot-ups included) seen
 
   HeartbeatConsumer() = default;
-  HeartbeatConsumer(canopen::NodeId n, std::uint64_t timeout_ns) : node(n) {
-    deadline.timeout_ns = timeout_ns;
-  }
+  HeartbeatConsumer(canopen::NodeId n, std::uint64_t timeout_ns) : node(n) { deadline.timeout_ns = timeout_ns; }
   void on_heartbeat(const canopen::Heartbeat& h, std::uint64_t t_ns) {
     if (h.node != node) return;
     if (h.state == canopen::NmtState::kBootUp) ++boot_ups;
@@ -77,8 +78,7 @@ struct SyncWindow {
   std::uint64_t missed_syncs = 0;  ///< gaps in the SYNC counter
 
   void on_sync(std::uint8_t counter, std::uint64_t t_ns) {
-    if (have_sync && counter != 0 && last_counter != 0 &&
-        counter != canopen::next_sync_counter(last_counter)) {
+    if (have_sync && counter != 0 && last_counter != 0 && counter != canopen::next_sync_counter(last_counter)) {
       ++missed_syncs;
     }
     last_sync_ns = t_ns;

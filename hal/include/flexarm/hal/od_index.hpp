@@ -38,10 +38,10 @@ constexpr std::uint16_t tpdo_comm(std::uint8_t n) { return static_cast<std::uint
 constexpr std::uint16_t tpdo_mapping(std::uint8_t n) { return static_cast<std::uint16_t>(kTpdoMappingFirst + n - 1); }
 
 // ---- manufacturer area (docs/can-protocol.md)
-inline constexpr std::uint16_t kVelocityActualScaled = 0x2010;   ///< drives: INT16 velocity
-inline constexpr std::uint16_t kVelocityScaling = 0x2011;        ///< drives: counts/s per LSB
-inline constexpr std::uint16_t kBaseDeflection = 0x2100;         ///< gauge: INT32 deflection
-inline constexpr std::uint16_t kDeflectionResolution = 0x2101;   ///< gauge: nm per LSB
+inline constexpr std::uint16_t kVelocityActualScaled = 0x2010;  ///< drives: INT16 velocity
+inline constexpr std::uint16_t kVelocityScaling = 0x2011;       ///< drives: counts/s per LSB
+inline constexpr std::uint16_t kBaseDeflection = 0x2100;        ///< gauge: INT32 deflection
+inline constexpr std::uint16_t kDeflectionResolution = 0x2101;  ///< gauge: nm per LSB
 
 // ---- CiA 402 drive profile
 inline constexpr std::uint16_t kAbortConnectionOption = 0x6007;

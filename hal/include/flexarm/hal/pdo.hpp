@@ -27,16 +27,15 @@ namespace flexarm::hal::pdo {
 
 /// One mapped object: CiA 301 mapping entry index<<16 | sub<<8 | bit length.
 struct Entry {
-  const char* name;        ///< signal name used in the DBC file
+  const char* name;  ///< signal name used in the DBC file
   std::uint16_t index;
   std::uint8_t sub;
   std::uint8_t bits;
   bool is_signed;
-  double si_per_lsb;       ///< DBC factor
-  const char* unit;        ///< DBC unit
+  double si_per_lsb;  ///< DBC factor
+  const char* unit;   ///< DBC unit
   [[nodiscard]] constexpr std::uint32_t mapping() const {
-    return (static_cast<std::uint32_t>(index) << 16) | (static_cast<std::uint32_t>(sub) << 8) |
-           bits;
+    return (static_cast<std::uint32_t>(index) << 16) | (static_cast<std::uint32_t>(sub) << 8) | bits;
   }
 };
 
@@ -47,7 +46,7 @@ inline constexpr std::uint32_t kCobIdNoRtr = 0x40000000u;
 enum class Direction : std::uint8_t { kRx, kTx };  ///< seen from the device (RPDO / TPDO)
 
 struct Def {
-  const char* name;                ///< DBC message name suffix
+  const char* name;  ///< DBC message name suffix
   Direction dir;
   std::uint8_t number;             ///< PDO number 1..4 -> 0x1400/0x1600/0x1800/0x1A00 + n-1
   std::uint32_t cob_base;          ///< predefined connection set base (+ node id)
@@ -63,9 +62,7 @@ struct Def {
   [[nodiscard]] constexpr std::uint16_t map_index() const {
     return dir == Direction::kRx ? obj::rpdo_mapping(number) : obj::tpdo_mapping(number);
   }
-  [[nodiscard]] constexpr std::uint32_t cob_id(canopen::NodeId node) const {
-    return cob_base + node;
-  }
+  [[nodiscard]] constexpr std::uint32_t cob_id(canopen::NodeId node) const { return cob_base + node; }
 };
 
 inline constexpr Entry kTargetTorque{"target_torque", obj::kTargetTorque, 0, 16, true, units::kTorqueNmPerLsb, "Nm"};
@@ -78,25 +75,29 @@ inline constexpr Entry kDriveFeedback[] = {
 inline constexpr Entry kStatusword{"statusword", obj::kStatusword, 0, 16, false, 1.0, ""};
 inline constexpr Entry kDeflection{"deflection", obj::kBaseDeflection, 0, 32, true, units::kDeflectionMPerLsb, "m"};
 
-inline constexpr Def kDriveRpdo1{"TORQUE_CMD", Direction::kRx, 1, canopen::cob::kRpdo1, 1, 0,
-                                 canopen::kRpdoDeadline_ms, 2, &kTargetTorque, 1};
-inline constexpr Def kDriveRpdo2{"CONTROL", Direction::kRx, 2, canopen::cob::kRpdo2, 255, 0,
-                                 0, 2, &kControlword, 1};
-inline constexpr Def kDriveTpdo1{"FEEDBACK", Direction::kTx, 1, canopen::cob::kTpdo1, 1, 0, 0,
-                                 8, kDriveFeedback, 3};
-inline constexpr Def kDriveTpdo2{"STATUS", Direction::kTx, 2, canopen::cob::kTpdo2, 255,
-                                 canopen::kStatusInhibit_100us, canopen::kStatusEventTimer_ms,
-                                 2, &kStatusword, 1};
-inline constexpr Def kGaugeTpdo1{"DEFLECTION", Direction::kTx, 1, canopen::cob::kTpdo1, 1, 0,
-                                 0, 4, &kDeflection, 1};
+inline constexpr Def kDriveRpdo1{
+    "TORQUE_CMD", Direction::kRx, 1, canopen::cob::kRpdo1, 1, 0, canopen::kRpdoDeadline_ms, 2, &kTargetTorque, 1};
+inline constexpr Def kDriveRpdo2{"CONTROL", Direction::kRx, 2, canopen::cob::kRpdo2, 255, 0, 0, 2, &kControlword, 1};
+inline constexpr Def kDriveTpdo1{"FEEDBACK", Direction::kTx, 1, canopen::cob::kTpdo1, 1, 0, 0, 8, kDriveFeedback, 3};
+inline constexpr Def kDriveTpdo2{"STATUS",
+                                 Direction::kTx,
+                                 2,
+                                 canopen::cob::kTpdo2,
+                                 255,
+                                 canopen::kStatusInhibit_100us,
+                                 canopen::kStatusEventTimer_ms,
+                                 2,
+                                 &kStatusword,
+                                 1};
+inline constexpr Def kGaugeTpdo1{"DEFLECTION", Direction::kTx, 1, canopen::cob::kTpdo1, 1, 0, 0, 4, &kDeflection, 1};
 
-inline constexpr const Def* kDrivePdos[] = {&kDriveRpdo1, &kDriveRpdo2, &kDriveTpdo1,
-                                           &kDriveTpdo2};
+inline constexpr const Def* kDrivePdos[] = {&kDriveRpdo1, &kDriveRpdo2, &kDriveTpdo1, &kDriveTpdo2};
 inline constexpr const Def* kGaugePdos[] = {&kGaugeTpdo1};
 
 /// The PDOs of a node of the table (canopen::kNodes), by its role.
 constexpr std::span<const Def* const> pdos_of(canopen::NodeRole r) {
-  return r == canopen::NodeRole::kDrive ? std::span<const Def* const>(kDrivePdos) : std::span<const Def* const>(kGaugePdos);
+  return r == canopen::NodeRole::kDrive ? std::span<const Def* const>(kDrivePdos)
+                                        : std::span<const Def* const>(kGaugePdos);
 }
 /// The synchronous TPDO a node answers every SYNC with (the cycle's arrival bit).
 constexpr const Def& sync_feedback_of(canopen::NodeRole r) {
@@ -125,9 +126,9 @@ struct Control {
   friend bool operator==(const Control&, const Control&) = default;
 };
 struct Feedback {
-  std::int32_t position_counts = 0;   ///< 0x6064
-  std::int16_t velocity_lsb = 0;      ///< 0x2010, 16 counts/s per LSB
-  std::int16_t torque_permille = 0;   ///< 0x6077
+  std::int32_t position_counts = 0;  ///< 0x6064
+  std::int16_t velocity_lsb = 0;     ///< 0x2010, 16 counts/s per LSB
+  std::int16_t torque_permille = 0;  ///< 0x6077
   friend bool operator==(const Feedback&, const Feedback&) = default;
 };
 struct Status {

@@ -46,8 +46,8 @@ struct Message {
   Kind kind = Kind::kUploadRequest;
   std::uint16_t index = 0;
   std::uint8_t sub = 0;
-  std::uint8_t size = 0;      ///< 1..4 data bytes, 0 = size not indicated (expedited)
-  std::uint32_t data = 0;     ///< little-endian value bits / abort code
+  std::uint8_t size = 0;   ///< 1..4 data bytes, 0 = size not indicated (expedited)
+  std::uint32_t data = 0;  ///< little-endian value bits / abort code
   friend bool operator==(const Message&, const Message&) = default;
 };
 
@@ -55,8 +55,7 @@ struct Message {
 CanFrame encode(canopen::NodeId node, bool to_server, const Message& m);
 /// Decodes an SDO frame on 0x600+node (to_server) or 0x580+node. Non-expedited
 /// initiate, segment and block command specifiers give kOutOfRange.
-canopen::DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server,
-                             Message& out);
+canopen::DecodeStatus decode(const CanFrame& f, canopen::NodeId node, bool to_server, Message& out);
 
 /// SDO client for one transfer at a time, timeout on the time arguments.
 class Client {
@@ -69,13 +68,11 @@ class Client {
     std::uint8_t size = 0;
   };
 
-  explicit Client(std::uint64_t timeout_ns = canopen::kSdoTimeout_ms * canopen::kNsPerMs)
-      : timeout_ns_(timeout_ns) {}
+  explicit Client(std::uint64_t timeout_ns = canopen::kSdoTimeout_ms * canopen::kNsPerMs) : timeout_ns_(timeout_ns) {}
   /// Starts a transfer; nullopt if one is already running.
-  std::optional<CanFrame> upload(canopen::NodeId node, std::uint16_t index, std::uint8_t sub,
-                                 std::uint64_t now_ns);
-  std::optional<CanFrame> download(canopen::NodeId node, std::uint16_t index, std::uint8_t sub,
-                                   std::uint32_t data, std::uint8_t size, std::uint64_t now_ns);
+  std::optional<CanFrame> upload(canopen::NodeId node, std::uint16_t index, std::uint8_t sub, std::uint64_t now_ns);
+  std::optional<CanFrame> download(canopen::NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data,
+                                   std::uint8_t size, std::uint64_t now_ns);
   /// Feeds a received frame. Returns an abort frame to send if the server answered with
   /// an unexpected command specifier.
   std::optional<CanFrame> on_frame(const CanFrame& f);

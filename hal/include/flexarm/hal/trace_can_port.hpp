@@ -28,10 +28,10 @@
 namespace flexarm::hal {
 
 struct TraceGroup {
-  std::uint32_t sync = 0;   ///< SYNCs the controller had sent
-  std::uint16_t tx = 0;     ///< frames sent since (and including) that SYNC
-  std::uint8_t count = 0;   ///< frames in this group (consecutive in the frame table), >= 1
-  std::uint8_t flags = 0;   ///< kAfterWait: not in the same receive burst as the group before
+  std::uint32_t sync = 0;  ///< SYNCs the controller had sent
+  std::uint16_t tx = 0;    ///< frames sent since (and including) that SYNC
+  std::uint8_t count = 0;  ///< frames in this group (consecutive in the frame table), >= 1
+  std::uint8_t flags = 0;  ///< kAfterWait: not in the same receive burst as the group before
   static constexpr std::uint8_t kAfterWait = 1;
 };
 

@@ -41,8 +41,7 @@ inline constexpr double kRadPerCount = 2.0 * kPi / static_cast<double>(kEncoderC
 /// the controller's joint speed limit (fw::ControlParams::joint_speed_limit_rad_s =
 /// 3.0 rad/s) lies inside it, so even a saturated reading trips the limit.
 inline constexpr std::uint16_t kVelocityCountsPerSecPerLsb = 16;
-inline constexpr double kRadPerSecPerLsb =
-    kRadPerCount * static_cast<double>(kVelocityCountsPerSecPerLsb);
+inline constexpr double kRadPerSecPerLsb = kRadPerCount * static_cast<double>(kVelocityCountsPerSecPerLsb);
 
 // ---- deflection: gauge manufacturer object 0x2100 INT32, 1 nm per LSB (0x2101).
 /// Range +-2.147 m (base deflection limit 0.05 m), resolution far below the sensor noise.

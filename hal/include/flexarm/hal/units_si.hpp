@@ -12,25 +12,18 @@ namespace flexarm::hal::units {
 
 /// Result of an SI -> integer conversion: saturated is set if the value was clamped (or
 /// was not finite, in which case raw is 0).
-template <class T>
-struct Quantized {
+template <class T> struct Quantized {
   T raw = 0;
   bool saturated = false;
 };
 
 Quantized<std::int16_t> torque_to_permille(double torque_Nm);
-constexpr double permille_to_torque_Nm(std::int16_t p) {
-  return static_cast<double>(p) * kTorqueNmPerLsb;
-}
+constexpr double permille_to_torque_Nm(std::int16_t p) { return static_cast<double>(p) * kTorqueNmPerLsb; }
 Quantized<std::int32_t> rad_to_counts(double position_rad);
 constexpr double counts_to_rad(std::int32_t c) { return static_cast<double>(c) * kRadPerCount; }
 Quantized<std::int16_t> rad_s_to_velocity_lsb(double velocity_rad_s);
-constexpr double velocity_lsb_to_rad_s(std::int16_t v) {
-  return static_cast<double>(v) * kRadPerSecPerLsb;
-}
+constexpr double velocity_lsb_to_rad_s(std::int16_t v) { return static_cast<double>(v) * kRadPerSecPerLsb; }
 Quantized<std::int32_t> m_to_deflection_lsb(double deflection_m);  ///< NaN, +-inf: kInt32Invalid
-constexpr double deflection_lsb_to_m(std::int32_t d) {
-  return static_cast<double>(d) * kDeflectionMPerLsb;
-}
+constexpr double deflection_lsb_to_m(std::int32_t d) { return static_cast<double>(d) * kDeflectionMPerLsb; }
 
 }  // namespace flexarm::hal::units

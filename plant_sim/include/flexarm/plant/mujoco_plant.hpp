@@ -62,8 +62,7 @@ class MujocoPlant {
   MujocoPlant& operator=(MujocoPlant&&) = delete;
 
   /// Time 0, the given configuration and velocities, zero torque.
-  void reset(const Joint3& q0_rad, double base_x_m = 0.0, double base_v_m_s = 0.0,
-             const Joint3& qd0_rad_s = {});
+  void reset(const Joint3& q0_rad, double base_x_m = 0.0, double base_v_m_s = 0.0, const Joint3& qd0_rad_s = {});
 
   /// Holds tau (joint torques on q1..q3, Nm) constant over period_s and integrates at the
   /// model timestep (period / timestep substeps; the period must be a positive integer

@@ -73,9 +73,9 @@ struct LoopConfig {
   bool lockstep = true;
   std::uint64_t plant_timeout_ns = 5'000'000'000ULL;  ///< flexarm-ctl --timeout-ms
   DeadlineProfile deadlines = kCiaDeadlines;          ///< flexarm-ctl --deadlines
-  std::string plant_name;                   ///< summary.json "plant"
-  std::string transport_name = "can";       ///< summary.json "transport"
-  std::string ifname;                       ///< named in bus / interface fault messages
+  std::string plant_name;                             ///< summary.json "plant"
+  std::string transport_name = "can";                 ///< summary.json "transport"
+  std::string ifname;                                 ///< named in bus / interface fault messages
 };
 
 /// The start-up parameters and cycle configuration the loop uses for cfg and the mode
@@ -84,8 +84,7 @@ struct LoopConfig {
 fw::StartupParams startup_params(const sim::SimConfig& cfg);
 /// cfg's double parameters converted to the controller scalar S (fw::convert_params);
 /// instantiated for double and float.
-template <class S>
-fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep);
+template <class S> fw::CycleConfig<S> cycle_config(const sim::SimConfig& cfg, bool lockstep);
 
 /// What one drive last told the master about its CiA 402 state, after the safe phase.
 struct DriveSafeState {
@@ -101,10 +100,10 @@ std::array<DriveSafeState, 3> safe_state_of(const std::array<hal::JointDriveStat
                                             std::uint64_t fault_t_ns);
 
 struct LoopResult {
-  bool started = false;       ///< start-up completed (otherwise nothing ran)
-  bool interrupted = false;   ///< stop requested during start-up
+  bool started = false;              ///< start-up completed (otherwise nothing ran)
+  bool interrupted = false;          ///< stop requested during start-up
   fw::StartupError startup_error{};  ///< !started && !interrupted
-  sim::RunResult run;         ///< samples + summary (base state = the estimate)
+  sim::RunResult run;                ///< samples + summary (base state = the estimate)
   /// fw::CycleTiming of every cycle, as fixed-size histograms: latency_ns of every cycle;
   /// kernel_calls and compute_ns of the cycles outside the safe phase (compute: real time,
   /// the cycles with feedback).
@@ -117,9 +116,7 @@ struct LoopResult {
   fw::CycleFault fault{};
   /// faulted: per drive, whether it confirmed the safe state (flexarm-ctl exit 4 if not all).
   std::array<DriveSafeState, 3> safe{};
-  [[nodiscard]] bool safe_confirmed() const {
-    return safe[0].confirmed && safe[1].confirmed && safe[2].confirmed;
-  }
+  [[nodiscard]] bool safe_confirmed() const { return safe[0].confirmed && safe[1].confirmed && safe[2].confirmed; }
   bool plant_timeout = false;
   /// Frames the master received and rejected (wrong length/id, RTR, out of range,
   /// late), summed over the drives and the gauge, and frames with an unknown COB-ID.

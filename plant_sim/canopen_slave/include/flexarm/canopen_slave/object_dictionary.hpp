@@ -18,20 +18,25 @@ namespace canopen = hal::canopen;
 
 /// CiA 301 Table 44 data type indices (as written in EDS DataType=).
 enum class DataType : std::uint8_t {
-  kInt8 = 0x02, kInt16 = 0x03, kInt32 = 0x04,
-  kUint8 = 0x05, kUint16 = 0x06, kUint32 = 0x07,
+  kInt8 = 0x02,
+  kInt16 = 0x03,
+  kInt32 = 0x04,
+  kUint8 = 0x05,
+  kUint16 = 0x06,
+  kUint32 = 0x07,
 };
 constexpr std::uint8_t size_of(DataType t) {
   switch (t) {
-    case DataType::kInt8: case DataType::kUint8: return 1;
-    case DataType::kInt16: case DataType::kUint16: return 2;
-    case DataType::kInt32: case DataType::kUint32: return 4;
+    case DataType::kInt8:
+    case DataType::kUint8: return 1;
+    case DataType::kInt16:
+    case DataType::kUint16: return 2;
+    case DataType::kInt32:
+    case DataType::kUint32: return 4;
   }
   return 0;
 }
-constexpr bool is_signed(DataType t) {
-  return t == DataType::kInt8 || t == DataType::kInt16 || t == DataType::kInt32;
-}
+constexpr bool is_signed(DataType t) { return t == DataType::kInt8 || t == DataType::kInt16 || t == DataType::kInt32; }
 
 enum class Access : std::uint8_t { kConst, kRo, kRw, kWo };  ///< EDS AccessType const/ro/rw/wo
 
@@ -44,7 +49,7 @@ struct Entry {
   bool pdo_mappable;
   std::int64_t default_value;  ///< (+ node id if plus_node: EDS "$NODEID+...")
   bool plus_node;
-  std::int64_t min;            ///< write limits (inclusive)
+  std::int64_t min;  ///< write limits (inclusive)
   std::int64_t max;
 };
 
@@ -62,11 +67,9 @@ class Dictionary {
   [[nodiscard]] const Entry* find(std::uint16_t index, std::uint8_t sub) const;
   [[nodiscard]] bool index_exists(std::uint16_t index) const;
   /// SDO read: 0 or an abort code; raw little-endian value bits and size.
-  std::uint32_t read(std::uint16_t index, std::uint8_t sub, std::uint32_t& raw,
-                     std::uint8_t& size) const;
+  std::uint32_t read(std::uint16_t index, std::uint8_t sub, std::uint32_t& raw, std::uint8_t& size) const;
   /// SDO write of `size` bytes (0: unspecified). 0 or an abort code.
-  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw,
-                      std::uint8_t size);
+  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t raw, std::uint8_t size);
   /// Device-side access (bypasses access rights, not limits). False if absent.
   bool set(std::uint16_t index, std::uint8_t sub, std::int64_t value);
   [[nodiscard]] std::int64_t get(std::uint16_t index, std::uint8_t sub) const;

@@ -82,13 +82,13 @@ struct SimConfig {
 /// Base configuration of a profile (ControlParams from robust_profile()/paper_profile()).
 SimConfig make_config(Profile profile);
 
-Profile parse_profile(std::string_view name);          // "robust" | "paper"
+Profile parse_profile(std::string_view name);  // "robust" | "paper"
 std::string_view profile_name(Profile p);
-fw::Strategy parse_strategy(std::string_view name);    // "vs_on" | "vs_off" | "momentum"
+fw::Strategy parse_strategy(std::string_view name);  // "vs_on" | "vs_off" | "momentum"
 std::string_view strategy_name(fw::Strategy s);
-PlantKind parse_plant(std::string_view name);          // "mujoco" | "model"
+PlantKind parse_plant(std::string_view name);  // "mujoco" | "model"
 std::string_view plant_name(PlantKind p);
-ScalarKind parse_scalar(std::string_view name);        // "double" | "float" | "fixed"
+ScalarKind parse_scalar(std::string_view name);  // "double" | "float" | "fixed"
 std::string_view scalar_name(ScalarKind s);
 
 /// control_period_s in ns (whole microseconds, as 0x1006; checked when it is set).

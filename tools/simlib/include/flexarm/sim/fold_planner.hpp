@@ -34,8 +34,9 @@ struct FoldPlannerOptions {
 
 /// How a run met its folds (from its Summary's neighbourhood intervals).
 struct FoldVerdict {
-  bool admissible = false;  ///< no fault, every planned neighbourhood entered, each with one crossing, none outside before the last exit
-  bool complete = false;    ///< admissible and no sign change after the last exit: every fold crossed cleanly
+  bool admissible =
+      false;  ///< no fault, every planned neighbourhood entered, each with one crossing, none outside before the last exit
+  bool complete = false;  ///< admissible and no sign change after the last exit: every fold crossed cleanly
   double peak_deflection_m = 0.0;
 };
 
@@ -43,9 +44,9 @@ struct FoldVerdict {
 FoldVerdict judge_fold_run(const Summary& s, unsigned folds);
 
 struct FoldPlanResult {
-  fw::FoldPlan<double> plan{};  ///< folds = 0 if no fold could be entered and crossed
-  bool complete = false;        ///< the model run with this plan crosses every fold cleanly
-  int trials = 0;               ///< planning runs
+  fw::FoldPlan<double> plan{};           ///< folds = 0 if no fold could be entered and crossed
+  bool complete = false;                 ///< the model run with this plan crosses every fold cleanly
+  int trials = 0;                        ///< planning runs
   double model_peak_deflection_m = 0.0;  ///< of the chosen plan's model run
 };
 

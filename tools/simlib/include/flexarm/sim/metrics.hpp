@@ -26,8 +26,7 @@ class RunRecorder {
   // The controller's values arrive in its scalar S and are recorded as double
   // (fw::to_double; S = double: unchanged).
   /// The controller state right after fw::control_init (path start and end).
-  template <class S>
-  void begin(const fw::ControllerState<S>& st) {
+  template <class S> void begin(const fw::ControllerState<S>& st) {
     begin_path(vec_to_double(st.path.start_m), fw::to_double(st.path.length_m), vec_to_double(st.path.direction));
   }
   /// One control cycle at control-law time t_s: measurement given to the law, its output,
@@ -42,8 +41,7 @@ class RunRecorder {
   void set_fault(std::string message, double t_s);
   /// Final metrics; st is the controller state at the end (re-planned motion end).
   /// Moves the result out: call once.
-  template <class S>
-  RunResult finish(const fw::ControllerState<S>& st, double wall_s) {
+  template <class S> RunResult finish(const fw::ControllerState<S>& st, double wall_s) {
     return finish_double(fw::to_double(st.plan.t0_s) + fw::to_double(st.plan.duration_s), wall_s);
   }
 

@@ -26,11 +26,11 @@ inline constexpr std::size_t kMaxMcDraws = 1000000;
 /// The factors of one draw on the Table I values, in the CSV's column order.
 struct McFactors {
   double base_mass = 1.0;
-  double rod_mass[3] = {1.0, 1.0, 1.0};      ///< m1, m3, m5
-  double distal_mass[3] = {1.0, 1.0, 1.0};   ///< m2, m4, m6
-  double inertia[3] = {1.0, 1.0, 1.0};       ///< I1..I3 (about the joints)
-  double base_stiffness = 1.0;               ///< k_b
-  double base_damping = 1.0;                 ///< d_b
+  double rod_mass[3] = {1.0, 1.0, 1.0};     ///< m1, m3, m5
+  double distal_mass[3] = {1.0, 1.0, 1.0};  ///< m2, m4, m6
+  double inertia[3] = {1.0, 1.0, 1.0};      ///< I1..I3 (about the joints)
+  double base_stiffness = 1.0;              ///< k_b
+  double base_damping = 1.0;                ///< d_b
 };
 
 struct McRow {
@@ -48,8 +48,8 @@ struct McOptions {
   std::uint64_t seed = 1;
   std::size_t shard_k = 1;  ///< 1-based: this shard runs the draws i with i % shard_n == shard_k - 1
   std::size_t shard_n = 1;
-  long single_draw = -1;    ///< >= 0: only this draw (a rerun of one draw)
-  double noise_lsb = 1.0;   ///< sensor noise, in CAN LSBs (0: quantisation only)
+  long single_draw = -1;   ///< >= 0: only this draw (a rerun of one draw)
+  double noise_lsb = 1.0;  ///< sensor noise, in CAN LSBs (0: quantisation only)
   unsigned workers = 2;
   bool progress = true;
 };

@@ -30,7 +30,7 @@ namespace flexarm::sim {
 /// Recorded range of one quantity.
 struct RangeStats {
   static constexpr int kLog2Min = -140;
-  static constexpr int kBins = 200;   ///< floor(log2 |v|) in [kLog2Min, kLog2Min + kBins)
+  static constexpr int kBins = 200;  ///< floor(log2 |v|) in [kLog2Min, kLog2Min + kBins)
   double min = std::numeric_limits<double>::infinity();
   double max = -std::numeric_limits<double>::infinity();
   double min_abs_nonzero = std::numeric_limits<double>::infinity();
@@ -92,8 +92,7 @@ inline void reset_ranges() {
   for (RangeEntry& e : range_registry()) *e.stats = RangeStats{};
 }
 
-template <class Tag>
-RangeStats& range_of() {
+template <class Tag> RangeStats& range_of() {
   static RangeStats s;
   static const bool registered = [] {
     range_registry().push_back({Tag::kName, Tag::kUnit, Tag::kFixedExp, &s});
@@ -103,13 +102,11 @@ RangeStats& range_of() {
   return s;
 }
 
-template <class Tag>
-class Ranged {
+template <class Tag> class Ranged {
  public:
   Ranged() = default;
   explicit Ranged(double v) : v_(v) { range_of<Tag>().record(v); }
-  template <class Other>
-  explicit Ranged(Ranged<Other> o) : Ranged(static_cast<double>(o)) {}
+  template <class Other> explicit Ranged(Ranged<Other> o) : Ranged(static_cast<double>(o)) {}
   operator double() const { return v_; }  // NOLINT(google-explicit-constructor): products are doubles
 
   friend Ranged operator+(Ranged a, Ranged b) { return Ranged(a.v_ + b.v_); }
@@ -125,55 +122,58 @@ class Ranged {
 }  // namespace flexarm::sim
 
 namespace flexarm::fw {
-template <class Tag>
-struct QuantityType<RangedDouble, Tag> {
-  using type = sim::Ranged<Tag>;
-};
-template <>
-struct FamilyTraits<RangedDouble> {
+template <class Tag> struct QuantityType<RangedDouble, Tag> { using type = sim::Ranged<Tag>; };
+template <> struct FamilyTraits<RangedDouble> {
   static constexpr bool kFixedArithmetic = false;
   static constexpr bool kFixedFormulas = true;
 };
 }  // namespace flexarm::fw
 
 namespace Eigen {
-template <class Tag>
-struct NumTraits<flexarm::sim::Ranged<Tag>> : NumTraits<double> {
+template <class Tag> struct NumTraits<flexarm::sim::Ranged<Tag>> : NumTraits<double> {
   using Real = flexarm::sim::Ranged<Tag>;
   using NonInteger = Real;
   using Nested = Real;
   using Literal = Real;
-  enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 1, ReadCost = 1, AddCost = 1, MulCost = 1 };
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 1,
+    ReadCost = 1,
+    AddCost = 1,
+    MulCost = 1
+  };
   static inline Real epsilon() { return Real(NumTraits<double>::epsilon()); }
   static inline Real dummy_precision() { return Real(NumTraits<double>::dummy_precision()); }
   static inline Real highest() { return Real(NumTraits<double>::highest()); }
   static inline Real lowest() { return Real(NumTraits<double>::lowest()); }
 };
-#define FLEXARM_RANGED_BINARY_TRAITS(OP)                                                              \
-  template <class T>                                                                                  \
-  struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, flexarm::sim::Ranged<T>,                       \
-                              internal::OP<flexarm::sim::Ranged<T>, flexarm::sim::Ranged<T>>> {       \
-    using ReturnType = double;                                                                        \
-  };                                                                                                  \
-  template <class T1, class T2>                                                                       \
-  struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,                     \
-                              internal::OP<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> {     \
-    using ReturnType = double;                                                                        \
+#define FLEXARM_RANGED_BINARY_TRAITS(OP)                                                          \
+  template <class T>                                                                              \
+  struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, flexarm::sim::Ranged<T>,                   \
+                              internal::OP<flexarm::sim::Ranged<T>, flexarm::sim::Ranged<T>>> {   \
+    using ReturnType = double;                                                                    \
+  };                                                                                              \
+  template <class T1, class T2>                                                                   \
+  struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,                 \
+                              internal::OP<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> { \
+    using ReturnType = double;                                                                    \
   };
 FLEXARM_RANGED_BINARY_TRAITS(scalar_product_op)
 FLEXARM_RANGED_BINARY_TRAITS(scalar_conj_product_op)
 #undef FLEXARM_RANGED_BINARY_TRAITS
 // Mixed sums are doubles; same-quantity sums stay Ranged<T> (Eigen's default).
 template <class T1, class T2>
-  requires(!std::is_same_v<T1, T2>)
-struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,
-                            internal::scalar_sum_op<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> {
+requires(!std::is_same_v<T1, T2>) struct ScalarBinaryOpTraits<
+    flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,
+    internal::scalar_sum_op<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> {
   using ReturnType = double;
 };
 template <class T1, class T2>
-  requires(!std::is_same_v<T1, T2>)
-struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,
-                            internal::scalar_difference_op<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> {
+requires(!std::is_same_v<T1, T2>) struct ScalarBinaryOpTraits<
+    flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>,
+    internal::scalar_difference_op<flexarm::sim::Ranged<T1>, flexarm::sim::Ranged<T2>>> {
   using ReturnType = double;
 };
 // double + Ranged (a product added to a stored quantity): double.
@@ -186,19 +186,23 @@ struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, double, internal::scalar_su
   using ReturnType = double;
 };
 template <class T>
-struct ScalarBinaryOpTraits<double, flexarm::sim::Ranged<T>, internal::scalar_difference_op<double, flexarm::sim::Ranged<T>>> {
+struct ScalarBinaryOpTraits<double, flexarm::sim::Ranged<T>,
+                            internal::scalar_difference_op<double, flexarm::sim::Ranged<T>>> {
   using ReturnType = double;
 };
 template <class T>
-struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, double, internal::scalar_difference_op<flexarm::sim::Ranged<T>, double>> {
+struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, double,
+                            internal::scalar_difference_op<flexarm::sim::Ranged<T>, double>> {
   using ReturnType = double;
 };
 template <class T>
-struct ScalarBinaryOpTraits<double, flexarm::sim::Ranged<T>, internal::scalar_product_op<double, flexarm::sim::Ranged<T>>> {
+struct ScalarBinaryOpTraits<double, flexarm::sim::Ranged<T>,
+                            internal::scalar_product_op<double, flexarm::sim::Ranged<T>>> {
   using ReturnType = double;
 };
 template <class T>
-struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, double, internal::scalar_product_op<flexarm::sim::Ranged<T>, double>> {
+struct ScalarBinaryOpTraits<flexarm::sim::Ranged<T>, double,
+                            internal::scalar_product_op<flexarm::sim::Ranged<T>, double>> {
   using ReturnType = double;
 };
 namespace internal {
@@ -206,7 +210,9 @@ template <class T, bool ConjLhs, bool ConjRhs>
 struct conj_helper<flexarm::sim::Ranged<T>, flexarm::sim::Ranged<T>, ConjLhs, ConjRhs> {
   using R = flexarm::sim::Ranged<T>;
   using ResultType = double;
-  double pmadd(const R& x, const R& y, const double& c) const { return static_cast<double>(x) * static_cast<double>(y) + c; }
+  double pmadd(const R& x, const R& y, const double& c) const {
+    return static_cast<double>(x) * static_cast<double>(y) + c;
+  }
   double pmul(const R& x, const R& y) const { return static_cast<double>(x) * static_cast<double>(y); }
 };
 }  // namespace internal

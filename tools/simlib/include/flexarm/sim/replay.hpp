@@ -22,13 +22,15 @@ struct ReplayAccuracy {
   std::string run;
   bool sync_state = true;
   long steps = 0;
-  long far_steps = 0;          ///< steps with |det A| > far_det_a
-  long far_within_lsb = 0;     ///< ... whose torques all agree within one CAN LSB
-  double max_far_Nm = 0.0;     ///< max |tau_S - tau_double| over the far steps
-  double max_near_Nm = 0.0;    ///< ... over the steps near the fold
+  long far_steps = 0;        ///< steps with |det A| > far_det_a
+  long far_within_lsb = 0;   ///< ... whose torques all agree within one CAN LSB
+  double max_far_Nm = 0.0;   ///< max |tau_S - tau_double| over the far steps
+  double max_near_Nm = 0.0;  ///< ... over the steps near the fold
   long mode_mismatches = 0;
   std::optional<std::string> fault;  ///< S's controller faulted (fault message, time)
-  [[nodiscard]] double far_fraction() const { return far_steps > 0 ? static_cast<double>(far_within_lsb) / static_cast<double>(far_steps) : 1.0; }
+  [[nodiscard]] double far_fraction() const {
+    return far_steps > 0 ? static_cast<double>(far_within_lsb) / static_cast<double>(far_steps) : 1.0;
+  }
 };
 
 inline constexpr double kFarDetA = 2e-5;  ///< |det A| beyond which a step is "away from the fold"
@@ -45,7 +47,7 @@ struct RangeRow {
   int fixed_exp = 0;
   double max_abs = 0.0;
   double min_abs_nonzero = 0.0;
-  double p01_abs = 0.0;     ///< 1st-percentile magnitude of the nonzero values
+  double p01_abs = 0.0;  ///< 1st-percentile magnitude of the nonzero values
   unsigned long count = 0;
   [[nodiscard]] double range() const;     ///< 2^(31 + exp)
   [[nodiscard]] double lsb() const;       ///< 2^exp

@@ -22,24 +22,24 @@ namespace flexarm::sim {
 /// are valid on the fault cycle too; beta, s, mode, flags and tau come from the controller.
 struct Sample {
   double t_s = 0.0;
-  double com_vx_m_s = 0.0;       ///< CoM x speed relative to the base, l_m / m_tot (Fig. (a) upper)
-  double com_vx_abs_m_s = 0.0;   ///< absolute CoM x speed: base speed + com_vx
-  double base_x_m = 0.0;         ///< base deflection (Fig. (a) lower)
+  double com_vx_m_s = 0.0;      ///< CoM x speed relative to the base, l_m / m_tot (Fig. (a) upper)
+  double com_vx_abs_m_s = 0.0;  ///< absolute CoM x speed: base speed + com_vx
+  double base_x_m = 0.0;        ///< base deflection (Fig. (a) lower)
   double base_v_m_s = 0.0;
-  double base_a_m_s2 = 0.0;      ///< true base acceleration (measurement)
-  double det_a = 0.0;            ///< det A (Fig. (b) upper)
-  double beta = 0.0;             ///< beta used by the controller (Fig. (b) lower)
+  double base_a_m_s2 = 0.0;  ///< true base acceleration (measurement)
+  double det_a = 0.0;        ///< det A (Fig. (b) upper)
+  double beta = 0.0;         ///< beta used by the controller (Fig. (b) lower)
   Joint3 q_rad{};
-  Joint3 qd_rad_s{};             ///< joint speeds (Fig. (c))
-  Joint3 tau_Nm{};               ///< commanded torques (Fig. (d))
-  Joint3 tau_applied_Nm{};       ///< torques the plant received this period (transport)
-  double tip_x_m = 0.0;          ///< absolute tip x
+  Joint3 qd_rad_s{};        ///< joint speeds (Fig. (c))
+  Joint3 tau_Nm{};          ///< commanded torques (Fig. (d))
+  Joint3 tau_applied_Nm{};  ///< torques the plant received this period (transport)
+  double tip_x_m = 0.0;     ///< absolute tip x
   double tip_y_m = 0.0;
-  double tip_y_error_m = 0.0;    ///< tip y - path y (Fig. (e) upper)
-  double tip_vx_m_s = 0.0;       ///< absolute tip x speed (Fig. (e) lower)
-  double s = 0.0;                ///< path parameter
-  int mode = 0;                  ///< fw::Mode
-  std::uint32_t flags = 0;       ///< fw::flag bits
+  double tip_y_error_m = 0.0;  ///< tip y - path y (Fig. (e) upper)
+  double tip_vx_m_s = 0.0;     ///< absolute tip x speed (Fig. (e) lower)
+  double s = 0.0;              ///< path parameter
+  int mode = 0;                ///< fw::Mode
+  std::uint32_t flags = 0;     ///< fw::flag bits
 };
 
 struct Interval {
@@ -64,17 +64,17 @@ struct Summary {
   double peak_base_deflection_m = 0.0;
   double rms_base_deflection_m = 0.0;
   double peak_base_accel_m_s2 = 0.0;
-  std::optional<double> t_in_s;    ///< first neighbourhood entry
-  std::optional<double> t_out_s;   ///< exit of that first entry
+  std::optional<double> t_in_s;         ///< first neighbourhood entry
+  std::optional<double> t_out_s;        ///< exit of that first entry
   std::vector<Interval> neighbourhood;  ///< every [t_in, t_out] interval
   int det_a_sign_changes = 0;
-  int sign_changes_outside = 0;  ///< det A sign changes outside every neighbourhood
+  int sign_changes_outside = 0;          ///< det A sign changes outside every neighbourhood
   int sign_changes_after_last_exit = 0;  ///< of those, after the exit of the latest neighbourhood
   double max_tip_y_error_m = 0.0;
   double final_tip_error_m = 0.0;  ///< |tip - path end| at the end of the run
   Joint3 peak_torque_Nm{};
   Joint3 peak_torque_rate_Nm_s{};
-  double motion_time_s = 0.0;      ///< end of the (re-planned) motion
+  double motion_time_s = 0.0;        ///< end of the (re-planned) motion
   double final_com_speed_m_s = 0.0;  ///< com_vx at the end of the run
   std::optional<std::string> fault;  ///< controller fault message (fw::fault_message) or plant failure
   std::optional<double> fault_time_s;
@@ -92,8 +92,8 @@ struct Summary {
 
 struct RunResult {
   Summary summary;
-  std::vector<Sample> samples;   ///< empty unless SimConfig::record_timeseries
-  std::string error;             ///< set if the run could not start (plant failed to load)
+  std::vector<Sample> samples;  ///< empty unless SimConfig::record_timeseries
+  std::string error;            ///< set if the run could not start (plant failed to load)
   bool ok() const { return error.empty(); }
 };
 

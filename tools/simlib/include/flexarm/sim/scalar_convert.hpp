@@ -9,21 +9,17 @@
 
 namespace flexarm::sim {
 
-template <class T>
-fw::Vec3<T> vec_from_double(const fw::Vec3<double>& v) {
+template <class T> fw::Vec3<T> vec_from_double(const fw::Vec3<double>& v) {
   return fw::Vec3<T>(fw::from_double<T>(v[0]), fw::from_double<T>(v[1]), fw::from_double<T>(v[2]));
 }
-template <class S>
-fw::Vec3<double> vec_to_double(const fw::Vec3<S>& v) {
+template <class S> fw::Vec3<double> vec_to_double(const fw::Vec3<S>& v) {
   return fw::Vec3<double>(fw::to_double(v[0]), fw::to_double(v[1]), fw::to_double(v[2]));
 }
-template <class S>
-fw::Vec2<double> vec_to_double(const fw::Vec2<S>& v) {
+template <class S> fw::Vec2<double> vec_to_double(const fw::Vec2<S>& v) {
   return fw::Vec2<double>(fw::to_double(v[0]), fw::to_double(v[1]));
 }
 
-template <class S>
-fw::Measurement<S> measurement_from_double(const fw::Measurement<double>& m) {
+template <class S> fw::Measurement<S> measurement_from_double(const fw::Measurement<double>& m) {
   fw::Measurement<S> r{};
   r.q_rad = vec_from_double<typename decltype(r.q_rad)::Scalar>(m.q_rad);
   r.qd_rad_s = vec_from_double<typename decltype(r.qd_rad_s)::Scalar>(m.qd_rad_s);
@@ -33,8 +29,7 @@ fw::Measurement<S> measurement_from_double(const fw::Measurement<double>& m) {
   return r;
 }
 
-template <class S>
-fw::Measurement<double> measurement_to_double(const fw::Measurement<S>& m) {
+template <class S> fw::Measurement<double> measurement_to_double(const fw::Measurement<S>& m) {
   fw::Measurement<double> r{};
   r.q_rad = vec_to_double(m.q_rad);
   r.qd_rad_s = vec_to_double(m.qd_rad_s);
@@ -44,8 +39,7 @@ fw::Measurement<double> measurement_to_double(const fw::Measurement<S>& m) {
   return r;
 }
 
-template <class S>
-fw::ControlOutput<double> output_to_double(const fw::ControlOutput<S>& o) {
+template <class S> fw::ControlOutput<double> output_to_double(const fw::ControlOutput<S>& o) {
   fw::ControlOutput<double> r{};
   r.tau_Nm = vec_to_double(o.tau_Nm);
   r.mode = o.mode;

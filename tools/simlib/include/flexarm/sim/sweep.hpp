@@ -17,8 +17,8 @@ namespace flexarm::sim {
 struct SweepRow {
   double length_m = 0.0;
   double duration_s = 0.0;
-  Summary test;       ///< strategy under test
-  Summary baseline;   ///< vs_off
+  Summary test;          ///< strategy under test
+  Summary baseline;      ///< vs_off
   double ratio() const;  ///< peak deflection test / baseline (NaN if baseline is 0)
 };
 

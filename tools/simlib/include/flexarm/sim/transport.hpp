@@ -27,7 +27,8 @@ struct TransportConfig {
   double torque_step_Nm = hal::units::kTorqueNmPerLsb;
 };
 
-TransportKind parse_transport(std::string_view name);  // "ideal" | "delayed-quantised" | "canopen"; throws ConfigError (also for the old "can")
+TransportKind parse_transport(
+    std::string_view name);  // "ideal" | "delayed-quantised" | "canopen"; throws ConfigError (also for the old "can")
 std::string_view transport_name(TransportKind k);
 
 /// Round to the nearest multiple of step (ties away from zero); step <= 0: unchanged.

@@ -50,8 +50,8 @@ struct CanopenResult {
   std::uint64_t run_cycles = 0;
   std::uint64_t incomplete_cycles = 0;
   std::uint64_t overruns = 0;
-  std::uint64_t syncs = 0;          ///< SYNCs the plant received (= physics periods)
-  std::uint64_t run_start_sync = 0; ///< index of the SYNC of the first running cycle (truth CSV row k)
+  std::uint64_t syncs = 0;           ///< SYNCs the plant received (= physics periods)
+  std::uint64_t run_start_sync = 0;  ///< index of the SYNC of the first running cycle (truth CSV row k)
   double virtual_wall_s = 0.0;
 };
 

@@ -72,7 +72,7 @@ struct TruthSample {
   double t_s = 0.0;         ///< plant time
   State state{};
   double base_a_m_s2 = 0.0;
-  Joint3 tau_Nm{};          ///< applied over [t_k, t_k + T]
+  Joint3 tau_Nm{};  ///< applied over [t_k, t_k + T]
 };
 
 struct BusStats {
@@ -80,12 +80,12 @@ struct BusStats {
   std::uint64_t tx_frames = 0;   ///< accepted by the port
   std::uint64_t tx_dropped = 0;  ///< refused by the port
   std::uint64_t syncs = 0;
-  std::uint64_t steps = 0;         ///< physics periods integrated
+  std::uint64_t steps = 0;          ///< physics periods integrated
   std::uint64_t skipped_steps = 0;  ///< real time: periods not caught up
   std::uint64_t step_failures = 0;  ///< MuJoCo divergence (plant reset to q0, drives fault)
   std::uint64_t emcy_sent = 0;
-  std::uint64_t rx_overflow = 0;    ///< frames the port's receive queue lost (EMCY 0x8110)
-  std::uint64_t bad_syncs = 0;      ///< SYNC with a wrong DLC / counter: no step (EMCY 0x8240)
+  std::uint64_t rx_overflow = 0;  ///< frames the port's receive queue lost (EMCY 0x8110)
+  std::uint64_t bad_syncs = 0;    ///< SYNC with a wrong DLC / counter: no step (EMCY 0x8240)
 };
 
 class EmulatedBus {
@@ -158,10 +158,10 @@ class EmulatedBus {
   BusStats stats_{};
   bool rt_started_ = false;
   std::uint64_t rt_next_ns_ = 0;
-  std::uint64_t node_ns_ = 0;            ///< lock-step node time
+  std::uint64_t node_ns_ = 0;  ///< lock-step node time
   bool master_heard_ = false;
-  std::uint64_t master_wall_ns_ = 0;     ///< caller's now_ns of the master's last frame
-  std::uint64_t master_node_ns_ = 0;     ///< node time then
+  std::uint64_t master_wall_ns_ = 0;  ///< caller's now_ns of the master's last frame
+  std::uint64_t master_node_ns_ = 0;  ///< node time then
   std::uint64_t overflow_seen_ = 0;
   std::uint64_t truth_rows_ = 0;
   std::FILE* truth_ = nullptr;  ///< truth_file_'s stream, nullptr when off or closed

@@ -43,7 +43,7 @@ struct NodeCounters {
   std::uint64_t frames_sent = 0;
   std::uint64_t emcy_sent = 0;
   std::uint64_t sdo_requests = 0;
-  std::uint64_t sdo_aborts = 0;   ///< requests answered with an abort
+  std::uint64_t sdo_aborts = 0;    ///< requests answered with an abort
   std::uint64_t nmt_commands = 0;  ///< addressed to this node (or all)
   std::uint64_t syncs = 0;
   std::uint64_t tpdo_sent = 0;
@@ -155,8 +155,7 @@ class EmulatedDrive {
   void on_frame(const hal::RxFrame& rx, std::uint64_t now_ns);
   /// SYNC received at rx_t_ns (receive stamp) / now_ns: sends TPDO1 with `feedback`
   /// (operational only), then activates the torque latched before this SYNC.
-  void on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx_t_ns, std::uint8_t counter,
-               std::uint64_t now_ns);
+  void on_sync(const hal::pdo::Feedback& feedback, std::uint64_t rx_t_ns, std::uint8_t counter, std::uint64_t now_ns);
   /// Boot-up, heartbeat, watchdogs, reaction timers, statusword TPDO2.
   void poll(std::uint64_t now_ns);
   /// A device fault (e.g. over current 0x2310): EMCY with `code`, fault reaction, fault.

@@ -23,7 +23,7 @@ struct SensorConfig {
   /// Standard deviations of additive Gaussian noise (0 = off, the default).
   double position_noise_rad = 0.0;
   double velocity_noise_rad_s = 0.0;
-  double torque_noise_Nm = 0.0;     ///< on 0x6077 torque actual (measurement only)
+  double torque_noise_Nm = 0.0;  ///< on 0x6077 torque actual (measurement only)
   double deflection_noise_m = 0.0;
   /// Extra transport delay in control periods: the TPDOs sent at SYNC k carry the sample
   /// taken at SYNC k - d (d = 0: the state at this SYNC). At most kMaxDelayPeriods.
@@ -55,8 +55,8 @@ class Gaussian {
 };
 
 /// One joint's true state -> the integers of TPDO1.
-hal::pdo::Feedback encode_feedback(const SensorConfig& c, Gaussian& rng, double q_rad,
-                                   double qd_rad_s, std::int16_t torque_permille);
+hal::pdo::Feedback encode_feedback(const SensorConfig& c, Gaussian& rng, double q_rad, double qd_rad_s,
+                                   std::int16_t torque_permille);
 /// True base deflection -> the integer of the gauge TPDO1.
 hal::pdo::Deflection encode_deflection(const SensorConfig& c, Gaussian& rng, double x_m);
 /// Position quantised by the encoder, in protocol counts (no noise).
