@@ -21,6 +21,10 @@ add_test(NAME lint.embedded_rules COMMAND bash ${_lint}/embedded-rules.sh)
 add_test(NAME lint.embedded_rules_selftest COMMAND bash ${_lint}/embedded-rules.sh --self-test)
 set_tests_properties(lint.embedded_rules lint.embedded_rules_selftest PROPERTIES
   LABELS lint TIMEOUT 120)
+# The code style: every first-party C++ file as .clang-format formats it (skipped, exit 77,
+# without clang-format).
+add_test(NAME lint.clang_format COMMAND bash ${_lint}/clang-format-check.sh)
+set_tests_properties(lint.clang_format PROPERTIES LABELS lint SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 find_program(FLEXARM_CPPCHECK cppcheck)
 find_program(FLEXARM_CLANG_TIDY NAMES clang-tidy-14 clang-tidy)
