@@ -8,6 +8,10 @@
 #   readability-convert-member-functions-to-static: fakes and test platforms implement an
 #     interface or a concept by member functions; a static one would not model it.
 #   readability-function-size / misc-no-recursion: test bodies and the TOML walker.
+#   misc-non-private-member-variables-in-classes: GoogleTest fixtures hand their state to
+#     the TEST_F bodies (subclasses) through protected members, and the fakes (fake_bus.hpp,
+#     rig.hpp) expose what they recorded to the assertions; firmware/ and hal/ keep the
+#     check (.clang-tidy, embedded profile).
 Checks: >
   -*,
   bugprone-*,
@@ -27,10 +31,11 @@ Checks: >
   -bugprone-dynamic-static-initializers,
   -readability-convert-member-functions-to-static,
   -readability-function-size,
-  -misc-no-recursion
-CheckOptions:
-  - key: misc-non-private-member-variables-in-classes.IgnoreClassesWithAllMemberVariablesBeingPublic
-    value: true
+  -misc-no-recursion,
+  -misc-non-private-member-variables-in-classes
 WarningsAsErrors: '*'
-# The project's own host headers (not Eigen, MuJoCo, CLI11, GoogleTest).
+# The project's own host headers (not Eigen, MuJoCo, CLI11, GoogleTest, nor /usr/include:
+# the regex needs one of the project's folders; --system-headers is not given). A finding that
+# clang-tidy places in a system header because its other half is in a project file (a
+# redefinition of malloc with other parameter names) is fixed in the project file.
 HeaderFilterRegex: '/(can_bridge|plant_sim|tools|tests)/(.*/)?(include/flexarm/|[a-z_]+\.hpp$)'
