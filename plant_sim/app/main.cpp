@@ -13,6 +13,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -30,7 +31,7 @@
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+void on_signal(int /*signal*/) { g_stop = 1; }
 
 /// --gauge-stall-after: passes everything through except the gauge's TPDO1 (0x184) once
 /// the plant's simulated time has passed the given value (a stale gauge for fault tests;
@@ -130,9 +131,7 @@ const char* nmt_name(flexarm::hal::canopen::NmtState s) {
   return "?";
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   using namespace flexarm;
   using plant::nodes::BusConfig;
   using plant::nodes::StepMode;
@@ -354,7 +353,7 @@ int main(int argc, char** argv) {
   std::string drives;
   for (std::size_t i = 0; i < 3; ++i) {
     auto& d = bus.drive(i);
-    drives += (i ? "; " : "") + std::to_string(i + 1) + " " + nmt_name(d.core().nmt()) + "/" +
+    drives += (i != 0u ? "; " : "") + std::to_string(i + 1) + " " + nmt_name(d.core().nmt()) + "/" +
               hal::cia402::name(d.cia402_state());
   }
   if (gauge_stall_s >= 0.0) {
@@ -379,4 +378,19 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+// An exception that escaped (out of memory, a library's error) is a run-time error with
+// its message, exit 1, not std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "flexarm-plant: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "flexarm-plant: error: unknown exception\n");
+  }
+  return 1;
 }

@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstddef>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -69,8 +70,8 @@ struct MujocoPlant::Impl {
   }
 
   std::array<double, 2> tip(const mjData* d) const {
-    const mjtNum* p = d->site_xpos + 3 * site_tip;
-    const mjtNum* a = d->xanchor + 3 * jnt_q1;
+    const mjtNum* p = d->site_xpos + 3 * static_cast<std::ptrdiff_t>(site_tip);
+    const mjtNum* a = d->xanchor + 3 * static_cast<std::ptrdiff_t>(jnt_q1);
     return {p[0] - a[0], p[1] - a[1]};
   }
 };
@@ -204,11 +205,11 @@ double MujocoPlant::timestep_s() const { return impl_->model->opt.timestep; }
 
 Mat4 MujocoPlant::mass_matrix(const State& s) const {
   const mjData* d = impl_->eval(s);
-  std::array<mjtNum, kNv * kNv> full{};
+  std::array<mjtNum, static_cast<std::size_t>(kNv) * kNv> full{};
   mj_fullM(impl_->model.get(), full.data(), d->qM);
   Mat4 out;
   for (int r = 0; r < kNv; ++r) {
-    for (int c = 0; c < kNv; ++c) out(r, c) = full[static_cast<std::size_t>(r * kNv + c)];
+    for (int c = 0; c < kNv; ++c) out(r, c) = full[static_cast<std::size_t>(r) * kNv + static_cast<std::size_t>(c)];
   }
   return out;
 }
@@ -227,11 +228,11 @@ std::array<double, 2> MujocoPlant::tip_position_m(const State& s) const { return
 
 Mat23 MujocoPlant::tip_jacobian(const State& s) const {
   const mjData* d = impl_->eval(s);
-  std::array<mjtNum, 3 * kNv> jacp{};
+  std::array<mjtNum, std::size_t{3} * kNv> jacp{};
   mj_jacSite(impl_->model.get(), d, jacp.data(), nullptr, impl_->site_tip);
   Mat23 j;
   for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 3; ++c) j(r, c) = jacp[static_cast<std::size_t>(r * kNv + c + 1)];
+    for (int c = 0; c < 3; ++c) j(r, c) = jacp[static_cast<std::size_t>(r) * kNv + static_cast<std::size_t>(c) + 1];
   }
   return j;
 }

@@ -8,6 +8,8 @@
 // Exit status: 0 ok, 1 runtime error (plant, I/O), 2 bad command line or configuration
 // (nothing runs), 3 the run ended on a controller fault (outputs are still written).
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -163,9 +165,7 @@ int merge_shards(const std::vector<std::string>& dirs, const std::string& out_di
   return write_mc_outputs(out_dir, meta, rows, csv, quiet);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   CLI::App app{"flexarm-sim: offline closed-loop simulator of the flexarm controller (Hara et al., Sec. IV.C)"};
   app.fallthrough();
   CommonOptions common;
@@ -428,4 +428,19 @@ int main(int argc, char** argv) {
       std::cout << "  plots             " << out_dir << "/fig_*.png\n";
   }
   return r.summary.fault ? 3 : 0;
+}
+
+}  // namespace
+
+// An exception that escaped (out of memory, a library's error) is a run-time error with
+// its message, exit 1 (the header's "runtime error"), not std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "flexarm-sim: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "flexarm-sim: error: unknown exception\n");
+  }
+  return 1;
 }

@@ -6,8 +6,10 @@
 namespace flexarm::sim {
 
 std::vector<double> FoldPlannerOptions::default_gains() {
+  constexpr int kGains = 20;
   std::vector<double> g;
-  for (int i = 0; i < 20; ++i) g.push_back(0.05 * i);
+  g.reserve(kGains);
+  for (int i = 0; i < kGains; ++i) g.push_back(0.05 * i);
   return g;
 }
 
