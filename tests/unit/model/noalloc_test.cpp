@@ -12,25 +12,34 @@
 namespace {
 bool g_counting = false;
 long g_allocs = 0;
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void __libc_free(void*);
+// glibc's own allocator entry points (the counting versions below forward to them); the
+// names are glibc's, hence reserved.
+// NOLINTBEGIN(bugprone-reserved-identifier)
+extern "C" void* __libc_malloc(std::size_t n);
+extern "C" void* __libc_calloc(std::size_t count, std::size_t n);
+extern "C" void* __libc_realloc(void* p, std::size_t n);
+extern "C" void __libc_free(void* p);
+// NOLINTEND(bugprone-reserved-identifier)
 }  // namespace
 
-extern "C" void* malloc(std::size_t n) {
+// The parameters carry glibc's names (<stdlib.h>): readability-inconsistent-declaration-
+// parameter-name compares them with that declaration and reports in /usr/include/stdlib.h,
+// where no NOLINT can go; the names are reserved identifiers, hence the NOLINT here.
+// NOLINTBEGIN(bugprone-reserved-identifier)
+extern "C" void* malloc(std::size_t __size) {
   if (g_counting) ++g_allocs;
-  return __libc_malloc(n);
+  return __libc_malloc(__size);
 }
-extern "C" void* calloc(std::size_t a, std::size_t b) {
+extern "C" void* calloc(std::size_t __nmemb, std::size_t __size) {
   if (g_counting) ++g_allocs;
-  return __libc_calloc(a, b);
+  return __libc_calloc(__nmemb, __size);
 }
-extern "C" void* realloc(void* p, std::size_t n) {
+extern "C" void* realloc(void* __ptr, std::size_t __size) {
   if (g_counting) ++g_allocs;
-  return __libc_realloc(p, n);
+  return __libc_realloc(__ptr, __size);
 }
-extern "C" void free(void* p) { __libc_free(p); }
+extern "C" void free(void* __ptr) { __libc_free(__ptr); }
+// NOLINTEND(bugprone-reserved-identifier)
 void* operator new(std::size_t n) {
   if (g_counting) ++g_allocs;
   void* p = __libc_malloc(n == 0 ? 1 : n);
@@ -40,8 +49,8 @@ void* operator new(std::size_t n) {
 void* operator new[](std::size_t n) { return operator new(n); }
 void operator delete(void* p) noexcept { __libc_free(p); }
 void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t /*size*/) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t /*size*/) noexcept { __libc_free(p); }
 
 namespace fw = flexarm::fw;
 
