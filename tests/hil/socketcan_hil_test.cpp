@@ -29,8 +29,6 @@
 #include "flexarm/can_bridge/filter_drop_counter.hpp"
 #include "flexarm/can_bridge/socketcan_port.hpp"
 
-extern char** environ;
-
 namespace {
 
 using flexarm::can_bridge::CanIdFilter;
@@ -57,6 +55,7 @@ void sleep_ms(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms
 // ---- child processes (can-utils, dumpcap, ip) -------------------------------------
 pid_t spawn(const std::vector<std::string>& args, const std::string& stdout_path = {}) {
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   posix_spawn_file_actions_t fa;
@@ -151,7 +150,7 @@ class Hil : public ::testing::Test {
     fd_if_ = iface_is_fd(ifname_);
   }
 
-  std::unique_ptr<SocketCanPort> open(SocketCanOptions o = {}) {
+  std::unique_ptr<SocketCanPort> open(const SocketCanOptions& o = {}) {
     auto r = SocketCanPort::open(ifname_.c_str(), o);
     EXPECT_TRUE(r) << r.error;
     if (r && !r.port->open_notes().empty()) std::printf("  notes: %s\n", r.port->open_notes().c_str());
@@ -257,6 +256,7 @@ TEST_F(Hil, CandumpSeesOurFramesByteForByte) {
     if (in_window) seen.push_back(frame);
   }
   std::vector<std::string> want;
+  want.reserve(frames.size());
   for (const auto& f : frames) want.push_back(to_candump(f));
   EXPECT_EQ(seen, want);
   EXPECT_EQ(port->counters().tx_dropped, 0U);
@@ -321,7 +321,10 @@ TEST_F(Hil, KernelFilterDropsAreCounted) {
   ASSERT_TRUE(tx);
   // More dropped frames than the counting socket's queue holds (its drops count too), in
   // batches (the vcan backlog must not drop them before any socket sees them).
-  std::uint64_t dropped = 0, kept = 0, own = 0, got = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t kept = 0;
+  std::uint64_t own = 0;
+  std::uint64_t got = 0;
   std::array<RxFrame, 64> buf{};
   std::vector<CanFrame> batch;
   for (int b = 0; b < 40; ++b) {
@@ -431,7 +434,8 @@ TEST_F(Hil, CangenFloodIsFilteredAndCounted) {
   const int n_sff =
       std::atoi(env("FLEXARM_HIL_FLOOD_FRAMES").empty() ? "30000" : env("FLEXARM_HIL_FLOOD_FRAMES").c_str());
   const int n_eff = 500;
-  std::uint64_t k_bad = 0, u_bad = 0;
+  std::uint64_t k_bad = 0;
+  std::uint64_t u_bad = 0;
   std::array<RxFrame, 64> buf{};
   auto drain = [&](SocketCanPort& p, std::uint64_t& bad) {
     std::size_t n = 0;
@@ -503,8 +507,10 @@ TEST_F(Hil, LargeBatchesInOrder) {
   auto tx = open();
   auto rx = open();
   ASSERT_TRUE(tx && rx);
+  constexpr int kFrames = 200;
   std::vector<CanFrame> frames;
-  for (int i = 0; i < 200; ++i) {
+  frames.reserve(kFrames);
+  for (int i = 0; i < kFrames; ++i) {
     frames.push_back(make_n(0x200 + static_cast<std::uint32_t>(i % 3), static_cast<std::uint8_t>(i % 9), false,
                             static_cast<std::uint8_t>(i)));
   }

@@ -138,7 +138,8 @@ TEST(Cycle, PeriodOfTheConfigSetsSyncGridAndEstimator) {
   // The base estimator was designed for 2 ms, not for EstimatorParams' default 1 ms.
   fw::EstimatorParams<double> p2{};
   p2.period_s = 2e-3;
-  fw::BaseEstimator<double> e2, e1;
+  fw::BaseEstimator<double> e2;
+  fw::BaseEstimator<double> e1;
   ASSERT_TRUE(e2.init(cfg.arm, p2));
   ASSERT_TRUE(e1.init(cfg.arm, fw::EstimatorParams<double>{}));
   EXPECT_TRUE(r.cycle.estimator().same_constants(e2));

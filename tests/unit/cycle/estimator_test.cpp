@@ -52,10 +52,15 @@ TEST(Estimator, KnownForceQuantisedGauge) {
   };
   fw::BaseEstimator<double> e;
   ASSERT_TRUE(e.init(arm, fw::EstimatorParams<double>{}));
-  double x = 0, v = 0;
+  double x = 0;
+  double v = 0;
   const double dt = 1e-3;
   const int sub = 100;
-  double max_ev = 0, max_ea = 0, max_ex = 0, max_v = 0, max_a = 0;
+  double max_ev = 0;
+  double max_ea = 0;
+  double max_ex = 0;
+  double max_v = 0;
+  double max_a = 0;
   for (int k = 0; k < 4000; ++k) {
     const double t = k * dt;
     // Piecewise-linear force between samples (what the cycle assumes: the mean over the
@@ -78,10 +83,14 @@ TEST(Estimator, KnownForceQuantisedGauge) {
       const double ts = t + s * h;
       auto w = [&](double tt) { return force(t) + (force(t + dt) - force(t)) * (tt - t) / dt; };
       auto acc = [&](double xx, double vv, double tt) { return (-kb * xx - db * vv - w(tt)) / hb; };
-      const double k1x = v, k1v = acc(x, v, ts);
-      const double k2x = v + 0.5 * h * k1v, k2v = acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v, ts + 0.5 * h);
-      const double k3x = v + 0.5 * h * k2v, k3v = acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v, ts + 0.5 * h);
-      const double k4x = v + h * k3v, k4v = acc(x + h * k3x, v + h * k3v, ts + h);
+      const double k1x = v;
+      const double k1v = acc(x, v, ts);
+      const double k2x = v + 0.5 * h * k1v;
+      const double k2v = acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v, ts + 0.5 * h);
+      const double k3x = v + 0.5 * h * k2v;
+      const double k3v = acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v, ts + 0.5 * h);
+      const double k4x = v + h * k3v;
+      const double k4v = acc(x + h * k3x, v + h * k3v, ts + h);
       x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
       v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     }
@@ -124,7 +133,10 @@ TEST(Estimator, ClosedLoopEntryTimeMatchesTrueStateRun) {
   ASSERT_TRUE(r.bring_up());
   // bring_up's last step ran the first control cycle; step the plant under what the
   // drives latched at that SYNC, then keep going.
-  double t_in = -1, max_ea = 0, max_ev = 0, peak_a = 0;
+  double t_in = -1;
+  double max_ea = 0;
+  double max_ev = 0;
+  double peak_a = 0;
   for (int k = 0; k < 6000 && t_in < 0; ++k) {
     ASSERT_TRUE(plant->step(r.bus.applied_torque_Nm(), 1e-3).empty());
     sync_plant();
@@ -267,8 +279,12 @@ TEST(JointObserver, BeatsTheRawQuantisationOnAKnownMotion) {
   auto accel = [](double t) { return 1.5 * std::sin(3.0 * t) + 0.7 * std::sin(11.0 * t + 0.4); };
   const double dt = 1e-3;
   const int sub = 50;
-  double q = 0.3, v = 0.0;
-  double se_q = 0, se_v = 0, sr_q = 0, sr_v = 0;
+  double q = 0.3;
+  double v = 0.0;
+  double se_q = 0;
+  double se_v = 0;
+  double sr_q = 0;
+  double sr_v = 0;
   int n = 0;
   fw::Vec3<double> u = fw::Vec3<double>::Zero();  // the acceleration over the interval that just ended
   for (int k = 0; k < 3000; ++k) {
@@ -292,8 +308,10 @@ TEST(JointObserver, BeatsTheRawQuantisationOnAKnownMotion) {
     }
     u = fw::Vec3<double>::Constant(a);
   }
-  const double rq = std::sqrt(se_q / n), rv = std::sqrt(se_v / n);
-  const double raw_q = std::sqrt(sr_q / n), raw_v = std::sqrt(sr_v / n);
+  const double rq = std::sqrt(se_q / n);
+  const double rv = std::sqrt(se_v / n);
+  const double raw_q = std::sqrt(sr_q / n);
+  const double raw_v = std::sqrt(sr_v / n);
   std::printf("joint observer: RMS error q %.3g rad (raw %.3g), qd %.3g rad/s (raw %.3g)\n", rq, raw_q, rv, raw_v);
   EXPECT_LT(rq, 0.5 * raw_q);
   EXPECT_LT(rv, 0.8 * raw_v);
@@ -305,7 +323,9 @@ TEST(JointObserver, DisabledPassesTheMeasurementsThrough) {
   const fw::Estimators<double> e = fw::make_estimators(fw::ArmParams<double>{}, p);
   ASSERT_TRUE(e.ok);
   fw::JointObserver<double> o = e.joints;
-  const fw::Vec3<double> q(0.1, 0.2, 0.3), v(0.01, -0.02, 0.03), u(5.0, 5.0, 5.0);
+  const fw::Vec3<double> q(0.1, 0.2, 0.3);
+  const fw::Vec3<double> v(0.01, -0.02, 0.03);
+  const fw::Vec3<double> u(5.0, 5.0, 5.0);
   for (int k = 0; k < 3; ++k) {
     const fw::JointEstimate<double> r = o.update(0x7, q, v, u);
     EXPECT_EQ(r.q_rad, q);

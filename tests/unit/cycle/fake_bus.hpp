@@ -125,7 +125,7 @@ class FakeBus {
   void on_sync() {
     for (std::size_t i = 0; i < 3; ++i) {
       FakeNode& n = nodes[i];
-      n.torque_applied = n.sm.follows_target() ? n.torque_pending : 0;
+      n.torque_applied = n.sm.follows_target() ? n.torque_pending : std::int16_t{0};
       if (n.silent || !n.send_tpdo || n.nmt != co::NmtState::kOperational) continue;
       pdo::Feedback fb{};
       fb.position_counts = hal::units::rad_to_counts(q[i]).raw;

@@ -228,7 +228,8 @@ TEST(Lockstep, QuickStopGoesOutInEverySafeBatch) {
   for (int k = 0; k < 5; ++k) r.step();
   int command_batches = 0;
   for (std::size_t b = first; b < r.rec.batches.size(); ++b) {
-    int rpdo1 = 0, quick_stop = 0;
+    int rpdo1 = 0;
+    int quick_stop = 0;
     for (const auto& f : r.rec.batches[b]) {
       const auto kind = co::classify(f.id).kind;
       if (kind == co::CobKind::kRpdo1) ++rpdo1;
@@ -292,7 +293,7 @@ TEST(Lockstep, SecondPlantBootingDuringStartUpFailsItNamingTheNode) {
     EXPECT_FALSE(nmt_start_sent(r)) << second_at;
     if (second_at == 20) {  // in the middle of the SDO configuration
       EXPECT_GT(s.sdo_transfers(), 0u);
-      EXPECT_LT(s.sdo_transfers(), 3u * 2u * fw::Startup::kDriveItems + 2u);
+      EXPECT_LT(s.sdo_transfers(), fw::Startup::kDriveItems * 3u * 2u + 2u);
     }
   }
 }

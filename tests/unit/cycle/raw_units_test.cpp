@@ -5,9 +5,9 @@
 // it handed over integers): the HIL-vs-simulation comparison depends on it.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -21,7 +21,7 @@ using namespace flexarm;
 namespace units = flexarm::hal::units;
 
 namespace {
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
 std::vector<std::int32_t> int32_samples() {
   std::vector<std::int32_t> v{0,       1,        -1,         2,           7,

@@ -52,14 +52,17 @@ void check_eds(const std::string& file, std::span<const od::Entry> entries, int 
   // CiA 306 [FileInfo]: creation and modification stamps, hh:mm(AM|PM) and mm-dd-yyyy.
   for (const char* k : {"CREATIONTIME", "MODIFICATIONTIME"}) {
     ASSERT_TRUE(ini.at("FILEINFO").count(k)) << file << " lacks " << k;
-    unsigned h = 0, m = 0;
+    unsigned h = 0;
+    unsigned m = 0;
     char ap[3] = {};
     EXPECT_EQ(std::sscanf(ini.at("FILEINFO").at(k).c_str(), "%2u:%2u%2[AP]M", &h, &m, ap), 3) << k;
     EXPECT_TRUE(h >= 1 && h <= 12 && m <= 59) << k;
   }
   for (const char* k : {"CREATIONDATE", "MODIFICATIONDATE"}) {
     ASSERT_TRUE(ini.at("FILEINFO").count(k)) << file << " lacks " << k;
-    unsigned mo = 0, d = 0, y = 0;
+    unsigned mo = 0;
+    unsigned d = 0;
+    unsigned y = 0;
     EXPECT_EQ(std::sscanf(ini.at("FILEINFO").at(k).c_str(), "%2u-%2u-%4u", &mo, &d, &y), 3) << k;
     EXPECT_TRUE(mo >= 1 && mo <= 12 && d >= 1 && d <= 31 && y >= 2000) << k;
   }
@@ -79,17 +82,17 @@ void check_eds(const std::string& file, std::span<const od::Entry> entries, int 
     const std::string sec = section_of(e, compound);
     ASSERT_TRUE(ini.count(sec)) << file << " lacks [" << sec << "]";
     const auto& s = ini.at(sec);
-    SCOPED_TRACE(file + " [" + sec + "]");
+    SCOPED_TRACE(std::string(file).append(" [").append(sec).append("]"));
     EXPECT_EQ(std::stoi(s.at("DATATYPE"), nullptr, 0), static_cast<int>(e.type));
     EXPECT_EQ(s.at("ACCESSTYPE"), access_of(e.access));
     EXPECT_EQ(s.at("PDOMAPPING"), e.pdo_mappable ? "1" : "0");
     bool plus_node = false;
     EXPECT_EQ(value_of(s.at("DEFAULTVALUE"), plus_node), e.default_value);
     EXPECT_EQ(plus_node, e.plus_node);
-    if (s.count("LOWLIMIT")) {
+    if (s.contains("LOWLIMIT")) {
       EXPECT_EQ(std::stoll(s.at("LOWLIMIT"), nullptr, 0), e.min);
     }
-    if (s.count("HIGHLIMIT")) {
+    if (s.contains("HIGHLIMIT")) {
       EXPECT_EQ(std::stoll(s.at("HIGHLIMIT"), nullptr, 0), e.max);
     }
     if (compound) {
@@ -103,7 +106,8 @@ void check_eds(const std::string& file, std::span<const od::Entry> entries, int 
   EXPECT_EQ(checked, entries.size());
   // No object in the EDS that the code does not have.
   for (const auto& [sec, kv] : ini) {
-    if (sec.size() < 4 || !std::isxdigit(static_cast<unsigned char>(sec[0])) || !kv.count("OBJECTTYPE")) continue;
+    if (sec.size() < 4 || (std::isxdigit(static_cast<unsigned char>(sec[0])) == 0) || !kv.contains("OBJECTTYPE"))
+      continue;
     const auto idx = static_cast<std::uint16_t>(std::stoul(sec.substr(0, 4), nullptr, 16));
     EXPECT_TRUE(indices.count(idx)) << file << " has extra object " << sec;
   }
@@ -132,7 +136,8 @@ std::map<std::uint32_t, DbcMessage> parse_dbc(const std::string& path) {
     ls >> tok;
     if (tok == "BO_") {
       std::uint32_t id = 0;
-      std::string name, colon_dlc;
+      std::string name;
+      std::string colon_dlc;
       int dlc = 0;
       ls >> id >> name >> dlc;
       if (!name.empty() && name.back() == ':') name.pop_back();
@@ -141,7 +146,12 @@ std::map<std::uint32_t, DbcMessage> parse_dbc(const std::string& path) {
       cur->dlc = dlc;
     } else if (tok == "SG_" && cur != nullptr) {
       // SG_ name : start|len@1- (factor,offset) [min|max] "unit" receivers
-      std::string name, colon, layout, scale, range, unit;
+      std::string name;
+      std::string colon;
+      std::string layout;
+      std::string scale;
+      std::string range;
+      std::string unit;
       ls >> name >> colon >> layout >> scale >> range >> unit;
       DbcSignal s{};
       std::sscanf(layout.c_str(), "%d|%d", &s.start, &s.len);

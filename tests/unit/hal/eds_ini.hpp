@@ -29,7 +29,8 @@ inline Ini parse_ini(const std::string& path) {
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << path;
   Ini ini;
-  std::string line, section;
+  std::string line;
+  std::string section;
   while (std::getline(in, line)) {
     line = trim(line);
     if (line.empty() || line[0] == ';') continue;

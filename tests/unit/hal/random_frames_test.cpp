@@ -45,7 +45,8 @@ TEST(RandomFrames, DecodersNeverCrashAndReencodeExactly) {
   od::Dictionary dict{od::drive_entries(), 2};
   flexarm::slave::SdoServer server{dict};
   sdo::Client client{};
-  std::uint64_t ok = 0, rejected = 0;
+  std::uint64_t ok = 0;
+  std::uint64_t rejected = 0;
   for (int i = 0; i < 5000; ++i) {
     const CanFrame f = random_frame(r);
     co::NmtMessage nmt{};

@@ -2,9 +2,9 @@
 // Cortex-M4F computes too (the board image replays the HIL trace bit for bit with them).
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <type_traits>
 
 #include "flexarm/fw/quantity.hpp"
@@ -38,7 +38,7 @@ TEST(FloatTrig, OverloadIsWhatTheModelCalls) {
   const fw::Angle_rad<float> th(0.3f);
   const float a = fw::math::sin(th);
   const float b = fw::math::sin(0.3f);
-  EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0);
+  EXPECT_EQ(std::bit_cast<std::uint32_t>(a), std::bit_cast<std::uint32_t>(b));
 }
 
 TEST(FloatTrig, ExactValues) {
@@ -59,7 +59,9 @@ TEST(FloatTrig, SincosIsBitwiseSinAndCos) {
     fw::math::sincos(x, s, c);
     const float s_ref = fw::math::sin(x);
     const float c_ref = fw::math::cos(x);
-    if (std::memcmp(&s, &s_ref, sizeof s) != 0 || std::memcmp(&c, &c_ref, sizeof c) != 0) ++mismatches;
+    if (std::bit_cast<std::uint32_t>(s) != std::bit_cast<std::uint32_t>(s_ref) ||
+        std::bit_cast<std::uint32_t>(c) != std::bit_cast<std::uint32_t>(c_ref))
+      ++mismatches;
   };
   for (int k = -10240; k <= 10240; ++k) check(static_cast<float>(k) / 1024.0f);
   for (int k = -12; k <= 12; ++k) {

@@ -26,6 +26,7 @@ std::vector<std::pair<V3, V3>> random_states(int n, unsigned seed) {
   std::uniform_real_distribution<double> ang(-2.5, 2.5);
   std::uniform_real_distribution<double> spd(-2.0, 2.0);
   std::vector<std::pair<V3, V3>> out;
+  out.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) out.emplace_back(V3(ang(rng), ang(rng), ang(rng)), V3(spd(rng), spd(rng), spd(rng)));
   return out;
 }

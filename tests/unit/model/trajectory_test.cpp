@@ -49,7 +49,8 @@ TEST(Trajectory, ReparameterisationInvertsThePath) {
 
 TEST(Trajectory, SpeedRampIsSmooth) {
   const fw::SpeedRamp<double> r{1.0, 0.5, 0.0, -2e-3};
-  double v = 0, a = 0;
+  double v = 0;
+  double a = 0;
   fw::evaluate(r, 0.9, v, a);
   EXPECT_EQ(v, 0.0);
   EXPECT_EQ(a, 0.0);

@@ -116,7 +116,7 @@ struct Object {
 std::vector<Object> listed_objects(const eds::Ini& ini) {
   std::vector<Object> out;
   for (const char* list : {"MANDATORYOBJECTS", "OPTIONALOBJECTS", "MANUFACTUREROBJECTS"}) {
-    if (!ini.count(list)) continue;
+    if (!ini.contains(list)) continue;
     const auto& l = ini.at(list);
     const int n = std::stoi(l.at("SUPPORTEDOBJECTS"), nullptr, 0);
     for (int i = 1; i <= n; ++i) {
@@ -124,8 +124,8 @@ std::vector<Object> listed_objects(const eds::Ini& ini) {
       char sec[16];
       std::snprintf(sec, sizeof sec, "%04X", index);
       EXPECT_TRUE(ini.count(sec)) << "listed object " << sec << " has no section";
-      if (!ini.count(sec)) continue;
-      if (!ini.at(sec).count("SUBNUMBER")) {
+      if (!ini.contains(sec)) continue;
+      if (!ini.at(sec).contains("SUBNUMBER")) {
         out.push_back({sec, index, 0});
         continue;
       }
@@ -133,7 +133,7 @@ std::vector<Object> listed_objects(const eds::Ini& ini) {
       for (unsigned s = 0; s <= 0xFF; ++s) {
         char ss[24];
         std::snprintf(ss, sizeof ss, "%04XSUB%X", index, s);
-        if (!ini.count(ss)) continue;
+        if (!ini.contains(ss)) continue;
         out.push_back({ss, index, static_cast<std::uint8_t>(s)});
         ++found;
       }
@@ -166,7 +166,7 @@ template <class Node> void check_eds_over_sdo(const std::string& file, std::uint
     EXPECT_EQ(up.size, size);
     // Value: the EDS default, except process data (ro + PDO-mappable: live values such as
     // the statusword; the EDS default is the value before the first sample).
-    const bool process_value = access == "ro" && s.count("PDOMAPPING") && s.at("PDOMAPPING") == "1";
+    const bool process_value = access == "ro" && s.contains("PDOMAPPING") && s.at("PDOMAPPING") == "1";
     if (!process_value) {
       bool plus_node = false;
       std::int64_t expect = eds::value_of(s.at("DEFAULTVALUE"), plus_node) + (plus_node ? node : 0);

@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -28,6 +31,8 @@ using hal::CanFrame;
 using plant::nodes::BusConfig;
 using plant::nodes::EmulatedBus;
 using plant::nodes::StepMode;
+// A plant::State as its 8 doubles' bits (std::bit_cast does not compile if it had padding).
+using StateBits = std::array<std::uint64_t, 8>;
 namespace co = hal::canopen;
 namespace c4 = hal::cia402;
 namespace sdo = hal::sdo;
@@ -508,7 +513,7 @@ TEST(Bus, NoiseOffRerunsAreBitIdentical) {
   const auto b = scripted_run(cfg, 300);
   ASSERT_EQ(a.frames.size(), b.frames.size());
   EXPECT_TRUE(a.frames == b.frames);
-  EXPECT_EQ(std::memcmp(&a.end, &b.end, sizeof a.end), 0);
+  EXPECT_EQ(std::bit_cast<StateBits>(a.end), std::bit_cast<StateBits>(b.end));
   BusConfig noisy;
   noisy.sensors.position_noise_rad = 1e-3;
   noisy.sensors.deflection_noise_m = 1e-6;
@@ -518,7 +523,7 @@ TEST(Bus, NoiseOffRerunsAreBitIdentical) {
   noisy.sensors.seed = 2;
   EXPECT_FALSE(scripted_run(noisy, 300).frames == c.frames);
   // The physics does not see the sensor noise.
-  EXPECT_EQ(std::memcmp(&a.end, &c.end, sizeof a.end), 0);
+  EXPECT_EQ(std::bit_cast<StateBits>(a.end), std::bit_cast<StateBits>(c.end));
 }
 
 TEST(Bus, NoiseStatisticsWithinBounds) {
@@ -530,7 +535,12 @@ TEST(Bus, NoiseStatisticsWithinBounds) {
   Rig r(cfg);
   r.boot_and_start();
   const int n = 4000;
-  double sp = 0, sp2 = 0, sv = 0, sv2 = 0, sd = 0, sd2 = 0;
+  double sp = 0;
+  double sp2 = 0;
+  double sv = 0;
+  double sv2 = 0;
+  double sd = 0;
+  double sd2 = 0;
   for (int k = 0; k < n; ++k) {
     const auto out = r.sync();
     const auto& s = r.bus->last_sample();

@@ -27,7 +27,11 @@ TEST(PlantModelAgreement, MassMatrixAndBiasMatchFirmwareAtRandomStates) {
   ASSERT_TRUE(plant);
   const fw::ArmParams<double> p{};
   std::mt19937_64 rng(20240601);
-  Worst wm, wc, whbm, whdot, wsym;
+  Worst wm;
+  Worst wc;
+  Worst whbm;
+  Worst whdot;
+  Worst wsym;
   for (int n = 0; n < kStates; ++n) {
     const State s = random_state(rng);
     const auto terms = fw::compute_model(p, to_vec(s.q_rad), to_vec(s.qd_rad_s));

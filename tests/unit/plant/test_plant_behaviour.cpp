@@ -1,8 +1,10 @@
 // The MuJoCo plant on its own: loading errors, conservation laws, held torque, determinism.
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -190,11 +192,10 @@ std::vector<State> run_torque_sequence(MujocoPlant& plant) {
   return out;
 }
 
+// The 8 doubles' bits (std::bit_cast does not compile if State had padding).
+using StateBits = std::array<std::uint64_t, 8>;
 bool bit_identical(const State& a, const State& b) {
-  return std::memcmp(&a.base_x_m, &b.base_x_m, sizeof(double)) == 0 &&
-         std::memcmp(&a.base_v_m_s, &b.base_v_m_s, sizeof(double)) == 0 &&
-         std::memcmp(a.q_rad.data(), b.q_rad.data(), sizeof(a.q_rad)) == 0 &&
-         std::memcmp(a.qd_rad_s.data(), b.qd_rad_s.data(), sizeof(a.qd_rad_s)) == 0;
+  return std::bit_cast<StateBits>(a) == std::bit_cast<StateBits>(b);
 }
 
 TEST(PlantStep, TorqueRunsAreBitIdentical) {

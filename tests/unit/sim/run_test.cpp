@@ -128,7 +128,8 @@ TEST(SimRun, SummaryReadBackGivesTheSameViews) {
   const RunResult r = run_scenario(short_fig7(PlantKind::kModel));
   ASSERT_TRUE(r.ok());
   const Summary back = summary_from_json(nlohmann::json::parse(summary_json(r.summary).dump(2)));
-  std::ostringstream a, b;
+  std::ostringstream a;
+  std::ostringstream b;
   print_summary(a, r.summary);
   print_summary_rows(a, r.summary);
   print_summary_markdown(a, {r.summary, r.summary});
