@@ -150,3 +150,70 @@ TEST(Cycle, PeriodOfTheConfigSetsSyncGridAndEstimator) {
   // ... and the default config is the protocol's 0x1006.
   EXPECT_EQ(fw::CycleConfig<double>{}.period_ns, std::uint64_t{hal::canopen::kCyclePeriod_us} * kUs);
 }
+
+namespace {
+/// The law's part of a report is as a value-initialised report has it.
+template <class S> void expect_law_part_zero(const fw::CycleReport<S>& r) {
+  const fw::CycleReport<S> zero{};
+  EXPECT_EQ(r.t_s, zero.t_s);
+  EXPECT_EQ(r.meas.q_rad, zero.meas.q_rad);
+  EXPECT_EQ(r.meas.qd_rad_s, zero.meas.qd_rad_s);
+  EXPECT_EQ(r.meas.base_deflection_m, zero.meas.base_deflection_m);
+  EXPECT_EQ(r.q_meas_rad, zero.q_meas_rad);
+  EXPECT_EQ(r.qd_meas_rad_s, zero.qd_meas_rad_s);
+  EXPECT_EQ(r.gauge_m, zero.gauge_m);
+  EXPECT_EQ(r.out.tau_Nm, zero.out.tau_Nm);
+  EXPECT_EQ(r.out.mode, zero.out.mode);
+}
+}  // namespace
+
+// start_report + clear_law_part give a value-initialised report (the cycle's per-cycle
+// reset without zeroing the law's part when the law overwrites it anyway).
+TEST(Cycle, StartReportAndClearLawPartGiveAFreshReport) {
+  fw::CycleReport<double> r{};
+  r.cycle = 7;
+  r.phase = fw::CyclePhase::kRunning;
+  r.t_start_ns = 5;
+  r.finish_ns = 9;
+  r.arrived_mask = 0xF;
+  r.all_arrived = r.sync_sent = r.law_ran = r.overrun = true;
+  r.node_frames = 4;
+  r.commands_sent = 3;
+  r.t_s = 1.5;
+  r.meas.q_rad.setConstant(0.25);
+  r.meas.qd_rad_s.setConstant(-0.5);
+  r.meas.base_deflection_m = 0.002;
+  r.q_meas_rad.setConstant(0.125);
+  r.qd_meas_rad_s.setConstant(2.0);
+  r.gauge_m = 0.001;
+  r.out.tau_Nm.setConstant(3.0);
+  r.out.mode = fw::Mode::kFault;
+  fw::start_report(r, 42, 1'000'000);
+  EXPECT_EQ(r.cycle, 42u);
+  EXPECT_EQ(r.t_start_ns, 1'000'000u);
+  EXPECT_EQ(r.phase, fw::CyclePhase::kIdle);
+  EXPECT_EQ(r.finish_ns, 0u);
+  EXPECT_EQ(r.arrived_mask, 0u);
+  EXPECT_FALSE(r.all_arrived || r.sync_sent || r.law_ran || r.overrun);
+  EXPECT_EQ(r.node_frames, 0u);
+  EXPECT_EQ(r.commands_sent, 0u);
+  EXPECT_EQ(r.out.mode, fw::Mode::kFault);  // the law's part is left alone
+  fw::clear_law_part(r);
+  expect_law_part_zero(r);
+}
+
+// A cycle that does not run the law, after cycles that did, reports a zero law part (as
+// when every cycle's report was value-initialised).
+TEST(Cycle, ReportAfterTheLawStoppedHasZeroLawPart) {
+  Rig r;
+  ASSERT_TRUE(r.bring_up());
+  for (int i = 0; i < 5; ++i) r.step();
+  const auto& running = r.step();
+  ASSERT_TRUE(running.law_ran);
+  EXPECT_NE(running.q_meas_rad, fw::CycleReport<double>{}.q_meas_rad);
+  r.cycle.request_stop();
+  const auto& stopping = r.step();
+  EXPECT_FALSE(stopping.law_ran);
+  EXPECT_EQ(stopping.phase, fw::CyclePhase::kStopping);
+  expect_law_part_zero(stopping);
+}

@@ -92,9 +92,7 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
   /// Read phase start: SYNC at t_start_ns (a slot of the period grid).
   void begin(std::uint64_t t_start_ns) {
     obs_.section(CycleSection::kTransmit);
-    rep_ = CycleReport<S>{};
-    rep_.cycle = cycles_;
-    rep_.t_start_ns = t_start_ns;
+    start_report(rep_, cycles_, t_start_ns);  // the law's part: at finish(), if the law did not run
     t_start_ns_ = t_start_ns;
     const std::size_t n = bus_.send_sync(t_start_ns);
     rep_.sync_sent = bus_.sync_sent() && n == bus_.last_batch_size();
@@ -152,6 +150,8 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
       }
     }
     obs_.section(CycleSection::kMonitor);
+    if (!rep_.law_ran && law_part_set_) clear_law_part(rep_);  // as a value-initialised report
+    law_part_set_ = rep_.law_ran;
     if (phase_ == CyclePhase::kSafe) {
       ++safe_cycles_;
       if (rep_.node_frames == 0) safe_silent_ = true;
@@ -211,6 +211,8 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
   [[nodiscard]] const BaseEstimator<S>& estimator() const { return est_.base_estimator(); }
   [[nodiscard]] const JointObserver<S>& joint_observer() const { return est_.joint_observer(); }
   [[nodiscard]] const BaseEstimate<S>& estimate() const { return est_.estimate(); }
+  /// The report of the cycle finish() ended (between begin() and finish(): being filled in,
+  /// the law's part still the last cycle's).
   [[nodiscard]] const CycleReport<S>& report() const { return rep_; }
   /// Drives have reached the safe state (quick stop active / switch on disabled / fault).
   [[nodiscard]] bool drives_safe() const {
@@ -361,6 +363,7 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
   CyclePhase phase_ = CyclePhase::kIdle;
   CycleFault fault_{};
   CycleReport<S> rep_{};
+  bool law_part_set_ = false;  ///< rep_'s law part is not zero (a cycle ran the law since it was cleared)
   std::uint64_t safe_cycles_ = 0;
   bool safe_silent_ = false;
   std::uint64_t t_start_ns_ = 0;

@@ -78,6 +78,36 @@ template <class S> struct CycleReport {
   ControlOutput<S> out{};
 };
 
+/// A new cycle's report, field for field as a value-initialised CycleReport<S> except the
+/// law's part (t_s, meas, q_meas_rad, qd_meas_rad_s, gauge_m, out: ~180 of its bytes),
+/// which BasicCycle::running() overwrites whole whenever the law runs: zeroing all of it
+/// every cycle was ~150 instructions per cycle on the Cortex-M4F (docs/cross.md "Branch
+/// q9bus"). law_ran is cleared; clear_law_part() zeroes the rest when a cycle ends
+/// without the law.
+template <class S> void start_report(CycleReport<S>& r, std::uint64_t cycle, std::uint64_t t_start_ns) {
+  r.cycle = cycle;
+  r.phase = CyclePhase::kIdle;
+  r.t_start_ns = t_start_ns;
+  r.finish_ns = 0;
+  r.arrived_mask = 0;
+  r.all_arrived = false;
+  r.sync_sent = false;
+  r.law_ran = false;
+  r.node_frames = 0;
+  r.overrun = false;
+  r.commands_sent = 0;
+}
+/// The law's part of a report as a value-initialised one has it.
+template <class S> void clear_law_part(CycleReport<S>& r) {
+  const CycleReport<S> zero{};
+  r.t_s = zero.t_s;
+  r.meas = zero.meas;
+  r.q_meas_rad = zero.q_meas_rad;
+  r.qd_meas_rad_s = zero.qd_meas_rad_s;
+  r.gauge_m = zero.gauge_m;
+  r.out = zero.out;
+}
+
 /// The parts of a cycle, for an observer that measures them (docs/cross.md "Instructions
 /// per cycle and phase"): the cycle tells its observer where it is; the default observer
 /// does nothing.
