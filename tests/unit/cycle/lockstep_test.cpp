@@ -4,6 +4,7 @@
 // safe phase ends within kSafeMaxCycles.
 #include <gtest/gtest.h>
 
+#include "flexarm/fw/lockstep_runner.hpp"
 #include "rig.hpp"
 
 using namespace flexarm;
@@ -320,4 +321,69 @@ TEST(Lockstep, BootUpOnceSeenFailsStartUpWithoutReset) {
   EXPECT_EQ(s.error().error, fw::StepError::kBootUpAgain);
   EXPECT_EQ(s.error().node, 3);
   EXPECT_FALSE(nmt_start_sent(r));
+}
+
+// ---- the runner's stop test: one integer compare against stop_threshold_ns -----------
+namespace {
+template <class S> fw::Quintic<S> plan_at(double t0_s, double duration_s) {
+  fw::Quintic<S> p{};
+  p.t0_s = fw::from_double<fw::Time_s<S>>(t0_s);
+  p.duration_s = fw::from_double<fw::Time_s<S>>(duration_s);
+  return p;
+}
+/// stop_test_ns(t) == (t >= stop_threshold_ns) at t; counts the slots where it is true.
+template <class S>
+void expect_threshold_matches(const fw::Quintic<S>& plan, const fw::LockstepRunConfig& rc, std::uint64_t period,
+                              std::uint64_t t) {
+  const std::uint64_t thr = fw::stop_threshold_ns(plan, rc, period);
+  EXPECT_EQ(fw::stop_test_ns(t, plan, rc, period), t >= thr) << "t_ns " << t << " threshold " << thr;
+}
+template <class S> void check_stop_threshold() {
+  const fw::LockstepRunConfig rc{};
+  const fw::CycleConfig<S> cc{};
+  const std::uint64_t period = cc.period_ns;
+  // The fig7 run's first plan (the scenario's, what control_init plans) and re-plans
+  // starting on grid slots, as the law makes them (t0 on the grid, any duration).
+  fw::Measurement<S> m0{};
+  const fw::Quintic<S> first = fw::control_init(cc.arm, cc.scenario, m0).plan;
+  std::vector<fw::Quintic<S>> sweep{first, plan_at<S>(2.0, 1.5), plan_at<S>(3.2, 0.9), plan_at<S>(4.0, 0.25)};
+  // Every grid slot of the run (and beyond its end), for these plans.
+  for (const auto& p : sweep) {
+    const std::uint64_t thr = fw::stop_threshold_ns(p, rc, period);
+    ASSERT_GT(thr, 0u);
+    ASSERT_LT(thr, 10'000'000'000ULL);
+    for (std::uint64_t t = 0; t <= thr + 100 * period; t += period) expect_threshold_matches(p, rc, period, t);
+  }
+  // The edges, for many re-plans: the threshold and its neighbours, the slots around it.
+  for (int k = 0; k < 6000; k += 7) {
+    for (const double dur : {0.05, 0.3, 1.0 / 3.0, 1.25, 2.5}) {
+      const auto p = plan_at<S>(k * 1e-3, dur);
+      const std::uint64_t thr = fw::stop_threshold_ns(p, rc, period);
+      ASSERT_TRUE(fw::stop_test_ns(thr, p, rc, period)) << k << " " << dur;
+      ASSERT_FALSE(fw::stop_test_ns(thr - 1, p, rc, period)) << k << " " << dur;
+      for (const std::uint64_t t : {thr + 1, thr - 2, (thr / period) * period, (thr / period + 1) * period}) {
+        expect_threshold_matches(p, rc, period, t);
+      }
+    }
+  }
+}
+}  // namespace
+
+TEST(LockstepRunner, StopThresholdIsTheStopTestDouble) { check_stop_threshold<double>(); }
+TEST(LockstepRunner, StopThresholdIsTheStopTestFloat) { check_stop_threshold<float>(); }
+TEST(LockstepRunner, StopThresholdIsTheStopTestFixed) { check_stop_threshold<fw::FixedPoint>(); }
+
+// first_true_ns: any guess gives the first true time (the bracket is only a start).
+TEST(LockstepRunner, FirstTrueNsFindsTheEdgeFromAnyGuess) {
+  constexpr std::uint64_t kNever = fw::kStopNeverNs<double>;
+  for (const std::uint64_t edge :
+       {std::uint64_t{0}, std::uint64_t{1}, std::uint64_t{4'500'499'999}, kNever - 1, kNever}) {
+    const auto holds = [edge](std::uint64_t t) { return t >= edge; };
+    for (const std::uint64_t guess :
+         {std::uint64_t{0}, edge, edge + 3, edge > 5 ? edge - 5 : 0, kNever, ~std::uint64_t{0}}) {
+      EXPECT_EQ(fw::first_true_ns(holds, guess, kNever), edge) << "guess " << guess;
+    }
+  }
+  EXPECT_EQ(fw::first_true_ns([](std::uint64_t) { return false; }, 5, kNever), kNever);
+  EXPECT_EQ(fw::kStopNeverNs<fw::FixedPoint>, std::uint64_t{1} << 37U);  // Time_s: 2^-25 s
 }

@@ -63,20 +63,101 @@ struct LockstepRunResult {
   CycleFault fault{};
 };
 
+/// The stop test at t_ns (ns since the run started): t > max(scenario duration, plan end)
+/// + hold + half a period (fw::hold_is_over: in double for double and float, so both stop
+/// at the same cycle; the fixed-point family's exact integer form, no floating point).
+template <class S>
+[[nodiscard]] bool stop_test_ns(std::uint64_t t_ns, const Quintic<S>& plan, const LockstepRunConfig& rc,
+                                std::uint64_t period_ns) {
+  if constexpr (kIsFixed<S>) {
+    // Exact integer form (the double test cannot tie: the plan end is dyadic, the grid
+    // plus 1.0005 s is not): t_ns - hold - period / 2 > end, end = max(duration, t0 + T).
+    using T = Time_s<S>;
+    constexpr int kE = T::kExponent;
+    static_assert(kE < 0 && kE > -32, "Time_s: a fractional format");
+    const std::int64_t lhs = static_cast<std::int64_t>(t_ns) - static_cast<std::int64_t>(rc.hold_ns) -
+                             static_cast<std::int64_t>(period_ns / 2);
+    if (lhs <= static_cast<std::int64_t>(rc.scenario_duration_ns)) return false;
+    const std::int64_t raw_end = static_cast<std::int64_t>(plan.t0_s.raw()) + plan.duration_s.raw();
+    // lhs ns > raw_end * 2^E s  <=>  lhs * 2^-E > raw_end * 1e9
+    return (lhs << -kE) > raw_end * 1'000'000'000LL;
+  } else {
+    // The recorded time in double from the cycle's clock (ctl::run_controller records it).
+    return hold_is_over(time_s<double>(t_ns), rc.scenario_duration_s, plan, rc.hold_s,
+                        static_cast<double>(period_ns) / 1e9);
+  }
+}
+
+/// The end of the range stop_test_ns is defined on (and stop_threshold_ns's "never"):
+/// 2^62 ns (~146 years) in double and float; for the fixed-point family 2^(62 + E) ns, E
+/// Time_s's exponent, where its integer test's shift stays in range (2^37 ns = 137 s for
+/// E = -25, beyond the 64 s a Time_s holds).
+template <class S>
+inline constexpr std::uint64_t kStopNeverNs = [] {
+  if constexpr (kIsFixed<S>) {
+    return std::uint64_t{1} << (62 + Time_s<S>::kExponent);
+  } else {
+    return std::uint64_t{1} << 62U;
+  }
+}();
+
+/// The first t in [0, never] at which holds(t) is true, for a test that is false up to
+/// some time and true from then on (never if it is not true before). Searched by bisection
+/// in a bracket of +-8 around guess when that brackets it (a handful of tests), else in
+/// the whole range (at most 63 tests).
+template <class Holds>
+[[nodiscard]] constexpr std::uint64_t first_true_ns(Holds&& holds, std::uint64_t guess, std::uint64_t never) {
+  if (!holds(never)) return never;
+  if (holds(0)) return 0;
+  std::uint64_t lo = 0;  // !holds(lo), holds(hi)
+  std::uint64_t hi = never;
+  const std::uint64_t g = std::min(guess, never);
+  const std::uint64_t glo = g > 8 ? g - 8 : 0;
+  const std::uint64_t ghi = std::min(g + 8, never);
+  if (!holds(glo) && holds(ghi)) {
+    lo = glo;
+    hi = ghi;
+  }
+  while (hi - lo > 1) {
+    const std::uint64_t mid = lo + (hi - lo) / 2;
+    (holds(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+/// The first t_ns at which stop_test_ns holds for this plan: stop_test_ns(t) == (t >=
+/// stop_threshold_ns) for every t below kStopNeverNs<S> (tests/unit/cycle/lockstep_test.cpp,
+/// every slot of the fig7 run and the edges). The runner finds it once per plan, so the
+/// cycle's stop test is one integer compare (no double arithmetic per cycle on a board).
+template <class S>
+[[nodiscard]] std::uint64_t stop_threshold_ns(const Quintic<S>& plan, const LockstepRunConfig& rc,
+                                              std::uint64_t period_ns) {
+  // The guess: the end in ns, from the same inputs (only where the search starts).
+  std::uint64_t guess_ns = 0;
+  if constexpr (kIsFixed<S>) {
+    constexpr int kE = Time_s<S>::kExponent;  // as stop_test_ns: raw_end * 1e9 fits (two 32-bit raws)
+    const std::int64_t raw_end = static_cast<std::int64_t>(plan.t0_s.raw()) + plan.duration_s.raw();
+    const auto end_ns = static_cast<std::uint64_t>(raw_end <= 0 ? 0 : (raw_end * 1'000'000'000LL) >> -kE);
+    guess_ns = std::max(rc.scenario_duration_ns, end_ns) + rc.hold_ns + period_ns / 2;
+  } else {
+    const double stop_s = std::max(rc.scenario_duration_s, to_double(plan.t0_s) + to_double(plan.duration_s)) +
+                          rc.hold_s + 0.5 * (static_cast<double>(period_ns) / 1e9);
+    guess_ns = stop_s > 0 && stop_s < 4e9 ? static_cast<std::uint64_t>(stop_s * 1e9) : 0;  // 4e18 ns < 2^62
+  }
+  return first_true_ns([&](std::uint64_t t) { return stop_test_ns(t, plan, rc, period_ns); }, guess_ns,
+                       kStopNeverNs<S>);
+}
+
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
 /// run() does all three. A board calls step() from its periodic interrupt.
 template <class S, class Observer = NoCycleObserver> class LockstepRunner {
  public:
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
-      : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {
-    init_period_s();
-  }
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
   /// With prepared observers (Cycle's second constructor).
   LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
                  const Estimators<S>& estimators)
-      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {
-    init_period_s();
-  }
+      : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
   [[nodiscard]] const Cycle<S, Observer>& cycle() const { return cycle_; }
@@ -208,31 +289,18 @@ template <class S, class Observer = NoCycleObserver> class LockstepRunner {
   }
 
  private:
-  /// The stop test: t > max(scenario duration, plan end) + hold + half a period (fw::hold_is_over).
-  [[nodiscard]] bool stop_due(std::uint64_t t_ns) const {
+  /// The stop test of this cycle's time (ns since the run started): stop_test_ns, as one
+  /// integer compare with its first true time, found again only when the plan changed.
+  [[nodiscard]] bool stop_due(std::uint64_t t_ns) {
     const auto& plan = cycle_.controller().plan;
-    if constexpr (kIsFixed<S>) {
-      // Exact integer form (the double test cannot tie: the plan end is dyadic, the grid
-      // plus 1.0005 s is not): t_ns - hold - period / 2 > end, end = max(duration, t0 + T).
-      using T = Time_s<S>;
-      constexpr int kE = T::kExponent;
-      static_assert(kE < 0 && kE > -32, "Time_s: a fractional format");
-      const std::int64_t lhs = static_cast<std::int64_t>(t_ns) - static_cast<std::int64_t>(rc_.hold_ns) -
-                               static_cast<std::int64_t>(cycle_.config().period_ns / 2);
-      if (lhs <= static_cast<std::int64_t>(rc_.scenario_duration_ns)) return false;
-      const std::int64_t raw_end = static_cast<std::int64_t>(plan.t0_s.raw()) + plan.duration_s.raw();
-      // lhs ns > raw_end * 2^E s  <=>  lhs * 2^-E > raw_end * 1e9
-      return (lhs << -kE) > raw_end * 1'000'000'000LL;
-    } else {
-      // The recorded time in double from the cycle's clock (ctl::run_controller records it).
-      return hold_is_over(time_s<double>(t_ns), rc_.scenario_duration_s, plan, rc_.hold_s, period_s_);
+    // The test reads only these two of the plan (equal values: the same answer at every t).
+    if (!stop_known_ || !(plan.t0_s == stop_t0_s_) || !(plan.duration_s == stop_duration_s_)) {
+      stop_ns_ = stop_threshold_ns(plan, rc_, cycle_.config().period_ns);
+      stop_t0_s_ = plan.t0_s;
+      stop_duration_s_ = plan.duration_s;
+      stop_known_ = true;
     }
-  }
-
-  /// The period in seconds for the double stop test, once (the same division stop_due
-  /// made every cycle); not for the fixed-point family, whose image has no floating point.
-  void init_period_s() {
-    if constexpr (!kIsFixed<S>) period_s_ = static_cast<double>(cycle_.config().period_ns) / 1e9;
+    return t_ns >= stop_ns_;
   }
 
   LoopClock clock_;   ///< simulated time; real time: the platform's wall clock (start())
@@ -241,7 +309,11 @@ template <class S, class Observer = NoCycleObserver> class LockstepRunner {
   LockstepRunConfig rc_;
   LockstepRunResult res_{};
   std::uint64_t t_ = 0;  ///< the next cycle's slot
-  double period_s_ = 0;  ///< init_period_s()
+  // stop_due(): the first stop time of the plan (t0, duration) it was found for.
+  bool stop_known_ = false;
+  std::uint64_t stop_ns_ = 0;
+  Time_s<S> stop_t0_s_{};
+  Time_s<S> stop_duration_s_{};
   CycleTiming timing_{};
   LogHistogram latency_{};
 };
