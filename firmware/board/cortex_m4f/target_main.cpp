@@ -18,6 +18,7 @@
 //
 // Built per board with FLEXARM_TARGET_SCALAR (float | fixed) and FLEXARM_TARGET_BOARD.
 // Exit: 0 run completed, 3 cycle fault, 1 start-up failed, 4 pass 2 differs from pass 1.
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -173,20 +174,14 @@ std::uint32_t stack_high_water_bytes() {
 class SemihostingSink final : public hal::TxSink {
  public:
   void transmitted(const hal::CanFrame& f) override { transmitted_all({&f, 1}); }
-  /// The batch in one call (TraceCanPort::send), each frame kept raw until flush().
+  /// The batch in one call (TraceCanPort::send), each frame kept raw until flush(): room
+  /// checked once per batch (frames past it are counted lost), then one copy per frame.
   void transmitted_all(std::span<const hal::CanFrame> frames) override {
-    for (const auto& f : frames) {
-      if (n_ >= pending_.size()) {
-        ++lost_;
-        continue;
-      }
-      // Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
-      // controller's transmit mailbox would take them.
-      Sent& s = pending_[n_++];
-      s.id = static_cast<std::uint16_t>(f.id);
-      s.len = f.len;
-      std::memcpy(s.data.data(), f.data.data(), s.data.size());
-    }
+    const std::size_t take = std::min(frames.size(), pending_.size() - n_);
+    lost_ += static_cast<std::uint32_t>(frames.size() - take);
+    Sent* out = pending_.data() + n_;
+    for (std::size_t k = 0; k < take; ++k) keep(out[k], frames[k]);
+    n_ += take;
   }
   /// Hashes the pending frames (FNV-1a over id, len, data) and, if print, writes them.
   void flush(bool print) {
@@ -234,6 +229,13 @@ class SemihostingSink final : public hal::TxSink {
     std::uint8_t len = 0;
     std::array<std::uint8_t, 8> data{};
   };
+  /// Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
+  /// controller's transmit mailbox would take them.
+  static void keep(Sent& s, const hal::CanFrame& f) {
+    s.id = static_cast<std::uint16_t>(f.id);
+    s.len = f.len;
+    std::memcpy(s.data.data(), f.data.data(), s.data.size());
+  }
   std::array<Sent, 64> pending_{};
   std::size_t n_ = 0;
   std::uint32_t lost_ = 0;
