@@ -115,7 +115,10 @@ class CycleMonitor {
           // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
           // operational, after one that did, means the node was stopped or sent to
           // pre-operational (one sent before the node processed NMT start may still arrive).
-          if (hb.count != heartbeats_[k()] && hb.state == hal::canopen::NmtState::kOperational) op_seen_[k()] = true;
+          // (op_seen_ first: once set it stays, and the 64-bit compare is skipped.)
+          if (!op_seen_[k()] && hb.count != heartbeats_[k()] && hb.state == hal::canopen::NmtState::kOperational) {
+            op_seen_[k()] = true;
+          }
           const bool reset = hb.boot_ups != boot_ups_[k()];
           const bool left = op_seen_[k()] && hb.state != hal::canopen::NmtState::kOperational;
           if (reset || left) return found(FaultCause::kNodeNotOperational, node);
