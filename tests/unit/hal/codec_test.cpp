@@ -2,6 +2,7 @@
 // docs/can-protocol.md, not produced by the code under test.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <initializer_list>
 #include <limits>
 
@@ -36,6 +37,30 @@ TEST(Cob, ClassifyPredefinedSet) {
   EXPECT_EQ(co::classify(0x700).kind, co::CobKind::kUnknown);  // node 0
   EXPECT_EQ(co::classify(0x800).kind, co::CobKind::kUnknown);  // > 11 bit
   EXPECT_EQ(co::classify(0x7E5).kind, co::CobKind::kUnknown);  // LSS, not predefined here
+}
+
+// Every 11-bit id (and the first ids past them): classify's table gives what the
+// predefined connection set says, written out here independently of canopen.hpp.
+TEST(Cob, ClassifyEveryIdAsThePredefinedSet) {
+  using K = co::CobKind;
+  const std::array<K, 16> by_function{K::kUnknown, K::kEmcy,    K::kUnknown,   K::kTpdo1,  K::kRpdo1, K::kTpdo2,
+                                      K::kRpdo2,   K::kTpdo3,   K::kRpdo3,     K::kTpdo4,  K::kRpdo4, K::kSdoTx,
+                                      K::kSdoRx,   K::kUnknown, K::kHeartbeat, K::kUnknown};
+  for (std::uint32_t id = 0; id < 0x810; ++id) {
+    K kind = K::kUnknown;
+    std::uint32_t node = 0;
+    if (id == 0x000) {
+      kind = K::kNmt;
+    } else if (id == 0x080) {
+      kind = K::kSync;
+    } else if (id <= 0x7FF && (id & 0x7F) != 0 && by_function[id >> 7] != K::kUnknown) {
+      kind = by_function[id >> 7];
+      node = id & 0x7F;
+    }
+    const co::CobInfo info = co::classify(id);
+    EXPECT_EQ(info.kind, kind) << std::hex << id;
+    EXPECT_EQ(info.node, node) << std::hex << id;
+  }
 }
 
 TEST(Nmt, GoldenAndRoundTrip) {

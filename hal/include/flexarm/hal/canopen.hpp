@@ -136,30 +136,43 @@ struct CobInfo {
   CobKind kind = CobKind::kUnknown;
   NodeId node = 0;  ///< 0 for NMT and SYNC
 };
+/// The object of a node-addressed function code (id & 0x780, node id != 0) in the
+/// predefined connection set; kUnknown for the codes it does not define.
+constexpr CobKind function_kind(std::uint32_t base) {
+  switch (base) {
+    case cob::kEmcy: return CobKind::kEmcy;
+    case cob::kTpdo1: return CobKind::kTpdo1;
+    case cob::kRpdo1: return CobKind::kRpdo1;
+    case cob::kTpdo2: return CobKind::kTpdo2;
+    case cob::kRpdo2: return CobKind::kRpdo2;
+    case cob::kTpdo3: return CobKind::kTpdo3;
+    case cob::kRpdo3: return CobKind::kRpdo3;
+    case cob::kTpdo4: return CobKind::kTpdo4;
+    case cob::kRpdo4: return CobKind::kRpdo4;
+    case cob::kSdoTx: return CobKind::kSdoTx;
+    case cob::kSdoRx: return CobKind::kSdoRx;
+    case cob::kHeartbeat: return CobKind::kHeartbeat;
+    default: return CobKind::kUnknown;
+  }
+}
+/// function_kind of the 16 function codes, by id >> 7: one load per frame instead of the
+/// switch's compare chain (the master classifies every frame it receives).
+inline constexpr std::array<CobKind, 16> kFunctionKinds = [] {
+  std::array<CobKind, 16> t{};
+  for (std::uint32_t f = 0; f < t.size(); ++f) t[f] = function_kind(f << 7U);
+  return t;
+}();
 /// Classifies an 11-bit identifier. Ids outside the predefined set (or > 0x7FF, or node 0
 /// for node-addressed objects) give kUnknown. Inline: the master classifies every frame.
 constexpr CobInfo classify(std::uint32_t id) {
   if (id > cob::kMaxStdId) return {};
   if (id == cob::kNmt) return {CobKind::kNmt, 0};
   if (id == cob::kSync) return {CobKind::kSync, 0};
-  const std::uint32_t base = id & 0x780u;
   const auto node = static_cast<NodeId>(id & 0x7Fu);
   if (node == 0) return {};
-  switch (base) {
-    case cob::kEmcy: return {CobKind::kEmcy, node};
-    case cob::kTpdo1: return {CobKind::kTpdo1, node};
-    case cob::kRpdo1: return {CobKind::kRpdo1, node};
-    case cob::kTpdo2: return {CobKind::kTpdo2, node};
-    case cob::kRpdo2: return {CobKind::kRpdo2, node};
-    case cob::kTpdo3: return {CobKind::kTpdo3, node};
-    case cob::kRpdo3: return {CobKind::kRpdo3, node};
-    case cob::kTpdo4: return {CobKind::kTpdo4, node};
-    case cob::kRpdo4: return {CobKind::kRpdo4, node};
-    case cob::kSdoTx: return {CobKind::kSdoTx, node};
-    case cob::kSdoRx: return {CobKind::kSdoRx, node};
-    case cob::kHeartbeat: return {CobKind::kHeartbeat, node};
-    default: return {};
-  }
+  const CobKind kind = kFunctionKinds[id >> 7U];
+  if (kind == CobKind::kUnknown) return {};
+  return {kind, node};
 }
 
 // ---------------------------------------------------------------- timing (one place)
