@@ -78,7 +78,7 @@ template <class S> struct CycleReport {
   ControlOutput<S> out{};
 };
 
-/// A new cycle's report, field for field as a value-initialised CycleReport<S> except the
+/// A new cycle's report, field for field as a value-initialised report except the
 /// law's part (t_s, meas, q_meas_rad, qd_meas_rad_s, gauge_m, out: ~180 of its bytes),
 /// which BasicCycle::running() overwrites whole whenever the law runs: zeroing all of it
 /// every cycle was ~150 instructions per cycle on the Cortex-M4F (docs/cross.md "Branch

@@ -126,7 +126,7 @@ template <class Holds>
 }
 
 /// The first t_ns at which stop_test_ns holds for this plan: stop_test_ns(t) == (t >=
-/// stop_threshold_ns) for every t below kStopNeverNs<S> (tests/unit/cycle/lockstep_test.cpp,
+/// stop_threshold_ns) for every t below the family's kStopNeverNs (tests/unit/cycle/lockstep_test.cpp,
 /// every slot of the fig7 run and the edges). The runner finds it once per plan, so the
 /// cycle's stop test is one integer compare (no double arithmetic per cycle on a board).
 template <class S>
