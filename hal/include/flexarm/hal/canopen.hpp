@@ -157,11 +157,12 @@ constexpr CobKind function_kind(std::uint32_t base) {
 }
 /// function_kind of the 16 function codes, by id >> 7: one load per frame instead of the
 /// switch's compare chain (the master classifies every frame it receives).
-inline constexpr std::array<CobKind, 16> kFunctionKinds = [] {
+constexpr std::array<CobKind, 16> function_kind_table() {
   std::array<CobKind, 16> t{};
-  for (std::uint32_t f = 0; f < t.size(); ++f) t[f] = function_kind(f << 7U);
+  for (std::size_t f = 0; f < t.size(); ++f) t[f] = function_kind(static_cast<std::uint32_t>(f) << 7U);
   return t;
-}();
+}
+inline constexpr std::array<CobKind, 16> kFunctionKinds = function_kind_table();
 /// Classifies an 11-bit identifier. Ids outside the predefined set (or > 0x7FF, or node 0
 /// for node-addressed objects) give kUnknown. Inline: the master classifies every frame.
 constexpr CobInfo classify(std::uint32_t id) {
