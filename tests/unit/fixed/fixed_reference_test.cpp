@@ -241,10 +241,11 @@ TEST_F(FixedReferenceTest, DefaultConstructionIsTrivialAndValueInitialisationIsZ
 }
 
 namespace {
-// sincos before the int32 rewrite: int64 operands throughout.
-std::int64_t ref_mul(std::int64_t a, std::int64_t b, int k) { return ref_shift_right_round(a * b, k); }
-std::int64_t ref_horner(std::int64_t z, std::int64_t inv_k, std::int64_t t) {
-  return fx::detail::kOneQ30 - ref_mul(ref_mul(z, inv_k, 31), t, 30);
+// sincos in plain int64 arithmetic (the same minimax polynomials, fixed.hpp): each
+// product rounded half up by an arithmetic shift of the exact int64 product.
+std::int64_t ref_mul(std::int64_t a, std::int64_t b, int k) { return (a * b + (std::int64_t{1} << (k - 1))) >> k; }
+std::int64_t ref_cubic(std::int64_t z, std::int64_t c0, std::int64_t c1, std::int64_t c2, std::int64_t c3) {
+  return c0 + ref_mul(z, c1 + ref_mul(z, c2 + ref_mul(z, c3, 31), 31), 31);
 }
 template <int E> void ref_sincos(fx::Fixed<std::int32_t, E> angle, std::int64_t& s_out, std::int64_t& c_out) {
   namespace d = fx::detail;
@@ -258,14 +259,13 @@ template <int E> void ref_sincos(fx::Fixed<std::int32_t, E> angle, std::int64_t&
     x += d::kHalfPiQ60;
     --n;
   }
-  const std::int64_t r = ref_shift_right_round(x, 30);
-  const std::int64_t z = ref_mul(r, r, 30);
-  std::int64_t s = d::kOneQ30;
-  for (const std::int64_t k : {d::kInv110, d::kInv72, d::kInv42, d::kInv20, d::kInv6}) s = ref_horner(z, k, s);
-  s = ref_mul(r, s, 30);
-  std::int64_t c = d::kOneQ30;
-  for (const std::int64_t k : {d::kInv132, d::kInv90, d::kInv56, d::kInv30, d::kInv12, d::kInv2})
-    c = ref_horner(z, k, c);
+  const std::int64_t r = ref_shift_right_round(x, 29);
+  const std::int64_t a = r < 0 ? -r : r;
+  const std::int64_t z = ref_mul(a, a, 31);
+  const std::int64_t zp = ref_mul(z, ref_cubic(z, d::kSinP0, d::kSinP1, d::kSinP2, d::kSinP3), 33);
+  const std::int64_t sa = ref_mul(a, (std::int64_t{1} << 31) + zp, 32);
+  const std::int64_t s = r < 0 ? -sa : sa;
+  const std::int64_t c = d::kOneQ30 + ref_mul(z, ref_cubic(z, d::kCosC0, d::kCosC1, d::kCosC2, d::kCosC3), 32);
   const std::array<std::int64_t, 4> sv{s, c, -s, -c};
   const std::array<std::int64_t, 4> cv{c, -s, -c, s};
   s_out = sv[static_cast<std::size_t>(n & 3)];

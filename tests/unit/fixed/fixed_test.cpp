@@ -118,8 +118,8 @@ TEST_F(FixedTest, QuotientErrorIsAtMostHalfAnLsb) {
   EXPECT_LE(worst, 0.5 + 1e-9);
 }
 
-// The stated bound of docs/fixed-point.md: |error| <= 2 LSB of Q1.30 (1.9e-9) for every
-// angle of a Q-29 format (|angle| < 4 rad); measured 1.46 LSB (every 1999th raw value).
+// The stated bound of docs/fixed-point.md: |error| <= 1 LSB of Q1.30 (9.3e-10) for every
+// angle of a Q-29 format (|angle| < 4 rad); measured 0.98 LSB (every 1999th raw value).
 TEST_F(FixedTest, SinCosErrorBound) {
   using A = fx::Fixed<std::int32_t, -29>;
   double worst = 0.0;
@@ -132,7 +132,9 @@ TEST_F(FixedTest, SinCosErrorBound) {
     worst = std::fmax(worst, std::fabs(fx::to_double(s) - std::sin(x)));
     worst = std::fmax(worst, std::fabs(fx::to_double(c) - std::cos(x)));
   }
-  EXPECT_LE(worst, 2.0 * std::ldexp(1.0, -30)) << "max error " << worst;
+  // Minimax sincos (fixed.hpp): measured 0.98 LSB over this sweep (the Taylor form it
+  // replaced: 1.46 LSB, bound 2 LSB); docs/fixed-point.md.
+  EXPECT_LE(worst, 1.0 * std::ldexp(1.0, -30)) << "max error " << worst;
   EXPECT_FALSE(fx::status().overflow);
   // Exact points.
   fx::Trig s;

@@ -422,52 +422,62 @@ template <class R, int E> constexpr bool isfinite(Fixed<R, E> /*x*/) { return tr
 // Argument: an int32 format in radians, Q2.29 or finer (E <= -29: |angle| < 4 rad).
 // Result: Q1.30 (Fixed<int32_t, -30>), sin and cos together.
 // Method: the angle is taken exactly to Q-60 (int64), reduced to |r| <= pi/4 by at most
-// a few subtractions of pi/2 (quadrant n), rounded to Q-30, and sin r, cos r come from
-// their Taylor polynomials to r^11 and r^12 (truncation < 1e-11 at pi/4) in Horner form,
-// with exact 32x32 -> 64 products rounded back to Q-30 and the 1/k factors as Q-31
-// constants. No division. The maximum error is measured over a dense sweep and asserted
-// by tests/unit/fixed/fixed_test.cpp (docs/fixed-point.md).
+// a few subtractions of pi/2 (quadrant n) and rounded to Q-31; on a = |r| and z = a^2,
+// sin a = a (1 + z P(z)) and cos a = 1 + z C(z) with cubic minimax polynomials P and C
+// (Remez exchange on [0, pi/4], docs/fixed-point.md "sincos"), in Horner form, each
+// product one 32x32 -> 64 multiply rounded half up; sin takes r's sign last (exactly
+// odd). No division. Error <= 1 LSB of Q1.30, measured and asserted by
+// tests/unit/fixed/fixed_test.cpp (docs/fixed-point.md).
 using Trig = Fixed<std::int32_t, -30>;
 
 namespace detail {
 inline constexpr std::int64_t kHalfPiQ60 = 1811004864519280711;    // round(pi/2 * 2^60)
 inline constexpr std::int64_t kQuarterPiQ60 = 905502432259640355;  // round(pi/4 * 2^60)
-// round(2^31 / k) for the Taylor denominators k = (2i)(2i+1) (sin) and (2i-1)(2i) (cos).
-inline constexpr std::int64_t kInv2 = 1073741824;
-inline constexpr std::int64_t kInv6 = 357913941;
-inline constexpr std::int64_t kInv12 = 178956971;
-inline constexpr std::int64_t kInv20 = 107374182;
-inline constexpr std::int64_t kInv30 = 71582788;
-inline constexpr std::int64_t kInv42 = 51130563;
-inline constexpr std::int64_t kInv56 = 38347922;
-inline constexpr std::int64_t kInv72 = 29826162;
-inline constexpr std::int64_t kInv90 = 23860929;
-inline constexpr std::int64_t kInv110 = 19522579;
-inline constexpr std::int64_t kInv132 = 16268816;
+// Minimax coefficients (Remez exchange on a in [0, pi/4], absolute error of the
+// polynomial 2.3e-12 for sin, 5.4e-11 for cos; docs/fixed-point.md "sincos"):
+// sin a = a + a z (P0 + P1 z + P2 z^2 + P3 z^3), Q-33 (P0 ~ -1/6, P1 ~ 1/120, ...);
+// cos a = 1 + z (C0 + C1 z + C2 z^2 + C3 z^3), Q-31 (C0 ~ -1/2, C1 ~ 1/24, ...).
+inline constexpr std::int32_t kSinP0 = -1431655762;
+inline constexpr std::int32_t kSinP1 = 71582745;
+inline constexpr std::int32_t kSinP2 = -1704161;
+inline constexpr std::int32_t kSinP3 = 23330;
+inline constexpr std::int32_t kCosC0 = -1073741818;
+inline constexpr std::int32_t kCosC1 = 89478392;
+inline constexpr std::int32_t kCosC2 = -2982160;
+inline constexpr std::int32_t kCosC3 = 52378;
 inline constexpr std::int64_t kOneQ30 = std::int64_t{1} << 30;
 
-// The polynomial works on int32 values (|r| <= pi/4, 0 <= z <= 0.62 and the Horner
-// terms in (0, 1], all Q-30): each product is one 32x32 -> 64 multiply (SMULL/UMULL on a
-// Cortex-M3). The same arithmetic as rounding the exact int64 products (the unsigned
-// forms are shift_right_round for a product >= 0).
-/// round(a * b / 2^30), any signs.
-[[gnu::always_inline]] constexpr std::int32_t mul_q30(std::int32_t a, std::int32_t b) {
-  return static_cast<std::int32_t>(shift_right_round(static_cast<std::int64_t>(a) * b, 30));
+/// floor((a * b + 2^(K-1)) / 2^K): the product rounded half up, one SMULL, 1 <= K <= 62,
+/// for a result that fits int32. The shift is written on the two words (as a 64-bit
+/// shift GCC keeps the high word and multiplies the next product in 64 bits).
+template <int K> [[gnu::always_inline]] constexpr std::int32_t mul_round(std::int32_t a, std::int32_t b) {
+  static_assert(K >= 1 && K <= 62);
+  const std::int64_t p = static_cast<std::int64_t>(a) * b + (std::int64_t{1} << (K - 1));
+  const auto hi = static_cast<std::int32_t>(p >> 32);
+  if constexpr (K >= 32) {
+    return hi >> (K - 32);
+  } else {
+    const auto lo = static_cast<std::uint32_t>(p);
+    return static_cast<std::int32_t>((lo >> K) | (static_cast<std::uint32_t>(hi) << (32 - K)));
+  }
 }
-/// round(a * b / 2^k) for a, b >= 0 (half rounds up, as ties away from zero).
-template <int K> [[gnu::always_inline]] constexpr std::int32_t mul_pos_round(std::uint32_t a, std::uint32_t b) {
+/// round(a * b / 2^K) for a, b >= 0 (half up), one UMULL, 1 <= K <= 32.
+template <int K> [[gnu::always_inline]] constexpr std::uint32_t mul_pos_round(std::uint32_t a, std::uint32_t b) {
+  static_assert(K >= 1 && K <= 32);
   const std::uint64_t p = static_cast<std::uint64_t>(a) * b + (std::uint64_t{1} << (K - 1));
-  // The shift from the two words: written as a 64-bit shift, GCC keeps the result's high
-  // word and multiplies the next product in 64 bits.
-  const auto lo = static_cast<std::uint32_t>(p);
   const auto hi = static_cast<std::uint32_t>(p >> 32);
-  return static_cast<std::int32_t>((lo >> K) | (hi << (32 - K)));
+  if constexpr (K == 32) {
+    return hi;
+  } else {
+    return (static_cast<std::uint32_t>(p) >> K) | (hi << (32 - K));
+  }
 }
-/// 1 - (z / k) * t, all Q-30, z >= 0, 0 < t <= 1 (so every product is >= 0).
-[[gnu::always_inline]] constexpr std::int32_t horner_step(std::int32_t z, std::int64_t inv_k, std::int32_t t) {
-  const std::int32_t zk = mul_pos_round<31>(static_cast<std::uint32_t>(z), static_cast<std::uint32_t>(inv_k));
-  return static_cast<std::int32_t>(kOneQ30) -
-         mul_pos_round<30>(static_cast<std::uint32_t>(zk), static_cast<std::uint32_t>(t));
+/// c0 + z (c1 + z (c2 + z c3)), z and the result in the coefficients' format times Q-31.
+[[gnu::always_inline]] constexpr std::int32_t cubic(std::int32_t z, std::int32_t c0, std::int32_t c1, std::int32_t c2,
+                                                    std::int32_t c3) {
+  std::int32_t p = c2 + mul_round<31>(z, c3);
+  p = c1 + mul_round<31>(z, p);
+  return c0 + mul_round<31>(z, p);
 }
 }  // namespace detail
 
@@ -485,22 +495,19 @@ template <class R, int E> constexpr void sincos(Fixed<R, E> angle, Trig& sin_out
     x += detail::kHalfPiQ60;
     --n;
   }
-  const auto r = static_cast<std::int32_t>(detail::shift_right_round(x, 30));  // Q-30, |r| <= pi/4
-  const std::int32_t z = detail::mul_pos_round<30>(static_cast<std::uint32_t>(r < 0 ? -r : r),
-                                                   static_cast<std::uint32_t>(r < 0 ? -r : r));  // r^2
-  constexpr auto kOne = static_cast<std::int32_t>(detail::kOneQ30);
-  std::int32_t s = detail::horner_step(z, detail::kInv110, kOne);
-  s = detail::horner_step(z, detail::kInv72, s);
-  s = detail::horner_step(z, detail::kInv42, s);
-  s = detail::horner_step(z, detail::kInv20, s);
-  s = detail::horner_step(z, detail::kInv6, s);
-  s = detail::mul_q30(r, s);
-  std::int32_t c = detail::horner_step(z, detail::kInv132, kOne);
-  c = detail::horner_step(z, detail::kInv90, c);
-  c = detail::horner_step(z, detail::kInv56, c);
-  c = detail::horner_step(z, detail::kInv30, c);
-  c = detail::horner_step(z, detail::kInv12, c);
-  c = detail::horner_step(z, detail::kInv2, c);
+  const auto r = static_cast<std::int32_t>(detail::shift_right_round(x, 29));  // Q-31, |r| <= pi/4 < 2^31
+  const auto a = static_cast<std::uint32_t>(r < 0 ? -r : r);
+  const auto z = static_cast<std::int32_t>(detail::mul_pos_round<31>(a, a));  // a^2, Q-31, <= 0.62
+  // sin: z P(z) in Q-31 (in [-0.11, 0]), 1 + z P(z) in (0, 1] Q-31, times a to Q-30.
+  const std::int32_t zp =
+      detail::mul_round<33>(z, detail::cubic(z, detail::kSinP0, detail::kSinP1, detail::kSinP2, detail::kSinP3));
+  const std::uint32_t one_zp = (std::uint32_t{1} << 31) + static_cast<std::uint32_t>(zp);  // modulo 2^32: zp <= 0
+  const auto sa = static_cast<std::int32_t>(detail::mul_pos_round<32>(a, one_zp));
+  const std::int32_t s = r < 0 ? -sa : sa;
+  // cos: 1 + z C(z), z C(z) to Q-30 (in [-0.3, 0]).
+  const std::int32_t c =
+      static_cast<std::int32_t>(detail::kOneQ30) +
+      detail::mul_round<32>(z, detail::cubic(z, detail::kCosC0, detail::kCosC1, detail::kCosC2, detail::kCosC3));
   // |s|, |c| <= 2^30: inside Q1.30, no saturation test.
   switch (n & 3) {
     case 0:
