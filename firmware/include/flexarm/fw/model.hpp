@@ -54,7 +54,12 @@ template <class D> constexpr Reciprocal<D> make_reciprocal(D d) {
     if (mag == 0) return r;
     const int bits = 64 - std::countl_zero(mag);  // 2^(bits-1) <= mag < 2^bits
     const int k = bits + 30;                      // 2^30 < 2^k / mag <= 2^31
-    const std::uint64_t q = ((std::uint64_t{1} << k) + mag / 2U) / mag;
+    // (2^k + mag / 2) / mag: mag <= 2^31 and the quotient < 2^32, so one inline 64/32
+    // division (fx::detail::div_64_32) gives it exactly, not the library's 64/64 one.
+    const std::uint64_t n = (std::uint64_t{1} << k) + mag / 2U;
+    std::uint32_t rem = 0;
+    const std::uint64_t q = fx::detail::div_64_32(static_cast<std::uint32_t>(n >> 32), static_cast<std::uint32_t>(n),
+                                                  static_cast<std::uint32_t>(mag), rem);
     r.mantissa = d.raw() < 0 ? -static_cast<std::int64_t>(q) : static_cast<std::int64_t>(q);
     r.shift = k;
   }
@@ -191,12 +196,30 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
 #pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<P>(joint[3] - joint[i]);
 
-  m.hm.setZero();
-  m.cm.setZero();
+  // Fixed point: H_m and c_m summed over the links in the exact int64 formats of their
+  // terms and rounded once at the end (H_m's upper triangle, mirrored: symmetric by
+  // construction); docs/fixed-point.md "Link sums". double and float accumulate in the
+  // stored quantities, with the same operations in the same order as the matrix form.
+  constexpr bool kLinkSums = kIsFixed<S>;
+  if constexpr (!kLinkSums) {
+    m.hm.setZero();
+    m.cm.setZero();
+  }
+  // h_bm, hdot_bm qdot and the mass moment stay per-link sums in every scalar: in int64
+  // they moved the fixed-point torque on the fig7 trace from 3 to 14 LSB of the double
+  // one at most (a neighbourhood decision a cycle apart; docs/fixed-point.md "Link sums").
   m.h_bm.setZero();
   m.h_bm_dot_qd = Force_N<S>(0);
   C mass_moment_x = C(0);
   using I = Inertia_kgm2<S>;
+  using HmSum = decltype(C() * P());   // fixed: Q-63 in int64
+  using CmSum = decltype(C() * PA());  // fixed: Q-59 in int64
+  Mat3<HmSum> hm_sum;
+  Vec3<CmSum> cm_sum;
+  if constexpr (kLinkSums) {
+    hm_sum.setConstant(HmSum(0));
+    cm_sum.setConstant(CmSum(0));
+  }
 #pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
@@ -221,15 +244,34 @@ ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies, 
     for (int i = 0; i <= j; ++i) {
       const Vec2<C>& mi = mjc[static_cast<std::size_t>(i)];
 #pragma GCC unroll 3
-      for (int k = 0; k <= j; ++k) {
+      for (int k = kLinkSums ? i : 0; k <= j; ++k) {
         const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
-        m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
+        if constexpr (kLinkSums) {
+          hm_sum(i, k) = hm_sum(i, k) + ((mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2);
+        } else {
+          m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
+        }
       }
-      m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));  // planar: no omega x I omega term
+      // planar: no omega x I omega term
+      if constexpr (kLinkSums) {
+        cm_sum[i] = cm_sum[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y());
+      } else {
+        m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
+      }
       m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
     }
     m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
+  }
+  if constexpr (kLinkSums) {
+#pragma GCC unroll 3
+    for (int i = 0; i < 3; ++i) {
+#pragma GCC unroll 3
+      for (int k = i; k < 3; ++k) m.hm(i, k) = I(hm_sum(i, k));
+#pragma GCC unroll 3
+      for (int k = 0; k < i; ++k) m.hm(i, k) = m.hm(k, i);
+      m.cm[i] = Torque_Nm<S>(cm_sum[i]);
+    }
   }
   m.m_tot = bodies.m_tot;  // the same sum, in the same order
   m.inv_m_tot = bodies.inv_m_tot;
@@ -275,28 +317,48 @@ template <class S> S kinetic_energy_J(const ModelTerms<S>& m, S vb_m_s, const Ve
   return S(0.5) * m.hb * vb_m_s * vb_m_s + vb_m_s * m.h_bm.dot(qd.transpose()) + S(0.5) * qd.dot(m.hm * qd);
 }
 
-/// Right pseudoinverse of a 2x3 Jacobian (entries in m), J^T (J J^T)^-1, explicit 2x2
-/// inverse. Returns false (and zero) when J J^T is singular (kinematic singularity).
-template <class S> bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
+/// J J^T of a 2x3 Jacobian and its determinant: the first half of right_pinv, and its
+/// test for a kinematic singularity (regular: det > 0).
+template <class S> struct Gram {
+  Mat2<Gram_m2<S>> g;
+  GramDet_m4<S> det;
+  [[nodiscard]] bool regular() const { return math::abs(det) > GramDet_m4<S>(0); }
+};
+template <class S> Gram<S> gram(const Mat23<Position_m<S>>& j) {
   using G = Gram_m2<S>;
   using GD = GramDet_m4<S>;
+  Gram<S> r;
+  r.g = (j * j.transpose()).template cast<G>();
+  r.det = GD(r.g(0, 0) * r.g(1, 1) - r.g(0, 1) * r.g(1, 0));
+  return r;
+}
+
+/// The second half: J^T (J J^T)^-1 from a regular Gram matrix of j (explicit 2x2 inverse).
+template <class S> void pinv_from_gram(const Mat23<Position_m<S>>& j, const Gram<S>& gr, Mat32<Pinv_1_m<S>>& out) {
+  using GD = GramDet_m4<S>;
   using GI = GramInv_1_m2<S>;
-  const Mat2<G> g = (j * j.transpose()).template cast<G>();
-  const GD det = GD(g(0, 0) * g(1, 1) - g(0, 1) * g(1, 0));
-  if (!(math::abs(det) > GD(0))) {
-    out.setZero();
-    return false;
-  }
+  const Mat2<Gram_m2<S>>& g = gr.g;
   Mat2<GI> gi;
   if constexpr (fx::is_fixed_v<GD>) {
     // Fixed point: one 64-bit division (the reciprocal) instead of four (see Reciprocal).
-    const Reciprocal<GD> r = make_reciprocal(det);
+    const Reciprocal<GD> r = make_reciprocal(gr.det);
     gi << divide<GI>(g(1, 1), r), divide<GI>(-g(0, 1), r), divide<GI>(-g(1, 0), r), divide<GI>(g(0, 0), r);
   } else {
-    gi << quotient<GI>(g(1, 1), det), quotient<GI>(-g(0, 1), det), quotient<GI>(-g(1, 0), det),
-        quotient<GI>(g(0, 0), det);
+    gi << quotient<GI>(g(1, 1), gr.det), quotient<GI>(-g(0, 1), gr.det), quotient<GI>(-g(1, 0), gr.det),
+        quotient<GI>(g(0, 0), gr.det);
   }
   out = (j.transpose() * gi).template cast<Pinv_1_m<S>>();
+}
+
+/// Right pseudoinverse of a 2x3 Jacobian (entries in m), J^T (J J^T)^-1, explicit 2x2
+/// inverse. Returns false (and zero) when J J^T is singular (kinematic singularity).
+template <class S> bool right_pinv(const Mat23<Position_m<S>>& j, Mat32<Pinv_1_m<S>>& out) {
+  const Gram<S> g = gram<S>(j);
+  if (!g.regular()) {
+    out.setZero();
+    return false;
+  }
+  pinv_from_gram<S>(j, g, out);
   return true;
 }
 
