@@ -98,6 +98,9 @@ template <class S> struct ControllerState {
   // the blend of the CoM-speed reference that starts at each exit.
   DetA_kgm3<S> prev_det_a = DetA_kgm3<S>(0);
   bool fold_blend_pending = false;
+  // Fixed point: regularisation_lambda(lambda_beta_max), made when beta_max changes.
+  Beta_inv_kgm3<S> lambda_beta_max = Beta_inv_kgm3<S>(0);
+  DetA_kgm3<S> lambda = DetA_kgm3<S>(0);
 };
 
 /// Output of one step: torques and everything the paper's figures plot.
@@ -149,12 +152,23 @@ template <class S> constexpr InvDetA_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_
 
 /// beta outside the neighbourhood: 1/det A, regularised to |beta| <= beta_max as
 /// det A / (det A^2 + lambda^2), lambda = 1 / (2 beta_max), smooth through det A = 0.
+/// The regularisation's lambda = 1 / (2 beta_max), for beta_max > 0.
+template <class S> constexpr DetA_kgm3<S> regularisation_lambda(Beta_inv_kgm3<S> beta_max) {
+  using B = Beta_inv_kgm3<S>;
+  return quotient<DetA_kgm3<S>>(Unit_1<S>(1), B(B(2) * beta_max));
+}
+/// vibration_suppression_beta with lambda given (regularisation_lambda(beta_max)).
+template <class S>
+constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max, DetA_kgm3<S> lam) {
+  using B = Beta_inv_kgm3<S>;
+  if (!(B(0) < beta_max)) return det_a == DetA_kgm3<S>(0) ? B(0) : quotient<B>(Unit_1<S>(1), det_a);
+  return quotient<B>(det_a, BetaDen<S>(det_a * det_a + lam * lam));
+}
 template <class S>
 constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max) {
   using B = Beta_inv_kgm3<S>;
-  if (!(B(0) < beta_max)) return det_a == DetA_kgm3<S>(0) ? B(0) : quotient<B>(Unit_1<S>(1), det_a);
-  const DetA_kgm3<S> lam = quotient<DetA_kgm3<S>>(Unit_1<S>(1), B(B(2) * beta_max));
-  return quotient<B>(det_a, BetaDen<S>(det_a * det_a + lam * lam));
+  return vibration_suppression_beta<S>(det_a, beta_max,
+                                       B(0) < beta_max ? regularisation_lambda<S>(beta_max) : DetA_kgm3<S>(0));
 }
 
 /// The joint reference acceleration, affine in the base acceleration:
@@ -261,15 +275,38 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m))
     return fault_output(st, Fault::kBaseDeflectionLimit, out);
 
-  Mat32<Pinv_1_m<S>> je_pinv;
-  if (!right_pinv<S>(m.je, je_pinv)) return fault_output(st, Fault::kKinematicSingularity, out);
+  // J_e^+ = J_e^T (J_e J_e^T)^-1: the singularity test on J_e J_e^T every cycle, the
+  // inverse only where the law uses it (outside the neighbourhood, at an entry; eq. (18)
+  // inside has its own): the same values, computed once.
+  const Gram<S> je_gram = gram<S>(m.je);
+  if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, out);
+  Mat32<Pinv_1_m<S>> je_pinv_value;
+  bool have_je_pinv = false;
+  auto je_pinv = [&]() -> const Mat32<Pinv_1_m<S>>& {
+    if (!have_je_pinv) {
+      pinv_from_gram<S>(m.je, je_gram, je_pinv_value);
+      have_je_pinv = true;
+    }
+    return je_pinv_value;
+  };
 
   const Deflection_m<S> xb = meas.base_deflection_m;
   const BaseVelocity_m_s<S> vb = meas.base_velocity_m_s;
   const Vec2<P> tip = (m.tip_m + Vec2<P>(P(xb), P(0))).template cast<P>();
   const Vec2<V> tip_v = (m.je * meas.qd_rad_s + Vec2<V>(V(vb), V(0))).template cast<V>();
   const CS vcx = divide<CS>(m.coupling_momentum_Ns, m.inv_m_tot);
-  const B beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3);
+  B beta_vs = B(0);
+  if constexpr (kIsFixed<S>) {
+    // Fixed point: lambda (a quotient, ~70 instructions on a Cortex-M3) once per beta_max,
+    // not per cycle; double and float divide (one instruction on an FPU).
+    if (B(0) < cp.beta_max_inv_kgm3 && !(st.lambda_beta_max == cp.beta_max_inv_kgm3)) {
+      st.lambda = regularisation_lambda<S>(cp.beta_max_inv_kgm3);
+      st.lambda_beta_max = cp.beta_max_inv_kgm3;
+    }
+    beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3, st.lambda);
+  } else {
+    beta_vs = vibration_suppression_beta<S>(m.det_a, cp.beta_max_inv_kgm3);
+  }
   const InvDetA_inv_kgm3<S> inv_det = inverse_det_a<S>(m.det_a);
   if (B(0) < cp.beta_max_inv_kgm3 && cp.beta_max_inv_kgm3 < math::abs(inv_det)) st.flags |= flag::kBetaLimited;
 
@@ -280,7 +317,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   auto hold_speed = [&]() {
     if (cp.hold_speed == HoldSpeed::kSampled) return vcx;
     const TipTarget<S> planned = tip_target(st.path, evaluate(st.plan, t_s));
-    return CS(cp.hold_speed_gain * passage_com_speed(m, je_pinv, planned.v_m_s.x()));
+    return CS(cp.hold_speed_gain * passage_com_speed(m, je_pinv(), planned.v_m_s.x()));
   };
   const bool may_enter =
       st.mode == Mode::kVibrationSuppression && cp.entry_guard_s <= t_s && t_s < st.plan_end_s &&
@@ -326,12 +363,13 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   const bool inside = st.mode == Mode::kNeighbourhood;
   AffineAccel<S> ref{};
   B beta = beta_vs;
-  PathPoint<S> pp = evaluate(st.plan, t_s);
-  TipTarget<S> des = tip_target(st.path, pp);
-  if (inside && strategy == Strategy::kMomentumConservation) {
-    // Reparameterisation s = s(x_ex): the tip's x is free, y tracks the line.
-    pp = project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2);
-    des = tip_target(st.path, pp);
+  // Inside with momentum conservation, the reparameterisation s = s(x_ex): the tip's x
+  // is free, y tracks the line; otherwise the plan.
+  const bool reparameterised = inside && strategy == Strategy::kMomentumConservation;
+  const PathPoint<S> pp =
+      reparameterised ? project_onto_path(st.path, tip, tip_v, st.last_tip_accel_m_s2) : evaluate(st.plan, t_s);
+  const TipTarget<S> des = tip_target(st.path, pp);
+  if (reparameterised) {
     const TA vdot_ey =
         tip_feedback<S>(des.a_m_s2.y(), cp.kd_y_1_s, des.v_m_s.y(), tip_v.y(), cp.kp_y_1_s2, des.x_m.y(), tip.y());
     CS vref = CS(0);
@@ -355,18 +393,18 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
     if (momentum && !inside && fold_plan_active(st.scenario.fold_plan)) {
       const Ratio_1<S> gamma =
           Ratio_1<S>(fold_anticipation_gain<S>(st.scenario.fold_plan, st.entries, cp.com_anticipation_gain) *
-                     com_tip_speed_ratio(m, je_pinv));
+                     com_tip_speed_ratio(m, je_pinv()));
       fold_speed_reference<S>(st.com_ref, st.fold_blend_pending, gamma, des.v_m_s.x(), des.a_m_s2.x(), vcx, t_s,
                               cp.release_ramp_s, vref, vff);
     } else if (momentum && Ratio_1<S>(0) < cp.com_anticipation_gain && !inside && anticipate) {
-      const Ratio_1<S> gamma = Ratio_1<S>(cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv));
+      const Ratio_1<S> gamma = Ratio_1<S>(cp.com_anticipation_gain * com_tip_speed_ratio(m, je_pinv()));
       vref = CS(gamma * des.v_m_s.x());
       vff = TA(gamma * des.a_m_s2.x());
     } else {
       evaluate(st.com_ref, t_s, vref, vff);
     }
     const F wm_ref = F(F(cp.gb_Ns_m * vb) + F(m.m_tot * TA(vff + TA(cp.momentum_bleed_1_s * CS(vref - vcx)))));
-    ref = eq13_reference(m, je_pinv, vdot_e, beta, wm_ref);
+    ref = eq13_reference(m, je_pinv(), vdot_e, beta, wm_ref);
   }
 
   // --- base acceleration for eq. (12) -------------------------------------------------

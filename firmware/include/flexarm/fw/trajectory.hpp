@@ -5,6 +5,8 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 
 #include "flexarm/fw/quantity.hpp"
 #include "flexarm/fw/types.hpp"
@@ -86,10 +88,21 @@ template <class S, class T>
 [[gnu::always_inline]] constexpr T basis(const std::array<Unit_1<S>, 6>& rp, int k0, int k1, int k2, int k3, int k4,
                                          int k5, bool half) {
   using I = Q<S, tag::Integer>;
-  const auto sum =
-      ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
-  if (!half) return T(sum);
-  return quotient<T>(T(sum), I(2));
+  if constexpr (kIsFixed<S>) {
+    // The same exact sum on the raw values, without the saturation tests of the int64
+    // Fixed sums: |k| <= 180 and 0 <= rp <= 2^30, so every partial sum is below 2^41.
+    using U = Unit_1<S>;
+    const auto t = [&](int k, std::size_t i) { return std::int64_t{k} * rp[i].raw(); };
+    const std::int64_t raw = ((((t(k1, 1) + t(k2, 2)) + t(k3, 3)) + t(k4, 4)) + t(k5, 5)) + t(k0, 0);
+    const T sum = T(fx::Fixed<std::int64_t, U::kExponent>::from_raw_exact(raw));
+    if (!half) return sum;
+    return quotient<T>(sum, I(2));
+  } else {
+    const auto sum =
+        ((((I(k1) * rp[1] + I(k2) * rp[2]) + I(k3) * rp[3]) + I(k4) * rp[4]) + I(k5) * rp[5]) + I(k0) * rp[0];
+    if (!half) return T(sum);
+    return quotient<T>(T(sum), I(2));
+  }
 }
 }  // namespace detail
 
