@@ -152,23 +152,25 @@ template <class S> constexpr InvDetA_inv_kgm3<S> inverse_det_a(DetA_kgm3<S> det_
 
 /// beta outside the neighbourhood: 1/det A, regularised to |beta| <= beta_max as
 /// det A / (det A^2 + lambda^2), lambda = 1 / (2 beta_max), smooth through det A = 0.
+template <class S>
+constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max) {
+  using B = Beta_inv_kgm3<S>;
+  if (!(B(0) < beta_max)) return det_a == DetA_kgm3<S>(0) ? B(0) : quotient<B>(Unit_1<S>(1), det_a);
+  const DetA_kgm3<S> lam = quotient<DetA_kgm3<S>>(Unit_1<S>(1), B(B(2) * beta_max));
+  return quotient<B>(det_a, BetaDen<S>(det_a * det_a + lam * lam));
+}
 /// The regularisation's lambda = 1 / (2 beta_max), for beta_max > 0.
 template <class S> constexpr DetA_kgm3<S> regularisation_lambda(Beta_inv_kgm3<S> beta_max) {
   using B = Beta_inv_kgm3<S>;
   return quotient<DetA_kgm3<S>>(Unit_1<S>(1), B(B(2) * beta_max));
 }
-/// vibration_suppression_beta with lambda given (regularisation_lambda(beta_max)).
+/// vibration_suppression_beta with lambda given (lam == regularisation_lambda(beta_max)):
+/// the same value.
 template <class S>
 constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max, DetA_kgm3<S> lam) {
   using B = Beta_inv_kgm3<S>;
   if (!(B(0) < beta_max)) return det_a == DetA_kgm3<S>(0) ? B(0) : quotient<B>(Unit_1<S>(1), det_a);
   return quotient<B>(det_a, BetaDen<S>(det_a * det_a + lam * lam));
-}
-template <class S>
-constexpr Beta_inv_kgm3<S> vibration_suppression_beta(DetA_kgm3<S> det_a, Beta_inv_kgm3<S> beta_max) {
-  using B = Beta_inv_kgm3<S>;
-  return vibration_suppression_beta<S>(det_a, beta_max,
-                                       B(0) < beta_max ? regularisation_lambda<S>(beta_max) : DetA_kgm3<S>(0));
 }
 
 /// The joint reference acceleration, affine in the base acceleration:
@@ -278,14 +280,23 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   // J_e^+ = J_e^T (J_e J_e^T)^-1: the singularity test on J_e J_e^T every cycle, the
   // inverse only where the law uses it (outside the neighbourhood, at an entry; eq. (18)
   // inside has its own): the same values, computed once.
-  const Gram<S> je_gram = gram<S>(m.je);
-  if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, out);
   Mat32<Pinv_1_m<S>> je_pinv_value;
   bool have_je_pinv = false;
+  Gram<S> je_gram;
+  if constexpr (kIsFixed<S>) {
+    je_gram = gram<S>(m.je);
+    if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, out);
+  } else {
+    // double and float: at once (right_pinv), as before (measured on the M4F: the lazy
+    // form cost more than the inverse it saves inside the neighbourhood).
+    if (!right_pinv<S>(m.je, je_pinv_value)) return fault_output(st, Fault::kKinematicSingularity, out);
+  }
   auto je_pinv = [&]() -> const Mat32<Pinv_1_m<S>>& {
-    if (!have_je_pinv) {
-      pinv_from_gram<S>(m.je, je_gram, je_pinv_value);
-      have_je_pinv = true;
+    if constexpr (kIsFixed<S>) {
+      if (!have_je_pinv) {
+        pinv_from_gram<S>(m.je, je_gram, je_pinv_value);
+        have_je_pinv = true;
+      }
     }
     return je_pinv_value;
   };

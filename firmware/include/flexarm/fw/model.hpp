@@ -324,7 +324,7 @@ template <class S> struct Gram {
   GramDet_m4<S> det;
   [[nodiscard]] bool regular() const { return math::abs(det) > GramDet_m4<S>(0); }
 };
-template <class S> Gram<S> gram(const Mat23<Position_m<S>>& j) {
+template <class S> [[gnu::always_inline]] inline Gram<S> gram(const Mat23<Position_m<S>>& j) {
   using G = Gram_m2<S>;
   using GD = GramDet_m4<S>;
   Gram<S> r;
@@ -334,7 +334,9 @@ template <class S> Gram<S> gram(const Mat23<Position_m<S>>& j) {
 }
 
 /// The second half: J^T (J J^T)^-1 from a regular Gram matrix of j (explicit 2x2 inverse).
-template <class S> void pinv_from_gram(const Mat23<Position_m<S>>& j, const Gram<S>& gr, Mat32<Pinv_1_m<S>>& out) {
+template <class S>
+[[gnu::always_inline]] inline void pinv_from_gram(const Mat23<Position_m<S>>& j, const Gram<S>& gr,
+                                                  Mat32<Pinv_1_m<S>>& out) {
   using GD = GramDet_m4<S>;
   using GI = GramInv_1_m2<S>;
   const Mat2<Gram_m2<S>>& g = gr.g;
