@@ -424,7 +424,7 @@ template <class R, int E> constexpr bool isfinite(Fixed<R, E> /*x*/) { return tr
 // Method: the angle is taken exactly to Q-60 (int64), reduced to |r| <= pi/4 by at most
 // a few subtractions of pi/2 (quadrant n) and rounded to Q-31; on a = |r| and z = a^2,
 // sin a = a (1 + z P(z)) and cos a = 1 + z C(z) with cubic minimax polynomials P and C
-// (Remez exchange on [0, pi/4], docs/fixed-point.md "sincos"), in Horner form, each
+// (Remez exchange on [0, pi/4], docs/fixed-point.md "The scalar"), in Horner form, each
 // product one 32x32 -> 64 multiply rounded half up; sin takes r's sign last (exactly
 // odd). No division. Error <= 1 LSB of Q1.30, measured and asserted by
 // tests/unit/fixed/fixed_test.cpp (docs/fixed-point.md).
@@ -433,8 +433,9 @@ using Trig = Fixed<std::int32_t, -30>;
 namespace detail {
 inline constexpr std::int64_t kHalfPiQ60 = 1811004864519280711;    // round(pi/2 * 2^60)
 inline constexpr std::int64_t kQuarterPiQ60 = 905502432259640355;  // round(pi/4 * 2^60)
-// Minimax coefficients (Remez exchange on a in [0, pi/4], absolute error of the
-// polynomial 2.3e-12 for sin, 5.4e-11 for cos; docs/fixed-point.md "sincos"):
+// Minimax coefficients (Remez exchange on a in [0, pi/4]; with these rounded values the
+// polynomials' absolute error is 1.3e-11 for sin, 8.5e-11 for cos; docs/fixed-point.md
+// "The scalar"):
 // sin a = a + a z (P0 + P1 z + P2 z^2 + P3 z^3), Q-33 (P0 ~ -1/6, P1 ~ 1/120, ...);
 // cos a = 1 + z (C0 + C1 z + C2 z^2 + C3 z^3), Q-31 (C0 ~ -1/2, C1 ~ 1/24, ...).
 inline constexpr std::int32_t kSinP0 = -1431655762;
