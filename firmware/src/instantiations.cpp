@@ -19,6 +19,8 @@ template ModelTerms<Fx> compute_model(const ArmParams<Fx>&, const Vec3<Angle_rad
 template ControlOutput<Fx> control_step(const ArmParams<Fx>&, const ControlParams<Fx>&, ControllerState<Fx>&,
                                         const Measurement<Fx>&, Time_s<Fx>);
 template ControllerState<Fx> control_init(const ArmParams<Fx>&, const ScenarioParams<Fx>&, const Measurement<Fx>&);
+template ControllerState<Fx> control_init(const ScenarioParams<Fx>&, const Measurement<Fx>&,
+                                          const Vec2<Position_m<Fx>>&);
 template class BaseEstimator<double>;
 template class JointObserver<double>;
 template class BaseEstimator<float>;

@@ -396,3 +396,44 @@ TEST(Model, FixedPointLinkSumsSymmetricAndWithinTheirBound) {
   EXPECT_LE(worst_hbm, 6.0);
   std::printf("link sums: max error H_m %.2f, c_m %.2f, h_bm %.2f LSB\n", worst_hm, worst_cm, worst_hbm);
 }
+
+namespace {
+// The cycle starts the path at compute_model's tip_m (fw::control_init's tip_rel_m) instead
+// of a second tip_position: the two must have the same bits in every scalar.
+template <class S> void expect_model_tip_is_tip_position(const fw::ArmParams<S>& p) {
+  namespace fx = flexarm::fx;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ang(-1.3, 1.3);  // inside the fixed-point Angle format
+  for (int n = 0; n < 2000; ++n) {
+    fw::Vec3<fw::Angle_rad<S>> q;
+    fw::Vec3<fw::Rate_rad_s<S>> qd;
+    for (int i = 0; i < 3; ++i) {
+      if constexpr (fw::kIsFixed<S>) {
+        q[i] = fx::from_double<fw::Angle_rad<S>>(ang(rng));
+        qd[i] = fx::from_double<fw::Rate_rad_s<S>>(ang(rng));
+      } else {
+        q[i] = S(ang(rng));
+        qd[i] = S(ang(rng));
+      }
+    }
+    const auto m = fw::compute_model(p, q, qd);
+    const auto tip = fw::tip_position(p, q);
+    for (int i = 0; i < 2; ++i) {
+      if constexpr (fw::kIsFixed<S>) {
+        ASSERT_EQ(m.tip_m[i].raw(), tip[i].raw()) << "state " << n;
+      } else {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(static_cast<double>(m.tip_m[i])),
+                  std::bit_cast<std::uint64_t>(static_cast<double>(tip[i])))
+            << "state " << n;
+      }
+    }
+  }
+}
+}  // namespace
+
+TEST(Model, ModelTipHasTheBitsOfTipPosition) {
+  const fw::ArmParams<double> pd{};
+  expect_model_tip_is_tip_position<double>(pd);
+  expect_model_tip_is_tip_position<float>(fw::ArmParams<float>{});
+  expect_model_tip_is_tip_position<fw::FixedPoint>(fw::convert_params<fw::FixedPoint>(pd));
+}

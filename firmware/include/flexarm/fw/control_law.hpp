@@ -121,17 +121,25 @@ template <class S> struct ControlOutput {
 };
 
 /// Initialise at t = 0 from the first measurement: the path starts at the current tip.
+/// tip_rel_m: the tip relative to joint 1 at m0's joint angles (tip_position, or the
+/// cycle's ModelTerms::tip_m, which has the same bits: model_test checks it).
 template <class S>
-ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc, const Measurement<S>& m0) {
+ControllerState<S> control_init(const ScenarioParams<S>& sc, const Measurement<S>& m0,
+                                const Vec2<Position_m<S>>& tip_rel_m) {
   using P = Position_m<S>;
   ControllerState<S> st{};
   st.scenario = sc;
-  st.path.start_m = (tip_position(arm, m0.q_rad) + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
+  st.path.start_m = (tip_rel_m + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
   st.path.length_m = sc.path_length_m;
   st.plan = quintic_to_rest<S>(Time_s<S>(0), sc.duration_s, PathParam_1<S>(0), PathRate_1_s<S>(0), PathAccel_1_s2<S>(0),
                                PathParam_1<S>(1));
   st.plan_end_s = sc.duration_s;
   return st;
+}
+/// control_init with the tip computed here (tip_position at m0's joint angles).
+template <class S>
+ControllerState<S> control_init(const ArmParams<S>& arm, const ScenarioParams<S>& sc, const Measurement<S>& m0) {
+  return control_init(sc, m0, tip_position(arm, m0.q_rad));
 }
 
 /// 1 / det A for the neighbourhood thresholds, 0 at det A = 0. Fixed point: clamped to

@@ -337,7 +337,7 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
 
     obs_.section(CycleSection::kLaw);
     const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
-    if (run_cycles_ == 0) st_ = control_init(cfg_.arm, cfg_.scenario, m);
+    if (run_cycles_ == 0) st_ = control_init(cfg_.scenario, m, mt.tip_m);  // the model's tip: no second sincos
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
     ++run_cycles_;
     rep_.law_ran = true;
