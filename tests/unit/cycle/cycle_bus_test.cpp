@@ -211,3 +211,41 @@ TEST(CycleBus, MinimalModelDriveFaultGoesSafeNamingTheNode) {
   for (const auto& d : r.bus.drives) EXPECT_EQ(d.goal, Goal::kQuickStop);
   for (const std::int16_t tq : r.bus.commands.back()) EXPECT_EQ(tq, 0);
 }
+
+// The law's state is prepared at enable() (control_prepare: the scenario and the plan) and
+// completed in the first running cycle (control_start: the path starts at the model's
+// tip): the same state, bit for bit, as control_init on the first measurement.
+TEST(CycleBus, PreparedAtEnableStartedInTheFirstRunningCycleIsControlInit) {
+  ModelRun r;
+  r.cycle.enable();
+  const fw::ControllerState<double> prepared = fw::control_prepare(r.cfg.scenario);
+  EXPECT_EQ(r.cycle.controller().plan.c, prepared.plan.c);
+  EXPECT_EQ(r.cycle.controller().plan_end_s, prepared.plan_end_s);
+  const auto& rep = r.step();
+  ASSERT_TRUE(rep.law_ran);
+  // control_step moves the plan and the mode, not the path: compare what control_init sets.
+  const fw::ControllerState<double> init = fw::control_init(r.cfg.arm, r.cfg.scenario, rep.meas);
+  EXPECT_EQ(r.cycle.controller().path.start_m, init.path.start_m);
+  EXPECT_EQ(r.cycle.controller().path.length_m, init.path.length_m);
+  EXPECT_EQ(r.cycle.controller().plan_end_s, init.plan_end_s);
+}
+
+// Fixed point: a plan that saturates at enable() is the law's fault at once (safe phase,
+// kArithmeticOverflow), not lost because the first running cycle clears the status.
+TEST(CycleBus, FixedPlanOverflowAtEnableIsALawFault) {
+  using X = fw::FixedPoint;
+  hal::ManualClock clock;
+  ModelBus bus;
+  fw::CycleConfig<X> cfg{};
+  cfg.scenario.duration_s = fw::Time_s<X>(0.001);  // 10 / T^3 = 1e10: far past the plan's format
+  fw::BasicCycle<X, ModelBus> cycle{bus, clock, cfg};
+  cycle.enable();
+  EXPECT_EQ(cycle.phase(), fw::CyclePhase::kSafe);
+  EXPECT_EQ(cycle.fault().cause, fw::FaultCause::kControlLaw);
+  EXPECT_EQ(cycle.fault().law, fw::Fault::kArithmeticOverflow);
+  // The default scenario plans without saturating: the walk to operation enabled starts.
+  fw::CycleConfig<X> ok_cfg{};
+  fw::BasicCycle<X, ModelBus> ok{bus, clock, ok_cfg};
+  ok.enable();
+  EXPECT_EQ(ok.phase(), fw::CyclePhase::kEnabling);
+}

@@ -120,20 +120,33 @@ template <class S> struct ControlOutput {
   Vec3<JointAccel_rad_s2<S>> qdd_ref_rad_s2 = Vec3<JointAccel_rad_s2<S>>::Zero();
 };
 
-/// Initialise at t = 0 from the first measurement: the path starts at the current tip.
-/// tip_rel_m: the tip relative to joint 1 at m0's joint angles (tip_position, or the
-/// cycle's ModelTerms::tip_m, which has the same bits: model_test checks it).
-template <class S>
-ControllerState<S> control_init(const ScenarioParams<S>& sc, const Measurement<S>& m0,
-                                const Vec2<Position_m<S>>& tip_rel_m) {
-  using P = Position_m<S>;
+/// The part of the initialisation that needs no measurement: the scenario, the original
+/// plan s(t) (quintic 0 -> 1 over the scenario's duration) and its end. A platform may run
+/// it ahead of the first running cycle (fw::BasicCycle does, at enable()); control_start
+/// completes the state there.
+template <class S> ControllerState<S> control_prepare(const ScenarioParams<S>& sc) {
   ControllerState<S> st{};
   st.scenario = sc;
-  st.path.start_m = (tip_rel_m + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
   st.path.length_m = sc.path_length_m;
   st.plan = quintic_to_rest<S>(Time_s<S>(0), sc.duration_s, PathParam_1<S>(0), PathRate_1_s<S>(0), PathAccel_1_s2<S>(0),
                                PathParam_1<S>(1));
   st.plan_end_s = sc.duration_s;
+  return st;
+}
+/// The first measurement's part, on a control_prepare'd state: the path starts at the
+/// current tip. tip_rel_m: the tip relative to joint 1 at m0's joint angles (tip_position,
+/// or the cycle's ModelTerms::tip_m, which has the same bits: model_test checks it).
+template <class S>
+void control_start(ControllerState<S>& st, const Measurement<S>& m0, const Vec2<Position_m<S>>& tip_rel_m) {
+  using P = Position_m<S>;
+  st.path.start_m = (tip_rel_m + Vec2<P>(P(m0.base_deflection_m), P(0))).template cast<P>();
+}
+/// Initialise at t = 0 from the first measurement: control_prepare, then control_start.
+template <class S>
+ControllerState<S> control_init(const ScenarioParams<S>& sc, const Measurement<S>& m0,
+                                const Vec2<Position_m<S>>& tip_rel_m) {
+  ControllerState<S> st = control_prepare(sc);
+  control_start(st, m0, tip_rel_m);
   return st;
 }
 /// control_init with the tip computed here (tip_position at m0's joint angles).

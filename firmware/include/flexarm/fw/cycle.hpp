@@ -71,9 +71,16 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
     if (phase_ != CyclePhase::kIdle) return;
     phase_ = CyclePhase::kEnabling;
     phase_t0_set_ = false;
+    // The law's state without its first measurement (the plan): here, not in the first
+    // running cycle. Fixed point: a saturation in it is the law's fault, as in a cycle.
+    if constexpr (kIsFixed<S>) fx::clear_status();
+    st_ = control_prepare(cfg_.scenario);
+    bool plan_overflow = false;
+    if constexpr (kIsFixed<S>) plan_overflow = fx::status().overflow;
     for (std::size_t i = 0; i < kDriveCount; ++i) bus_.drive(i).enable();
     monitor_.arm(bus_);
     if (!est_.ok()) enter_safe(FaultCause::kEstimator, 0, clock_.now_ns());
+    if (plan_overflow) enter_safe(FaultCause::kControlLaw, 0, clock_.now_ns(), Fault::kArithmeticOverflow);
   }
   /// Zero torque, then disable voltage; ends in kStopped.
   void request_stop() {
@@ -337,7 +344,8 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
 
     obs_.section(CycleSection::kLaw);
     const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
-    if (run_cycles_ == 0) st_ = control_init(cfg_.scenario, m, mt.tip_m);  // the model's tip: no second sincos
+    // st_ was control_prepare'd at enable(); the model's tip: no second sincos.
+    if (run_cycles_ == 0) control_start(st_, m, mt.tip_m);
     const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
     ++run_cycles_;
     rep_.law_ran = true;
