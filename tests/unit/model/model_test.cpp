@@ -401,7 +401,6 @@ namespace {
 // The cycle starts the path at compute_model's tip_m (fw::control_init's tip_rel_m) instead
 // of a second tip_position: the two must have the same bits in every scalar.
 template <class S> void expect_model_tip_is_tip_position(const fw::ArmParams<S>& p) {
-  namespace fx = flexarm::fx;
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> ang(-1.3, 1.3);  // inside the fixed-point Angle format
   for (int n = 0; n < 2000; ++n) {
@@ -409,8 +408,8 @@ template <class S> void expect_model_tip_is_tip_position(const fw::ArmParams<S>&
     fw::Vec3<fw::Rate_rad_s<S>> qd;
     for (int i = 0; i < 3; ++i) {
       if constexpr (fw::kIsFixed<S>) {
-        q[i] = fx::from_double<fw::Angle_rad<S>>(ang(rng));
-        qd[i] = fx::from_double<fw::Rate_rad_s<S>>(ang(rng));
+        q[i] = flexarm::fx::from_double<fw::Angle_rad<S>>(ang(rng));
+        qd[i] = flexarm::fx::from_double<fw::Rate_rad_s<S>>(ang(rng));
       } else {
         q[i] = S(ang(rng));
         qd[i] = S(ang(rng));
