@@ -144,6 +144,34 @@ TEST_F(FixedReferenceTest, ShiftLeftRescaleSaturateAndAddMatch) {
     expect_same([&] { return fx::detail::add_sat(a, b); }, [&](bool& f) { return ref_add_sat(a, b, f); }, "add_sat", a,
                 static_cast<int>(i));
   }
+  // add_sat's fast test reads the high words only: every pair of edge values (overflow
+  // both ways, a sum of INT64_MIN from either operand's sign, high words of INT32_MIN with
+  // a nonzero low word), each against the builtin form.
+  const std::vector<std::int64_t> edges{0,
+                                        1,
+                                        -1,
+                                        2,
+                                        -2,
+                                        kMax64,
+                                        -kMax64,
+                                        kMin64,
+                                        kMax64 - 1,
+                                        kMin64 + 2,
+                                        kMin64 + 5,
+                                        kMin64 + (std::int64_t{1} << 31),
+                                        std::int64_t{1} << 62,
+                                        -(std::int64_t{1} << 62),
+                                        std::int64_t{1} << 32,
+                                        -(std::int64_t{1} << 32),
+                                        (std::int64_t{1} << 32) - 1,
+                                        -((std::int64_t{1} << 32) - 1),
+                                        std::int64_t{0xFFFFFFFF} << 31};
+  for (const std::int64_t a : edges) {
+    for (const std::int64_t b : edges) {
+      expect_same([&] { return fx::detail::add_sat(a, b); }, [&](bool& f) { return ref_add_sat(a, b, f); }, "add_sat",
+                  a, static_cast<int>(b >> 32));
+    }
+  }
 }
 
 namespace {
@@ -172,6 +200,11 @@ TEST_F(FixedReferenceTest, ConversionsMatchRescaleThenSaturate) {
   check_conversion<F32<-29>, F32<-60>>();  // left by 31
   check_conversion<F64<-63>, F32<-33>>();  // int64 products to int32
   check_conversion<F64<-58>, F32<-30>>();
+  check_conversion<F64<-31>, F32<-30>>();  // int64 to int32, right by 1..31: the branch-free
+  check_conversion<F64<-40>, F32<-20>>();  // case for |raw| < 2^(30 + k), the general one beyond
+  check_conversion<F64<-47>, F32<-30>>();
+  check_conversion<F64<-61>, F32<-30>>();  // right by 31
+  check_conversion<F64<-62>, F32<-30>>();  // right by 32: the general form
   check_conversion<F64<-40>, F32<-45>>();  // int64 left
   check_conversion<F64<-30>, F64<-60>>();  // int64 to int64
   check_conversion<F64<-60>, F64<-2>>();

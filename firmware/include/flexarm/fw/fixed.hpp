@@ -130,9 +130,24 @@ template <int K, class R> inline constexpr bool kAlignedExact = std::is_same_v<R
   flag_overflow();
   return a < 0 ? -kTop64 : kTop64;
 }
+/// add_sat's exact test, out of line: reached only when r = a + b (modulo 2^64) has its
+/// high word INT32_MIN or the high words say the sum overflowed; a = r - b (modulo 2^64).
+[[gnu::cold, gnu::noinline]] constexpr std::int64_t sum_checked(std::int64_t r, std::int64_t b) {
+  const auto a = static_cast<std::int64_t>(static_cast<std::uint64_t>(r) - static_cast<std::uint64_t>(b));
+  if (((a ^ r) & (b ^ r)) < 0 || r == std::numeric_limits<std::int64_t>::min()) return sum_saturated(a);
+  return r;
+}
+/// a + b, saturated (flagged) on an overflow or INT64_MIN, as the form
+/// `__builtin_add_overflow(a, b, &r) || r == INT64_MIN` (fixed_reference_test). The fast
+/// test reads the high words only: an overflow is a sum whose sign differs from both
+/// operands' (one eor/eor/tst on the Cortex-M3, where GCC materialises the builtin's flag
+/// in a register), INT64_MIN has the high word INT32_MIN (then sum_checked decides).
 [[gnu::always_inline]] constexpr std::int64_t add_sat(std::int64_t a, std::int64_t b) {
-  std::int64_t r = 0;
-  if (__builtin_add_overflow(a, b, &r) || r == std::numeric_limits<std::int64_t>::min()) return sum_saturated(a);
+  const auto r = static_cast<std::int64_t>(static_cast<std::uint64_t>(a) + static_cast<std::uint64_t>(b));
+  const auto ah = static_cast<std::int32_t>(a >> 32);
+  const auto bh = static_cast<std::int32_t>(b >> 32);
+  const auto rh = static_cast<std::int32_t>(r >> 32);
+  if (((ah ^ rh) & (bh ^ rh)) < 0 || rh == std::numeric_limits<std::int32_t>::min()) return sum_checked(r, b);
   return r;
 }
 
@@ -186,6 +201,12 @@ constexpr std::int64_t div_round(std::int64_t n, std::int64_t d) {
 }
 
 constexpr int min_int(int a, int b) { return a < b ? a : b; }
+
+/// v / 2^k rounded (ties away) and saturated to int32, flagged: the general form of an
+/// int64-to-int32 conversion, out of line (Fixed's convert keeps the common case inline).
+[[gnu::noinline]] constexpr std::int32_t narrow_rounded(std::int64_t v, int k) {
+  return static_cast<std::int32_t>(saturate<std::int32_t>(shift_right_round(v, k)));
+}
 }  // namespace detail
 
 /// Current sticky status.
@@ -270,6 +291,17 @@ template <class Rep, int Exp> class Fixed {
       constexpr std::uint32_t kHalf = std::uint32_t{1} << (-k - 1);
       if (r >= 0) return static_cast<Rep>((static_cast<std::uint32_t>(r) + kHalf) >> -k);
       return static_cast<Rep>((r + static_cast<std::int32_t>(kHalf - 1U)) >> -k);
+    } else if constexpr (std::is_same_v<Rep, std::int32_t> && k >= -31) {
+      // int64 to int32, right by 1..31: for |r| < 2^(30 - k) the rounded result is below
+      // 2^30 in magnitude (no saturation test) and is the low word of (r + half - [r < 0])
+      // >> -k, branch-free; otherwise (rarely) the general form. The same value and flag
+      // as shift_right_round + saturate (fixed_reference_test).
+      if ((r >> (30 - k)) == (r >> 63)) {
+        constexpr std::int64_t kHalf = std::int64_t{1} << (-k - 1);
+        const std::int64_t t = r + kHalf + (r >> 63);
+        return static_cast<Rep>(static_cast<std::uint64_t>(t) >> -k);
+      }
+      return detail::narrow_rounded(r, -k);
     } else {
       return static_cast<Rep>(detail::saturate<Rep>(detail::shift_right_round(r, -k)));
     }
