@@ -259,8 +259,9 @@ TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_
 /// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
 /// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
-ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp, ControllerState<S>& st,
-                              const Measurement<S>& meas, Time_s<S> t_s, const ModelTerms<S>& m) {
+[[gnu::flatten]] ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
+                                               ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
+                                               const ModelTerms<S>& m) {
   using P = Position_m<S>;
   using V = TipVelocity_m_s<S>;
   using TA = TipAccel_m_s2<S>;
@@ -289,6 +290,7 @@ ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& c
   // inverse only where the law uses it (outside the neighbourhood, at an entry; eq. (18)
   // inside has its own): the same values, computed once.
   Mat32<Pinv_1_m<S>> je_pinv_value;
+  if constexpr (kIsFixed<S>) je_pinv_value.setZero();  // assigned before use; GCC cannot see it (flatten)
   bool have_je_pinv = false;
   Gram<S> je_gram;
   if constexpr (kIsFixed<S>) {
