@@ -269,22 +269,24 @@ template <class S>
   using B = Beta_inv_kgm3<S>;
   using F = Force_N<S>;
   using T = Time_s<S>;
-  ControlOutput<S> out{};
-  if (st.mode == Mode::kFault) return fault_output(st, st.fault, out);
+  // The output is made where the law has it (a fault before that returns a zero one):
+  // no zero fill of the whole struct before its members are assigned.
+  if (st.mode == Mode::kFault) return fault_output(st, st.fault, ControlOutput<S>{});
   if constexpr (kIsFixed<S>) {
     // The model terms were computed before this call: a saturation there is a fault too.
-    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, out);
+    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, ControlOutput<S>{});
   }
 
   bool finite = math::isfinite(meas.base_deflection_m) && math::isfinite(meas.base_velocity_m_s) &&
                 math::isfinite(meas.base_accel_m_s2) && math::isfinite(t_s);
   for (int i = 0; i < 3; ++i) finite = finite && math::isfinite(meas.q_rad[i]) && math::isfinite(meas.qd_rad_s[i]);
-  if (!finite) return fault_output(st, Fault::kNonFiniteInput, out);
+  if (!finite) return fault_output(st, Fault::kNonFiniteInput, ControlOutput<S>{});
   for (int i = 0; i < 3; ++i) {
-    if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i])) return fault_output(st, Fault::kJointSpeedLimit, out);
+    if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i]))
+      return fault_output(st, Fault::kJointSpeedLimit, ControlOutput<S>{});
   }
   if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m))
-    return fault_output(st, Fault::kBaseDeflectionLimit, out);
+    return fault_output(st, Fault::kBaseDeflectionLimit, ControlOutput<S>{});
 
   // J_e^+ = J_e^T (J_e J_e^T)^-1: the singularity test on J_e J_e^T every cycle, the
   // inverse only where the law uses it (outside the neighbourhood, at an entry; eq. (18)
@@ -295,11 +297,11 @@ template <class S>
   Gram<S> je_gram;
   if constexpr (kIsFixed<S>) {
     je_gram = gram<S>(m.je);
-    if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, out);
+    if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
   } else {
     // double and float: at once (right_pinv), as before (measured on the M4F: the lazy
     // form cost more than the inverse it saves inside the neighbourhood).
-    if (!right_pinv<S>(m.je, je_pinv_value)) return fault_output(st, Fault::kKinematicSingularity, out);
+    if (!right_pinv<S>(m.je, je_pinv_value)) return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
   }
   auto je_pinv = [&]() -> const Mat32<Pinv_1_m<S>>& {
     if constexpr (kIsFixed<S>) {
@@ -397,7 +399,8 @@ template <class S>
     TA vff = TA(0);
     evaluate(st.com_ref, t_s, vref, vff);
     const TA vdot_cx = TA(vff + TA(cp.km_1_s * CS(vref - vcx)));
-    if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0)) return fault_output(st, Fault::kKinematicSingularity, out);
+    if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0))
+      return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
     ref.qdd1.setZero();
     beta = B(0);
   } else {
@@ -433,7 +436,7 @@ template <class S>
   if (cp.base_accel_source == BaseAccelSource::kModel) {
     const Mass_kg<S> den = Mass_kg<S>(m.hb + Mass_kg<S>(m.h_bm.dot(ref.qdd1.transpose())));
     if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb)))
-      return fault_output(st, Fault::kAlgebraicLoopSingular, out);
+      return fault_output(st, Fault::kAlgebraicLoopSingular, ControlOutput<S>{});
     ab = quotient<BaseAccel_m_s2<S>>(
         -F(F(F(F(arm.base_stiffness_N_m * xb) + F(arm.base_damping_Ns_m * vb)) + F(m.h_bm.dot(ref.qdd0.transpose()))) +
            m.h_bm_dot_qd),
@@ -444,6 +447,7 @@ template <class S>
   // --- eq. (12) ----------------------------------------------------------------------
   Vec3<Torque_Nm<S>> dq;
   for (int i = 0; i < 3; ++i) dq[i] = Torque_Nm<S>(arm.joint_damping_Nms_rad[i] * meas.qd_rad_s[i]);
+  ControlOutput<S> out{};
   out.tau_Nm = ((((m.hm * qdd).template cast<Torque_Nm<S>>() + (ab * m.h_bm.transpose()).template cast<Torque_Nm<S>>())
                      .template cast<Torque_Nm<S>>() +
                  dq) +

@@ -26,12 +26,12 @@ template <class S> class CycleEstimator {
   /// the drives report.
   Measurement<S> joints(std::uint8_t arrived, const Vec3<Angle_rad<S>>& q_meas, const Vec3<Rate_rad_s<S>>& qd_meas,
                         Rate_rad_s<S> speed_limit) {
-    Measurement<S> m{};
     // Over the interval that just ended the drives applied the torque of cycle k-2, i.e.
     // its reference acceleration qdd_prev_.
     const JointEstimate<S> je = joints_.update(arrived, q_meas, qd_meas, qdd_prev_);
-    m.q_rad = je.q_rad;
-    m.qd_rad_s = je.qd_rad_s;
+    // The joint state from the observer, the base state zero until base() (built member
+    // by member: no zero fill of the whole struct first).
+    Measurement<S> m{je.q_rad, je.qd_rad_s};
     for (int i = 0; i < kJoints; ++i) {
       if (speed_limit < math::abs(qd_meas[i])) m.qd_rad_s[i] = qd_meas[i];
     }
