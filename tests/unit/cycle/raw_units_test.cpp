@@ -19,6 +19,7 @@
 
 using namespace flexarm;
 namespace units = flexarm::hal::units;
+namespace fx = flexarm::fx;
 
 namespace {
 bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
@@ -113,6 +114,40 @@ TEST(RawUnits, FloatAgreesWithDoubleToFloatPrecision) {
   EXPECT_EQ(fw::torque_permille<float>(1.0F), 32767);
   EXPECT_EQ(fw::torque_permille<float>(-1.0F), -32767);
   EXPECT_EQ(fw::torque_permille<float>(std::numeric_limits<float>::quiet_NaN()), 0);
+}
+
+TEST(RawUnits, FixedTimeIsTheRoundedQuotientAndSaturatesBeyondItsFormat) {
+  // time_s for the fixed family (Time_s: Q6.25) by the inline 64/32 division: the
+  // rounded quotient (ns 2^16 + 5^9 / 2) / 5^9 of the plain 64-bit form, flag and all,
+  // over 1 ns steps near 0, every millisecond of 70 s, and the edges of the format
+  // (2^31 LSB = 64 s) and of the high-word test (a quotient of 2^32).
+  using T = fw::Time_s<fw::FixedPoint>;
+  const auto plain = [](std::uint64_t ns) {
+    if (ns > (std::uint64_t{1} << 46)) return T::from_raw(T::kRawMax + 1);
+    return T::from_raw(static_cast<std::int64_t>(((ns << 16) + 1953125 / 2) / 1953125));
+  };
+  std::vector<std::uint64_t> ns;
+  for (std::uint64_t n = 0; n < 5000; ++n) ns.push_back(n);
+  for (std::uint64_t ms = 0; ms <= 70000; ++ms) ns.push_back(ms * 1000000);
+  for (const std::uint64_t edge : {std::uint64_t{64000000000}, std::uint64_t{128000000000},
+                                   (std::uint64_t{1953125} << 16), std::uint64_t{1} << 46}) {
+    for (std::uint64_t d = 0; d < 40; ++d) {
+      ns.push_back(edge + d);
+      ns.push_back(edge - d);
+    }
+  }
+  ns.push_back((std::uint64_t{1} << 46) + 1);
+  ns.push_back(std::numeric_limits<std::uint64_t>::max());
+  for (const std::uint64_t n : ns) {
+    fx::clear_status();
+    const T got = fw::time_s<T>(n);
+    const bool got_flag = fx::status().overflow;
+    fx::clear_status();
+    const T want = plain(n);
+    ASSERT_EQ(got.raw(), want.raw()) << n;
+    ASSERT_EQ(got_flag, fx::status().overflow) << n;
+  }
+  EXPECT_EQ(fw::time_s<T>(1000000000).raw(), std::int32_t{1} << 25);  // 1 s
 }
 
 TEST(ScalarConvert, ArithmeticTypesAreAStaticCast) {

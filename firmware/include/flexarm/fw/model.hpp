@@ -214,12 +214,10 @@ template <class S>
   using I = Inertia_kgm2<S>;
   using HmSum = decltype(C() * P());   // fixed: Q-63 in int64
   using CmSum = decltype(C() * PA());  // fixed: Q-59 in int64
+  // Each sum starts with its first term (link k for H_m(i, k), link i for c_m(i)): the
+  // same value as 0 + term in integer arithmetic, and no zero fill first.
   Mat3<HmSum> hm_sum;
   Vec3<CmSum> cm_sum;
-  if constexpr (kLinkSums) {
-    hm_sum.setConstant(HmSum(0));
-    cm_sum.setConstant(CmSum(0));
-  }
 #pragma GCC unroll 3
   for (int j = 0; j < 3; ++j) {
     const LinkBody<S>& b = bodies[static_cast<std::size_t>(j)];
@@ -247,14 +245,16 @@ template <class S>
       for (int k = kLinkSums ? i : 0; k <= j; ++k) {
         const Vec2<P>& ck = jc[static_cast<std::size_t>(k)];
         if constexpr (kLinkSums) {
-          hm_sum(i, k) = hm_sum(i, k) + ((mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2);
+          const HmSum term = (mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2;
+          hm_sum(i, k) = k == j ? term : hm_sum(i, k) + term;
         } else {
           m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
         }
       }
       // planar: no omega x I omega term
       if constexpr (kLinkSums) {
-        cm_sum[i] = cm_sum[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y());
+        const CmSum term = mi.x() * com_vp.x() + mi.y() * com_vp.y();
+        cm_sum[i] = i == j ? term : cm_sum[i] + term;
       } else {
         m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
       }

@@ -145,8 +145,15 @@ template <class T> constexpr T time_s(std::uint64_t ns) {
     constexpr int kShift = -T::kExponent - 9;
     constexpr std::uint64_t kFive9 = 1953125;
     if (ns > (std::uint64_t{1} << (62 - kShift))) return T::from_raw(T::kRawMax + 1);  // saturates, flags
-    const std::uint64_t n = ns << kShift;
-    return T::from_raw(static_cast<std::int64_t>((n + kFive9 / 2) / kFive9));
+    // (n + 5^9 / 2) / 5^9 by the inline 64/32 division (fx::detail::div_64_32), not the
+    // library's 64/64 one; a high word >= 5^9 means a quotient >= 2^32: it saturates the
+    // same way (from_raw of a value beyond the format).
+    const std::uint64_t n = (ns << kShift) + kFive9 / 2;
+    const auto hi = static_cast<std::uint32_t>(n >> 32);
+    if (hi >= kFive9) return T::from_raw(T::kRawMax + 1);
+    std::uint32_t rem = 0;
+    return T::from_raw(
+        static_cast<std::int64_t>(fx::detail::div_64_32(hi, static_cast<std::uint32_t>(n), kFive9, rem)));
   } else {
     raw_detail::require_arithmetic<T>();
     return static_cast<T>(ns) * static_cast<T>(1e-9);
