@@ -300,7 +300,8 @@ template <class T> struct Static {
   template <class... A> T& make(A&&... a) { return *::new (static_cast<void*>(raw.data())) T(static_cast<A&&>(a)...); }
 };
 
-using Runner = fw::LockstepRunner<Scalar, BoardObserver>;
+// The board's port type is known (final): the runner's LoopPort calls it directly.
+using Runner = fw::LockstepRunner<Scalar, BoardObserver, hal::TraceCanPort>;
 
 fw::CycleConfig<Scalar> make_config() {
   fw::CycleConfig<Scalar> cc{};

@@ -89,10 +89,15 @@ class LoopClock final : public hal::Clock {
 /// The port the cycle runs on. Lock-step: received frames get the simulated time, so
 /// every monitor runs on one time base. Real time: receive stamps advance the clock, a
 /// command batch (RPDO1/RPDO2) refreshes it, and the newest receive stamp is kept (the
-/// compute time of a cycle).
-class LoopPort final : public hal::CanPort {
+/// compute time of a cycle). Inner: the platform port's type, when the platform knows it
+/// (a board's final driver class): the calls to it are then direct, inlined into these,
+/// so the cycle pays one virtual port layer instead of two; hal::CanPort (the default)
+/// for a port known only by its interface (flexarm-ctl, the simulator).
+template <class Inner = hal::CanPort> class LoopPort final : public hal::CanPort {
+  static_assert(std::derived_from<Inner, hal::CanPort>);
+
  public:
-  LoopPort(hal::CanPort& inner, LoopClock& clock) : inner_(inner), clock_(clock) {}
+  LoopPort(Inner& inner, LoopClock& clock) : inner_(inner), clock_(clock) {}
   std::size_t send(std::span<const hal::CanFrame> frames) override {
     const std::size_t n = inner_.send(frames);
     if (clock_.real_time()) {
@@ -124,7 +129,7 @@ class LoopPort final : public hal::CanPort {
   [[nodiscard]] std::uint64_t newest_rx_ns() const { return newest_rx_ns_; }
 
  private:
-  hal::CanPort& inner_;
+  Inner& inner_;
   LoopClock& clock_;
   std::uint64_t newest_rx_ns_ = 0;
 };

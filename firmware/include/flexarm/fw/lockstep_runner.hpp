@@ -149,13 +149,14 @@ template <class S>
 }
 
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
-/// run() does all three. A board calls step() from its periodic interrupt.
-template <class S, class Observer = NoCycleObserver> class LockstepRunner {
+/// run() does all three. A board calls step() from its periodic interrupt. Port: the
+/// platform port's type (LoopPort's Inner: a final class makes the calls to it direct).
+template <class S, class Observer = NoCycleObserver, class Port = hal::CanPort> class LockstepRunner {
  public:
-  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
+  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
   /// With prepared observers (Cycle's second constructor).
-  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
+  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
                  const Estimators<S>& estimators)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
@@ -304,7 +305,7 @@ template <class S, class Observer = NoCycleObserver> class LockstepRunner {
   }
 
   LoopClock clock_;   ///< simulated time; real time: the platform's wall clock (start())
-  LoopPort restamp_;  ///< lock-step: restamps received frames with clock_
+  LoopPort<Port> restamp_;  ///< lock-step: restamps received frames with clock_
   Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
   LockstepRunResult res_{};
