@@ -61,17 +61,6 @@ CanFrame encode_heartbeat(const Heartbeat& h) {
   return f;
 }
 
-DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out) {
-  const CobInfo info = classify(f.id);
-  if (info.kind != CobKind::kHeartbeat) return DecodeStatus::kWrongId;
-  if (f.rtr) return DecodeStatus::kRtr;  // node guarding (RTR) is not used on this bus
-  if (f.len != 1) return DecodeStatus::kWrongLen;
-  const std::uint8_t s = f.data[0];
-  if (s != 0x00 && s != 0x04 && s != 0x05 && s != 0x7F) return DecodeStatus::kOutOfRange;
-  out.node = info.node;
-  out.state = static_cast<NmtState>(s);
-  return DecodeStatus::kOk;
-}
 
 // ---- SYNC
 void encode_sync_into(CanFrame& f, const Sync& s) {
@@ -127,16 +116,5 @@ CanFrame encode_emcy(const Emcy& e) {
   return f;
 }
 
-DecodeStatus decode_emcy(const CanFrame& f, Emcy& out) {
-  const CobInfo info = classify(f.id);
-  if (info.kind != CobKind::kEmcy) return DecodeStatus::kWrongId;
-  if (f.rtr) return DecodeStatus::kRtr;
-  if (f.len != 8) return DecodeStatus::kWrongLen;
-  out.node = info.node;
-  out.error_code = le::get_u16(f.data.data());
-  out.error_register = f.data[2];
-  for (std::size_t i = 0; i < 5; ++i) out.manufacturer[i] = f.data[3 + i];
-  return DecodeStatus::kOk;
-}
 
 }  // namespace flexarm::hal::canopen

@@ -163,7 +163,10 @@ bool Master::nmt(NmtCommand c, NodeId node) {
 }
 bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
 
-std::size_t Master::receive() {
+// Flattened: the devices' on_frame and the decoders are inlined into the loop (out of
+// line, each frame cost a call with its register saves: four more frames every 100th
+// cycle, the nodes' heartbeats, made that cycle the worst; docs/cross.md "q9fast").
+[[gnu::flatten]] std::size_t Master::receive() {
   auto& buf = rx_buf_;
   std::size_t total = 0;
   for (;;) {

@@ -9,6 +9,7 @@
 #include <optional>
 #include <utility>
 
+#include "flexarm/hal/bytes.hpp"
 #include "flexarm/hal/can.hpp"
 
 namespace flexarm::hal::canopen {
@@ -258,7 +259,18 @@ struct Heartbeat {
 };
 /// COB-ID 0x700 + node, DLC 1: [state].
 CanFrame encode_heartbeat(const Heartbeat& h);
-DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out);
+/// Inline: the master decodes every node's heartbeat (four frames every 100 ms cycle).
+constexpr DecodeStatus decode_heartbeat(const CanFrame& f, Heartbeat& out) {
+  const CobInfo info = classify(f.id);
+  if (info.kind != CobKind::kHeartbeat) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;  // node guarding (RTR) is not used on this bus
+  if (f.len != 1) return DecodeStatus::kWrongLen;
+  const std::uint8_t s = f.data[0];
+  if (s != 0x00 && s != 0x04 && s != 0x05 && s != 0x7F) return DecodeStatus::kOutOfRange;
+  out.node = info.node;
+  out.state = static_cast<NmtState>(s);
+  return DecodeStatus::kOk;
+}
 
 /// Slave-side NMT state machine (CiA 301 Fig. 48): returns the state after a command.
 NmtState apply_nmt(NmtState s, NmtCommand c);
@@ -319,6 +331,17 @@ struct Emcy {
 };
 /// COB-ID 0x080 + node, DLC 8: [code lo, code hi, 0x1001, 5 manufacturer bytes].
 CanFrame encode_emcy(const Emcy& e);
-DecodeStatus decode_emcy(const CanFrame& f, Emcy& out);
+/// Inline, as decode_heartbeat (the master's receive path).
+constexpr DecodeStatus decode_emcy(const CanFrame& f, Emcy& out) {
+  const CobInfo info = classify(f.id);
+  if (info.kind != CobKind::kEmcy) return DecodeStatus::kWrongId;
+  if (f.rtr) return DecodeStatus::kRtr;
+  if (f.len != 8) return DecodeStatus::kWrongLen;
+  out.node = info.node;
+  out.error_code = le::get_u16(f.data.data());
+  out.error_register = f.data[2];
+  for (std::size_t i = 0; i < 5; ++i) out.manufacturer[i] = f.data[3 + i];
+  return DecodeStatus::kOk;
+}
 
 }  // namespace flexarm::hal::canopen

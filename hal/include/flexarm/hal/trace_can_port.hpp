@@ -84,7 +84,8 @@ class TraceCanPort final : public CanPort {
 
   /// Whole groups at a time: within a group the key test of ready() cannot change (the
   /// controller sends nothing during a receive), so it is made once per group.
-  std::size_t receive(std::span<RxFrame> out) override {
+  /// Always inlined where the caller knows the class (fw::LoopPort<TraceCanPort>).
+  [[gnu::always_inline]] std::size_t receive(std::span<RxFrame> out) override {
     std::size_t n = 0;
     while (n < out.size() && ready()) {
       const std::size_t in_group = groups_[group_].count - in_group_;
