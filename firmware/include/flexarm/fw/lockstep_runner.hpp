@@ -258,9 +258,12 @@ template <class S, class Observer = NoCycleObserver, class Port = hal::CanPort> 
       return true;
     });
     const std::uint64_t w_end = rc_.lockstep ? platform.wall_ns() : clock_.now_ns();
-    timing_ = CycleTiming{};
+    // Every field assigned (as CycleTiming{} and then these: no memset of the struct).
     timing_.latency_ns = w_end - w_sync;
     timing_.counted = rep.phase != CyclePhase::kSafe;
+    timing_.kernel_calls = 0;
+    timing_.has_compute = false;
+    timing_.compute_ns = 0;
     if (timing_.counted) {
       timing_.kernel_calls = kernel_calls(platform) - calls0;
       const std::uint64_t rx = restamp_.newest_rx_ns();
