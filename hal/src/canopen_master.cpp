@@ -166,7 +166,7 @@ bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
 // Flattened: the devices' on_frame and the decoders are inlined into the loop (out of
 // line, each frame cost a call with its register saves: four more frames every 100th
 // cycle, the nodes' heartbeats, made that cycle the worst; docs/cross.md "q9fast").
-[[gnu::flatten]] std::size_t Master::receive() {
+std::size_t Master::receive() {
   auto& buf = rx_buf_;
   std::size_t total = 0;
   for (;;) {
