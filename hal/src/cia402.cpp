@@ -54,17 +54,6 @@ Command decode_controlword(std::uint16_t c) {
   return Command::kEnableOperation;
 }
 
-std::uint16_t controlword_for(Command c) {
-  switch (c) {
-    case Command::kShutdown: return 0x0006;
-    case Command::kSwitchOn: return 0x0007;
-    case Command::kEnableOperation: return 0x000F;
-    case Command::kDisableVoltage: return 0x0000;
-    case Command::kQuickStop: return 0x0002;
-  }
-  return 0;
-}
-
 State next_state(State s, Command c, std::int16_t quick_stop_option) {
   using C = Command;
   using S = State;
@@ -137,36 +126,5 @@ bool DriveStateMachine::halted() const {
   return state == State::kOperationEnabled && (last_controlword & cw::kHalt) != 0;
 }
 
-// ---- master side
-std::uint16_t MasterStateMachine::next_controlword(State drive_state) {
-  std::uint16_t c = 0;
-  if (drive_state == State::kFault) {
-    if (fault_reset_pending && (last_controlword & cw::kFaultReset) == 0) {
-      c = cw::kFaultReset;  // the rising edge
-      fault_reset_pending = false;
-    } else {
-      c = controlword_for(Command::kDisableVoltage);  // bit 7 low: arm the next edge
-    }
-  } else {
-    fault_reset_pending = false;  // a reset request only applies to a reported fault
-    switch (goal) {
-      case Goal::kDisabled: c = controlword_for(Command::kDisableVoltage); break;
-      case Goal::kQuickStop: c = controlword_for(Command::kQuickStop); break;
-      case Goal::kEnabled:
-        switch (drive_state) {
-          case State::kSwitchOnDisabled: c = controlword_for(Command::kShutdown); break;
-          case State::kReadyToSwitchOn: c = controlword_for(Command::kSwitchOn); break;
-          case State::kSwitchedOn:
-          case State::kOperationEnabled:
-          case State::kQuickStopActive: c = controlword_for(Command::kEnableOperation); break;
-          default: c = controlword_for(Command::kDisableVoltage); break;
-        }
-        break;
-    }
-    if (halt) c = static_cast<std::uint16_t>(c | cw::kHalt);
-  }
-  last_controlword = c;
-  return c;
-}
 
 }  // namespace flexarm::hal::cia402

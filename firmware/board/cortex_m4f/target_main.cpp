@@ -1,6 +1,6 @@
 // The firmware cycle on the target: replays a recorded lock-step HIL bus trace
 // (docs/cross.md "Trace replay images"). fw::LockstepRunner<S> (the lock-step loop of
-// flexarm-ctl: start-up, enable, motion, hold, stop) over a hal::TraceCanPort fed from the
+// flexarm-ctl: start-up, enable, motion, hold, stop) over a hal::BasicTraceCanPort fed from the
 // trace linked into the image (generated header, tools/trace/candump_to_trace.py --header).
 //
 // Timing: the 1 kHz SysTick interrupt pends PendSV (lowest priority), which runs one cycle
@@ -245,11 +245,14 @@ class SemihostingSink final : public hal::TxSink {
   std::size_t used_ = 0;
 };
 
+/// The board's port: the trace, its frames sent to the sink by a direct call.
+using BoardPort = hal::BasicTraceCanPort<SemihostingSink>;
+
 /// The board platform: the replay's virtual wall clock for the lock-step bounds (as on the
 /// host), and the measurement of every cycle.
 class BoardPlatform {
  public:
-  BoardPlatform(hal::TraceCanPort& port, SemihostingSink& sink, bool print)
+  BoardPlatform(BoardPort& port, SemihostingSink& sink, bool print)
       : replay_(port), sink_(sink), print_(print) {}
   [[nodiscard]] std::uint64_t wall_ns() const { return replay_.wall_ns(); }
   bool wait_readable(std::uint64_t timeout_ns) { return replay_.wait_readable(timeout_ns); }
@@ -285,7 +288,7 @@ class BoardPlatform {
   [[nodiscard]] std::uint32_t marks_full() const { return marks_full_; }
 
  private:
-  fw::TraceReplayPlatform<hal::TraceCanPort> replay_;
+  fw::TraceReplayPlatform<BoardPort> replay_;
   SemihostingSink& sink_;
   bool print_ = true;
   CycleCost last_{};
@@ -301,7 +304,7 @@ template <class T> struct Static {
 };
 
 // The board's port type is known (final): the runner's LoopPort calls it directly.
-using Runner = fw::LockstepRunner<Scalar, BoardObserver, hal::TraceCanPort>;
+using Runner = fw::LockstepRunner<Scalar, BoardObserver, BoardPort>;
 
 fw::CycleConfig<Scalar> make_config() {
   fw::CycleConfig<Scalar> cc{};
@@ -312,7 +315,7 @@ fw::CycleConfig<Scalar> make_config() {
 // Constructed in main (placement new; nothing is ever allocated or deleted), again for
 // pass 2 (no destructor to run: nothing is owned).
 Static<SemihostingSink> g_sink;
-Static<hal::TraceCanPort> g_port;
+Static<BoardPort> g_port;
 Static<fw::CycleConfig<Scalar>> g_cc;
 Static<Runner> g_runner;
 Static<BoardPlatform> g_platform;
@@ -320,7 +323,7 @@ Static<BoardPlatform> g_platform;
 Runner* g_run = nullptr;
 BoardPlatform* g_plat = nullptr;
 
-Runner& make_runner(hal::TraceCanPort& port, const fw::CycleConfig<Scalar>& cc) {
+Runner& make_runner(BoardPort& port, const fw::CycleConfig<Scalar>& cc) {
 #if defined(FLEXARM_TARGET_FIXED)
   // The observers designed at compile time: no floating point at run time (Cortex-M3).
   static constexpr fw::Estimators<Scalar> kEstimators =

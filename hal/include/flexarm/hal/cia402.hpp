@@ -74,7 +74,16 @@ enum class Command : std::uint8_t {
 /// The command coded in bits 0-3 (bit 7 edge is handled by the state machine).
 Command decode_controlword(std::uint16_t controlword);
 /// Canonical controlword for a command (bits 7 and 8 clear).
-std::uint16_t controlword_for(Command c);
+constexpr std::uint16_t controlword_for(Command c) {
+  switch (c) {
+    case Command::kShutdown: return 0x0006;
+    case Command::kSwitchOn: return 0x0007;
+    case Command::kEnableOperation: return 0x000F;
+    case Command::kDisableVoltage: return 0x0000;
+    case Command::kQuickStop: return 0x0002;
+  }
+  return 0;
+}
 
 /// Transition function of the drive state machine for a command (no fault-reset edge,
 /// no internal events). quick_stop_option is 0x605A (5..8: stay in quick stop active).
@@ -112,8 +121,38 @@ struct MasterStateMachine {
   std::uint16_t last_controlword = 0;
 
   void request_fault_reset() { fault_reset_pending = true; }
-  /// The controlword for this cycle, given the drive's last reported state.
-  std::uint16_t next_controlword(State drive_state);
+  /// The controlword for this cycle, given the drive's last reported state. Inline: the
+  /// master's command batch calls it for every drive every cycle.
+  constexpr std::uint16_t next_controlword(State drive_state) {
+    std::uint16_t c = 0;
+    if (drive_state == State::kFault) {
+      if (fault_reset_pending && (last_controlword & cw::kFaultReset) == 0) {
+        c = cw::kFaultReset;  // the rising edge
+        fault_reset_pending = false;
+      } else {
+        c = controlword_for(Command::kDisableVoltage);  // bit 7 low: arm the next edge
+      }
+    } else {
+      fault_reset_pending = false;  // a reset request only applies to a reported fault
+      switch (goal) {
+        case Goal::kDisabled: c = controlword_for(Command::kDisableVoltage); break;
+        case Goal::kQuickStop: c = controlword_for(Command::kQuickStop); break;
+        case Goal::kEnabled:
+          switch (drive_state) {
+            case State::kSwitchOnDisabled: c = controlword_for(Command::kShutdown); break;
+            case State::kReadyToSwitchOn: c = controlword_for(Command::kSwitchOn); break;
+            case State::kSwitchedOn:
+            case State::kOperationEnabled:
+            case State::kQuickStopActive: c = controlword_for(Command::kEnableOperation); break;
+            default: c = controlword_for(Command::kDisableVoltage); break;
+          }
+          break;
+      }
+      if (halt) c = static_cast<std::uint16_t>(c | cw::kHalt);
+    }
+    last_controlword = c;
+    return c;
+  }
 };
 
 }  // namespace flexarm::hal::cia402

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <array>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -63,9 +64,13 @@ class TxSink {
   }
 };
 
-class TraceCanPort final : public CanPort {
+/// Sink: the TxSink's type; a board names its final sink class, so that the batch goes to
+/// it by a direct (inlined) call, as a CAN driver writes its transmit mailboxes.
+template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
+  static_assert(std::derived_from<Sink, TxSink>);
+
  public:
-  TraceCanPort(std::span<const TraceGroup> groups, std::span<const TraceFrame> frames, TxSink& sink)
+  BasicTraceCanPort(std::span<const TraceGroup> groups, std::span<const TraceFrame> frames, Sink& sink)
       : groups_(groups), frames_(frames), sink_(sink) {}
 
   std::size_t send(std::span<const CanFrame> frames) override {
@@ -136,7 +141,7 @@ class TraceCanPort final : public CanPort {
  private:
   std::span<const TraceGroup> groups_;
   std::span<const TraceFrame> frames_;
-  TxSink& sink_;
+  Sink& sink_;
   std::size_t group_ = 0;
   std::size_t in_group_ = 0;
   std::size_t frame_ = 0;
@@ -145,5 +150,8 @@ class TraceCanPort final : public CanPort {
   bool waited_ = false;
   CanPortCounters counters_{};
 };
+
+/// The trace port with any TxSink (the host replay's).
+using TraceCanPort = BasicTraceCanPort<TxSink>;
 
 }  // namespace flexarm::hal
