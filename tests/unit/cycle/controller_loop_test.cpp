@@ -140,3 +140,23 @@ TEST(LoopPort, LockStepRestampsRealTimeKeepsTheNewestStamp) {
   ASSERT_EQ(port.send(std::span<const hal::CanFrame>(&cmd, 1)), 1U);
   EXPECT_EQ(c.now_ns(), 20'000U);  // a command batch refreshes the clock
 }
+
+TEST(LoopPort, LossCountersAreTheInnerPortsCounters) {
+  hal::ManualClock unused;
+  hal::MemoryCanPort<2> inner(unused);  // the default CanPort::loss_counters (from counters())
+  fw::LoopClock c;
+  fw::LoopPort port(inner, c);
+  hal::CanFrame f{};
+  f.id = 0x181;
+  for (int i = 0; i < 5; ++i) inner.inject_at(f, 0);  // 3 lost: the ring holds 2
+  inner.set_bus_state(hal::CanBusState::kInterfaceDown);
+  inner.set_bus_state(hal::CanBusState::kErrorActive);
+  inner.set_bus_state(hal::CanBusState::kInterfaceDown);
+  const hal::CanPortCounters all = inner.counters();
+  ASSERT_EQ(all.rx_overflow, 3U);
+  ASSERT_EQ(all.link_down_events, 2U);
+  for (const hal::CanLossCounters lc : {inner.loss_counters(), port.loss_counters()}) {
+    EXPECT_EQ(lc.rx_overflow, all.rx_overflow);
+    EXPECT_EQ(lc.link_down_events, all.link_down_events);
+  }
+}

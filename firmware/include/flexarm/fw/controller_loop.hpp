@@ -125,6 +125,7 @@ template <class Inner = hal::CanPort> class LoopPort final : public hal::CanPort
   }
   [[nodiscard]] hal::CanBusState bus_state() override { return inner_.bus_state(); }
   [[nodiscard]] hal::CanPortCounters counters() const override { return inner_.counters(); }
+  [[nodiscard]] hal::CanLossCounters loss_counters() const override { return inner_.loss_counters(); }
   /// Real time: the newest kernel receive stamp so far (0 in lock-step).
   [[nodiscard]] std::uint64_t newest_rx_ns() const { return newest_rx_ns_; }
 

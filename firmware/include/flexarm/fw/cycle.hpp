@@ -231,7 +231,7 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
     PollInputs in{clock_.now_ns(), phase_};
     if (checks_run()) {
       in.bus = bus_.bus_state();
-      const auto pc = bus_.port_counters();
+      const hal::CanLossCounters pc = loss_counters(bus_);
       in.rx_overflow = pc.rx_overflow;
       in.link_down = pc.link_down_events;
     }

@@ -51,7 +51,7 @@ class CycleMonitor {
     });
     foreign_ = bus.foreign_syncs() + bus.foreign_nmt();
     foreign_nmt_ = bus.foreign_nmt();
-    const auto pc = bus.port_counters();
+    const hal::CanLossCounters pc = loss_counters(bus);
     rx_overflow_ = pc.rx_overflow;
     link_down_ = pc.link_down_events;
   }

@@ -67,6 +67,13 @@ struct CanPortCounters {
   std::uint64_t link_down_events = 0;
 };
 
+/// The two counters of CanPortCounters that mean lost frames (what the cycle's monitor
+/// compares in every poll: fw::CycleMonitor, fw::BasicCycle::poll_inputs).
+struct CanLossCounters {
+  std::uint64_t rx_overflow = 0;
+  std::uint64_t link_down_events = 0;
+};
+
 /// The CAN port the firmware talks through. Implementations: in-memory (unit tests),
 /// SocketCAN (can_bridge/), the target board's CAN peripheral (later).
 /// Non-blocking: send() and receive() never wait.
@@ -88,6 +95,12 @@ class CanPort {
   /// port checks the interface at most every 100 ms and refreshes its clock offset).
   [[nodiscard]] virtual CanBusState bus_state() = 0;
   [[nodiscard]] virtual CanPortCounters counters() const = 0;
+  /// counters()' rx_overflow and link_down_events. A port overrides it when it can give
+  /// the two without building all of its counters (the cycle reads them in every poll).
+  [[nodiscard]] virtual CanLossCounters loss_counters() const {
+    const CanPortCounters c = counters();
+    return {c.rx_overflow, c.link_down_events};
+  }
 };
 
 }  // namespace flexarm::hal

@@ -176,6 +176,8 @@ class Master {
   /// The port's bus state and counters (what the cycle's monitors read of the port).
   [[nodiscard]] CanBusState bus_state() { return port_.bus_state(); }
   [[nodiscard]] CanPortCounters port_counters() const { return port_.counters(); }
+  /// Only the port's two lost-frame counters (CanPort::loss_counters: no copy of the rest).
+  [[nodiscard]] CanLossCounters loss_counters() const { return port_.loss_counters(); }
   /// Heartbeat consumer time of all the devices (lock-step runs use a generous one).
   void set_heartbeat_timeout_ns(std::uint64_t ns) {
     for (auto& d : drives_) d.set_heartbeat_timeout_ns(ns);

@@ -123,6 +123,9 @@ template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
 
   [[nodiscard]] CanBusState bus_state() override { return CanBusState::kErrorActive; }
   [[nodiscard]] CanPortCounters counters() const override { return counters_; }
+  [[nodiscard]] CanLossCounters loss_counters() const override {
+    return {counters_.rx_overflow, counters_.link_down_events};
+  }
 
   /// A frame is due: the controller has reached the next group's key.
   [[nodiscard]] bool ready() const {
