@@ -61,7 +61,6 @@ CanFrame encode_heartbeat(const Heartbeat& h) {
   return f;
 }
 
-
 // ---- SYNC
 void encode_sync_into(CanFrame& f, const Sync& s) {
   set_classical(f, cob::kSync, s.counter == 0 ? 0 : 1);
@@ -115,6 +114,5 @@ CanFrame encode_emcy(const Emcy& e) {
   for (std::size_t i = 0; i < 5; ++i) f.data[3 + i] = e.manufacturer[i];
   return f;
 }
-
 
 }  // namespace flexarm::hal::canopen

@@ -126,5 +126,4 @@ bool DriveStateMachine::halted() const {
   return state == State::kOperationEnabled && (last_controlword & cw::kHalt) != 0;
 }
 
-
 }  // namespace flexarm::hal::cia402

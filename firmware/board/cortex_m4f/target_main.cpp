@@ -252,8 +252,7 @@ using BoardPort = hal::BasicTraceCanPort<SemihostingSink>;
 /// host), and the measurement of every cycle.
 class BoardPlatform {
  public:
-  BoardPlatform(BoardPort& port, SemihostingSink& sink, bool print)
-      : replay_(port), sink_(sink), print_(print) {}
+  BoardPlatform(BoardPort& port, SemihostingSink& sink, bool print) : replay_(port), sink_(sink), print_(print) {}
   [[nodiscard]] std::uint64_t wall_ns() const { return replay_.wall_ns(); }
   bool wait_readable(std::uint64_t timeout_ns) { return replay_.wait_readable(timeout_ns); }
   void sleep_until(std::uint64_t abs_ns) { replay_.sleep_until(abs_ns); }  // lock-step only: not called

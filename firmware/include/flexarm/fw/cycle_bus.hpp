@@ -46,10 +46,15 @@ concept CycleBus = requires(B& b, const B& cb, std::size_t i, std::uint64_t t_ns
   { cb.port_counters() } -> std::same_as<hal::CanPortCounters>;
 };
 
-/// The port's lost-frame counters: the bus's loss_counters() where it has one
-/// (hal::canopen::Master: the port's two counters only), else from port_counters().
+/// A bus that gives the port's two lost-frame counters alone (hal::canopen::Master).
+template <class B>
+concept HasLossCounters = requires(const B& b) {
+  { b.loss_counters() } -> std::same_as<hal::CanLossCounters>;
+};
+/// The port's lost-frame counters: the bus's loss_counters() where it has one, else
+/// from port_counters().
 template <CycleBus Bus> [[nodiscard]] hal::CanLossCounters loss_counters(const Bus& bus) {
-  if constexpr (requires { { bus.loss_counters() } -> std::same_as<hal::CanLossCounters>; }) {
+  if constexpr (HasLossCounters<Bus>) {
     return bus.loss_counters();
   } else {
     const hal::CanPortCounters c = bus.port_counters();

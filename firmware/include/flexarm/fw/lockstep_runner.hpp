@@ -156,8 +156,7 @@ template <class S, class Observer = NoCycleObserver, class Port = hal::CanPort> 
   LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
   /// With prepared observers (Cycle's second constructor).
-  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
-                 const Estimators<S>& estimators)
+  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc, const Estimators<S>& estimators)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
@@ -307,7 +306,7 @@ template <class S, class Observer = NoCycleObserver, class Port = hal::CanPort> 
     return t_ns >= stop_ns_;
   }
 
-  LoopClock clock_;   ///< simulated time; real time: the platform's wall clock (start())
+  LoopClock clock_;         ///< simulated time; real time: the platform's wall clock (start())
   LoopPort<Port> restamp_;  ///< lock-step: restamps received frames with clock_
   Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
