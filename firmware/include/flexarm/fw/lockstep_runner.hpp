@@ -149,14 +149,14 @@ template <class S>
 }
 
 /// The run is start() (start-up), step() per cycle until it returns false, then stop();
-/// run() does all three. A board calls step() from its periodic interrupt.
-template <class S, class Observer = NoCycleObserver> class LockstepRunner {
+/// run() does all three. A board calls step() from its periodic interrupt. Port: the
+/// platform port's type (LoopPort's Inner: a final class makes the calls to it direct).
+template <class S, class Observer = NoCycleObserver, class Port = hal::CanPort> class LockstepRunner {
  public:
-  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
+  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc), rc_(rc) {}
   /// With prepared observers (Cycle's second constructor).
-  LockstepRunner(hal::CanPort& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc,
-                 const Estimators<S>& estimators)
+  LockstepRunner(Port& port, const CycleConfig<S>& cc, const LockstepRunConfig& rc, const Estimators<S>& estimators)
       : restamp_(port, clock_), cycle_(restamp_, clock_, cc, estimators), rc_(rc) {}
 
   [[nodiscard]] Cycle<S, Observer>& cycle() { return cycle_; }
@@ -257,9 +257,12 @@ template <class S, class Observer = NoCycleObserver> class LockstepRunner {
       return true;
     });
     const std::uint64_t w_end = rc_.lockstep ? platform.wall_ns() : clock_.now_ns();
-    timing_ = CycleTiming{};
+    // Every field assigned (as CycleTiming{} and then these: no memset of the struct).
     timing_.latency_ns = w_end - w_sync;
     timing_.counted = rep.phase != CyclePhase::kSafe;
+    timing_.kernel_calls = 0;
+    timing_.has_compute = false;
+    timing_.compute_ns = 0;
     if (timing_.counted) {
       timing_.kernel_calls = kernel_calls(platform) - calls0;
       const std::uint64_t rx = restamp_.newest_rx_ns();
@@ -303,8 +306,8 @@ template <class S, class Observer = NoCycleObserver> class LockstepRunner {
     return t_ns >= stop_ns_;
   }
 
-  LoopClock clock_;   ///< simulated time; real time: the platform's wall clock (start())
-  LoopPort restamp_;  ///< lock-step: restamps received frames with clock_
+  LoopClock clock_;         ///< simulated time; real time: the platform's wall clock (start())
+  LoopPort<Port> restamp_;  ///< lock-step: restamps received frames with clock_
   Cycle<S, Observer> cycle_;
   LockstepRunConfig rc_;
   LockstepRunResult res_{};

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <array>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -63,9 +64,13 @@ class TxSink {
   }
 };
 
-class TraceCanPort final : public CanPort {
+/// Sink: the TxSink's type; a board names its final sink class, so that the batch goes to
+/// it by a direct (inlined) call, as a CAN driver writes its transmit mailboxes.
+template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
+  static_assert(std::derived_from<Sink, TxSink>);
+
  public:
-  TraceCanPort(std::span<const TraceGroup> groups, std::span<const TraceFrame> frames, TxSink& sink)
+  BasicTraceCanPort(std::span<const TraceGroup> groups, std::span<const TraceFrame> frames, Sink& sink)
       : groups_(groups), frames_(frames), sink_(sink) {}
 
   std::size_t send(std::span<const CanFrame> frames) override {
@@ -84,7 +89,8 @@ class TraceCanPort final : public CanPort {
 
   /// Whole groups at a time: within a group the key test of ready() cannot change (the
   /// controller sends nothing during a receive), so it is made once per group.
-  std::size_t receive(std::span<RxFrame> out) override {
+  /// Always inlined where the caller knows the class (fw::LoopPort<TraceCanPort>).
+  [[gnu::always_inline]] std::size_t receive(std::span<RxFrame> out) override {
     std::size_t n = 0;
     while (n < out.size() && ready()) {
       const std::size_t in_group = groups_[group_].count - in_group_;
@@ -117,6 +123,9 @@ class TraceCanPort final : public CanPort {
 
   [[nodiscard]] CanBusState bus_state() override { return CanBusState::kErrorActive; }
   [[nodiscard]] CanPortCounters counters() const override { return counters_; }
+  [[nodiscard]] CanLossCounters loss_counters() const override {
+    return {counters_.rx_overflow, counters_.link_down_events};
+  }
 
   /// A frame is due: the controller has reached the next group's key.
   [[nodiscard]] bool ready() const {
@@ -135,7 +144,7 @@ class TraceCanPort final : public CanPort {
  private:
   std::span<const TraceGroup> groups_;
   std::span<const TraceFrame> frames_;
-  TxSink& sink_;
+  Sink& sink_;
   std::size_t group_ = 0;
   std::size_t in_group_ = 0;
   std::size_t frame_ = 0;
@@ -144,5 +153,8 @@ class TraceCanPort final : public CanPort {
   bool waited_ = false;
   CanPortCounters counters_{};
 };
+
+/// The trace port with any TxSink (the host replay's).
+using TraceCanPort = BasicTraceCanPort<TxSink>;
 
 }  // namespace flexarm::hal
