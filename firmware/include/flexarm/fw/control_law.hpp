@@ -272,7 +272,7 @@ TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_
 /// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
 /// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
-[[gnu::flatten]] ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
+FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
                                                ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
                                                const ModelTerms<S>& m) {
   using P = Position_m<S>;

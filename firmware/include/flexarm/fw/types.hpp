@@ -10,6 +10,19 @@
 
 #include "flexarm/fw/float_trig.hpp"  // math::sin/cos(float): the same bits on every platform
 
+/// [[gnu::flatten]] on the two big per-cycle functions (compute_model, control_step): every
+/// helper inlined into them, which is what pays on the boards (docs/cross.md "q9m3": M3
+/// estimate + law at most 8688 -> 7128). Left out under AddressSanitizer (the ASan+UBSan
+/// test tree): there, flattening them into every instrumented instantiation made single
+/// host translation units (tools/simlib/src/replay.cpp) compile for more than 15 minutes.
+/// Inlining does not change results (no FP contraction: -ffp-contract=off on the boards,
+/// no FMA on the x86-64 baseline), so both builds compute the same bits.
+#if defined(__SANITIZE_ADDRESS__)
+#define FLEXARM_FLATTEN
+#else
+#define FLEXARM_FLATTEN [[gnu::flatten]]
+#endif
+
 namespace flexarm::fw {
 
 /// Joints of the arm. The maths needs exactly three: the null-space kernel of J_e (2x3)
