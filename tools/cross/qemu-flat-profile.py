@@ -34,10 +34,11 @@ def symbols(elf):
     return sorted(syms)
 
 
-def block_counts(log):
-    """Instructions executed per translation-block start address."""
+def executed_blocks(log):
+    """(start address, instructions) of every executed translation block, in order: an exec
+    line counts its block's latest translation (the "in_asm" block before it). Shared with
+    tools/cross/qemu-per-entry.py."""
     size = {}
-    count = collections.Counter()
     start, n = None, 0
     with open(log, errors='replace') as f:
         for line in f:
@@ -48,7 +49,7 @@ def block_counts(log):
                 m = RX_EXEC.match(line)
                 if m:
                     pc = int(m.group(1), 16)
-                    count[pc] += size.get(pc, 0)
+                    yield pc, size.get(pc, 0)
             elif line.startswith('IN:'):
                 if start is not None:
                     size[start] = n
@@ -59,6 +60,13 @@ def block_counts(log):
                     if start is None:
                         start = int(m.group(1), 16)
                     n += 1
+
+
+def block_counts(log):
+    """Instructions executed per translation-block start address."""
+    count = collections.Counter()
+    for pc, n in executed_blocks(log):
+        count[pc] += n
     return count
 
 

@@ -14,12 +14,16 @@ instructions a count), the counts are exact, so two builds can be compared cycle
 Counting as tools/cross/qemu-flat-profile.py: an exec line counts its block's latest
 translation.
 """
-import re
+import importlib.util
+import os
 import subprocess
 import sys
 
-RX_EXEC = re.compile(r'^Trace \d+: \S+ \[[0-9a-f]+/([0-9a-f]+)/')
-RX_INSN = re.compile(r'^0x([0-9a-f]+):\s')
+# The log parser of qemu-flat-profile.py (a file name with dashes: loaded by path).
+_spec = importlib.util.spec_from_file_location(
+    'qemu_flat_profile', os.path.join(os.path.dirname(os.path.abspath(__file__)), 'qemu-flat-profile.py'))
+_profile = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_profile)
 
 
 def entry_address(elf, symbol):
@@ -33,33 +37,13 @@ def entry_address(elf, symbol):
 
 
 def per_entry(log, entry):
-    size = {}
     totals = []
     current = 0
-    start, n = None, 0
-    with open(log, errors='replace') as f:
-        for line in f:
-            if line.startswith('Trace'):
-                if start is not None:
-                    size[start] = n
-                    start = None
-                m = RX_EXEC.match(line)
-                if m:
-                    pc = int(m.group(1), 16)
-                    if pc == entry:
-                        totals.append(current)
-                        current = 0
-                    current += size.get(pc, 0)
-            elif line.startswith('IN:'):
-                if start is not None:
-                    size[start] = n
-                start, n = None, 0
-            elif line.startswith('0x'):
-                m = RX_INSN.match(line)
-                if m:
-                    if start is None:
-                        start = int(m.group(1), 16)
-                    n += 1
+    for pc, n in _profile.executed_blocks(log):
+        if pc == entry:
+            totals.append(current)
+            current = 0
+        current += n
     totals.append(current)
     return totals
 
