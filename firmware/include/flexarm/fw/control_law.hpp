@@ -273,8 +273,8 @@ TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_
 /// them for the base estimator too; evaluating them once per cycle is enough).
 template <class S>
 FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                                               ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
-                                               const ModelTerms<S>& m) {
+                                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
+                                              const ModelTerms<S>& m) {
   using P = Position_m<S>;
   using V = TipVelocity_m_s<S>;
   using TA = TipAccel_m_s2<S>;

@@ -161,7 +161,7 @@ template <class S> Vec2<Position_m<S>> tip_position(const ArmParams<S>& p, const
 /// compute_model with the link bodies given (bodies == link_bodies(p): the same result).
 template <class S>
 FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBodies<S>& bodies,
-                                             const Vec3<Angle_rad<S>>& q, const Vec3<Rate_rad_s<S>>& qd) {
+                                            const Vec3<Angle_rad<S>>& q, const Vec3<Rate_rad_s<S>>& qd) {
   using P = Position_m<S>;
   using PA = PointAccel_m_s2<S>;
   using U = Unit_1<S>;
