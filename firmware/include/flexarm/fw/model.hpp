@@ -201,10 +201,9 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
   // construction); docs/fixed-point.md "Link sums". double and float accumulate in the
   // stored quantities, with the same operations in the same order as the matrix form.
   constexpr bool kLinkSums = kIsFixed<S>;
-  if constexpr (!kLinkSums) {
-    m.hm.setZero();
-    m.cm.setZero();
-  }
+  // double and float: each H_m and c_m entry starts at its first link (j = max(i, k) for
+  // H_m(i, k), j = i for c_m(i)) as 0 + term, the same bits as the zero fill and the sum
+  // (0 + term is not folded: it is +0 for a term -0), without the fill (a memset of H_m).
   // h_bm, hdot_bm qdot and the mass moment stay per-link sums in every scalar: in int64
   // they moved the fixed-point torque on the fig7 trace from 3 to 14 LSB of the double
   // one at most (a neighbourhood decision a cycle apart; docs/fixed-point.md "Link sums").
@@ -248,7 +247,8 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
           const HmSum term = (mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2;
           hm_sum(i, k) = k == j ? term : hm_sum(i, k) + term;
         } else {
-          m.hm(i, k) = I(m.hm(i, k) + I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2));
+          const I term = I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2);
+          m.hm(i, k) = I((i == j || k == j ? I(0) : m.hm(i, k)) + term);
         }
       }
       // planar: no omega x I omega term
@@ -256,7 +256,7 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
         const CmSum term = mi.x() * com_vp.x() + mi.y() * com_vp.y();
         cm_sum[i] = i == j ? term : cm_sum[i] + term;
       } else {
-        m.cm[i] = Torque_Nm<S>(m.cm[i] + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
+        m.cm[i] = Torque_Nm<S>((i == j ? Torque_Nm<S>(0) : m.cm[i]) + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
       }
       m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
     }

@@ -12,8 +12,10 @@
 // adds its specialisations here, and only here.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include "flexarm/fw/fixed.hpp"
@@ -53,6 +55,25 @@ constexpr double pow2(int e) {
   for (int i = 0; i < e; ++i) r *= 2.0;
   for (int i = 0; i < -e; ++i) r /= 2.0;
   return r;
+}
+/// static_cast<T>(n), the same bits (round to nearest), for T = float without the
+/// library's int64 conversion (__aeabi_ul2f, ~25 instructions on the M4F): n < 2^32
+/// converts from 32 bits; a larger n is shifted into 32 bits with the bits shifted out
+/// ORed into the lowest (a sticky bit: rounding to float's 24-bit significand sees the
+/// same guard bit, sticky bit and last bit), then scaled back by 2^shift (exact). Other
+/// types (double: 53 bits, the sticky trick does not hold): the plain conversion.
+template <class T> constexpr T to_float(std::uint64_t n) {
+  if constexpr (std::is_same_v<T, float> && std::numeric_limits<float>::is_iec559) {
+    const auto hi = static_cast<std::uint32_t>(n >> 32U);
+    if (hi == 0) return static_cast<float>(static_cast<std::uint32_t>(n));
+    const int shift = 32 - std::countl_zero(hi);  // 1..32: n >> shift < 2^32
+    const std::uint64_t lost = n & ((std::uint64_t{1} << shift) - 1U);
+    const auto v = static_cast<std::uint32_t>((n >> shift) | (lost != 0 ? 1U : 0U));
+    const auto scale = std::bit_cast<float>(static_cast<std::uint32_t>(127 + shift) << 23U);  // 2^shift
+    return static_cast<float>(v) * scale;
+  } else {
+    return static_cast<T>(n);
+  }
 }
 template <class T> constexpr T scaled_fixed(std::int64_t raw, Scale k) {
   // value = raw * k.raw * 2^-k.e; T's raw = value * 2^-T::kExponent
@@ -128,10 +149,14 @@ template <class T> constexpr std::int16_t torque_permille(T tau_Nm) {
     constexpr T kLsb = static_cast<T>(hal::units::kTorqueNmPerLsb);
     constexpr T kMax = static_cast<T>(hal::units::kInt16Max);
     const T x = tau_Nm / kLsb;
-    using std::isnan;
-    if (isnan(x)) return 0;
-    if (x >= kMax) return hal::units::kInt16Max;
-    if (x <= -kMax) return static_cast<std::int16_t>(-hal::units::kInt16Max);
+    // One test for the common case |x| < kMax (false for a NaN too); the same results as
+    // the three tests NaN, x >= kMax, x <= -kMax (raw_units_test checks it).
+    using std::fabs;
+    if (!(fabs(x) < kMax)) {
+      using std::isnan;
+      if (isnan(x)) return 0;
+      return x > T(0) ? hal::units::kInt16Max : static_cast<std::int16_t>(-hal::units::kInt16Max);
+    }
     const T r = x < T(0) ? x - T(0.5) : x + T(0.5);
     return static_cast<std::int16_t>(r);
   }
@@ -156,7 +181,7 @@ template <class T> constexpr T time_s(std::uint64_t ns) {
         static_cast<std::int64_t>(fx::detail::div_64_32(hi, static_cast<std::uint32_t>(n), kFive9, rem)));
   } else {
     raw_detail::require_arithmetic<T>();
-    return static_cast<T>(ns) * static_cast<T>(1e-9);
+    return raw_detail::to_float<T>(ns) * static_cast<T>(1e-9);
   }
 }
 

@@ -51,6 +51,13 @@ template <class S> auto cos(S x) {
   return cos(x);
 }
 template <class S> S abs(S x) { return x < S(0) ? -x : x; }
+/// float and double: the FPU's absolute value (one vabs.f32 on the M4F, no compare and
+/// branch). It differs from the template above only in the sign of a zero or a NaN
+/// (fabs(-0) = +0, the template returns -0): every caller only compares the result
+/// (c < abs(x), abs(x) > c, abs(a) < abs(b)), where -0 == +0 and a NaN compares false
+/// either way, so the results are the same bits (tests/unit/model/abs_test.cpp).
+inline float abs(float x) { return std::fabs(x); }
+inline double abs(double x) { return std::fabs(x); }
 template <class S> bool isfinite(S x) {
   using std::isfinite;
   return isfinite(x);
