@@ -250,14 +250,15 @@ ComSpeed_m_s<S> passage_com_speed(const ModelTerms<S>& m, const Mat32<Pinv_1_m<S
   return ComSpeed_m_s<S>(com_tip_speed_ratio(m, je_pinv) * planned_tip_vx_m_s);
 }
 
-template <class S> ControlOutput<S> fault_output(ControllerState<S>& st, Fault f, ControlOutput<S> out) {
+/// The law's fault, latched in st; out (as the law filled it so far) gets zero torque and
+/// the fault's mode, fault and flags.
+template <class S> void set_fault_output(ControllerState<S>& st, Fault f, ControlOutput<S>& out) {
   if (st.fault == Fault::kNone) st.fault = f;
   st.mode = Mode::kFault;
   out.tau_Nm.setZero();
   out.mode = Mode::kFault;
   out.fault = st.fault;
   out.flags = st.flags;
-  return out;
 }
 
 /// Tip feedback, eq. (14), one axis: a_d + K_d (v_d - v) + K_p (x_d - x).
@@ -271,10 +272,12 @@ TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_
 /// One control cycle at time t_s, with the model terms m = compute_model(arm,
 /// meas.q_rad, meas.qd_rad_s) already evaluated by the caller (the firmware cycle needs
 /// them for the base estimator too; evaluating them once per cycle is enough).
+/// The output is written into out (the firmware cycle's report: no copy of it per cycle);
+/// every member of out is assigned, whatever out held before.
 template <class S>
-FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp,
-                                              ControllerState<S>& st, const Measurement<S>& meas, Time_s<S> t_s,
-                                              const ModelTerms<S>& m) {
+FLEXARM_FLATTEN void control_step_into(const ArmParams<S>& arm, const ControlParams<S>& cp, ControllerState<S>& st,
+                                       const Measurement<S>& meas, Time_s<S> t_s, const ModelTerms<S>& m,
+                                       ControlOutput<S>& out) {
   using P = Position_m<S>;
   using V = TipVelocity_m_s<S>;
   using TA = TipAccel_m_s2<S>;
@@ -282,24 +285,26 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
   using B = Beta_inv_kgm3<S>;
   using F = Force_N<S>;
   using T = Time_s<S>;
-  // The output is made where the law has it (a fault before that returns a zero one):
-  // no zero fill of the whole struct before its members are assigned.
-  if (st.mode == Mode::kFault) return fault_output(st, st.fault, ControlOutput<S>{});
+  // The output is made where the law has it (a fault before that gives a zero one): no
+  // zero fill of the whole struct before its members are assigned.
+  auto fault_output = [&](Fault f) {
+    out = ControlOutput<S>{};
+    set_fault_output(st, f, out);
+  };
+  if (st.mode == Mode::kFault) return fault_output(st.fault);
   if constexpr (kIsFixed<S>) {
     // The model terms were computed before this call: a saturation there is a fault too.
-    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, ControlOutput<S>{});
+    if (fx::status().overflow) return fault_output(Fault::kArithmeticOverflow);
   }
 
   bool finite = math::isfinite(meas.base_deflection_m) && math::isfinite(meas.base_velocity_m_s) &&
                 math::isfinite(meas.base_accel_m_s2) && math::isfinite(t_s);
   for (int i = 0; i < 3; ++i) finite = finite && math::isfinite(meas.q_rad[i]) && math::isfinite(meas.qd_rad_s[i]);
-  if (!finite) return fault_output(st, Fault::kNonFiniteInput, ControlOutput<S>{});
+  if (!finite) return fault_output(Fault::kNonFiniteInput);
   for (int i = 0; i < 3; ++i) {
-    if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i]))
-      return fault_output(st, Fault::kJointSpeedLimit, ControlOutput<S>{});
+    if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i])) return fault_output(Fault::kJointSpeedLimit);
   }
-  if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m))
-    return fault_output(st, Fault::kBaseDeflectionLimit, ControlOutput<S>{});
+  if (cp.base_deflection_limit_m < math::abs(meas.base_deflection_m)) return fault_output(Fault::kBaseDeflectionLimit);
 
   // J_e^+ = J_e^T (J_e J_e^T)^-1: the singularity test on J_e J_e^T every cycle, the
   // inverse only where the law uses it (outside the neighbourhood, at an entry; eq. (18)
@@ -310,11 +315,11 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
   Gram<S> je_gram;
   if constexpr (kIsFixed<S>) {
     je_gram = gram<S>(m.je);
-    if (!je_gram.regular()) return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
+    if (!je_gram.regular()) return fault_output(Fault::kKinematicSingularity);
   } else {
     // double and float: at once (right_pinv), as before (measured on the M4F: the lazy
     // form cost more than the inverse it saves inside the neighbourhood).
-    if (!right_pinv<S>(m.je, je_pinv_value)) return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
+    if (!right_pinv<S>(m.je, je_pinv_value)) return fault_output(Fault::kKinematicSingularity);
   }
   auto je_pinv = [&]() -> const Mat32<Pinv_1_m<S>>& {
     if constexpr (kIsFixed<S>) {
@@ -412,8 +417,7 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
     TA vff = TA(0);
     evaluate(st.com_ref, t_s, vref, vff);
     const TA vdot_cx = TA(vff + TA(cp.km_1_s * CS(vref - vcx)));
-    if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0))
-      return fault_output(st, Fault::kKinematicSingularity, ControlOutput<S>{});
+    if (!eq18_reference(m, vdot_ey, vdot_cx, ref.qdd0)) return fault_output(Fault::kKinematicSingularity);
     ref.qdd1.setZero();
     beta = B(0);
   } else {
@@ -448,8 +452,7 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
   BaseAccel_m_s2<S> ab = meas.base_accel_m_s2;
   if (cp.base_accel_source == BaseAccelSource::kModel) {
     const Mass_kg<S> den = Mass_kg<S>(m.hb + Mass_kg<S>(m.h_bm.dot(ref.qdd1.transpose())));
-    if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb)))
-      return fault_output(st, Fault::kAlgebraicLoopSingular, ControlOutput<S>{});
+    if (!(math::abs(den) > Mass_kg<S>(Mass_kg<S>(1e-6) * m.hb))) return fault_output(Fault::kAlgebraicLoopSingular);
     ab = quotient<BaseAccel_m_s2<S>>(
         -F(F(F(F(arm.base_stiffness_N_m * xb) + F(arm.base_damping_Ns_m * vb)) + F(m.h_bm.dot(ref.qdd0.transpose()))) +
            m.h_bm_dot_qd),
@@ -460,17 +463,19 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
   // --- eq. (12) ----------------------------------------------------------------------
   Vec3<Torque_Nm<S>> dq;
   for (int i = 0; i < 3; ++i) dq[i] = Torque_Nm<S>(arm.joint_damping_Nms_rad[i] * meas.qd_rad_s[i]);
-  ControlOutput<S> out{};
-  out.tau_Nm = ((((m.hm * qdd).template cast<Torque_Nm<S>>() + (ab * m.h_bm.transpose()).template cast<Torque_Nm<S>>())
-                     .template cast<Torque_Nm<S>>() +
-                 dq) +
-                m.cm)
-                   .template cast<Torque_Nm<S>>();
+  const Vec3<Torque_Nm<S>> tau =
+      ((((m.hm * qdd).template cast<Torque_Nm<S>>() + (ab * m.h_bm.transpose()).template cast<Torque_Nm<S>>())
+            .template cast<Torque_Nm<S>>() +
+        dq) +
+       m.cm)
+          .template cast<Torque_Nm<S>>();
 
   st.last_tip_accel_m_s2 =
       ((((m.je * qdd).template cast<TA>() + m.je_dot_qd).template cast<TA>() + Vec2<TA>(TA(ab), TA(0))))
           .template cast<TA>();
+  out.tau_Nm = tau;
   out.mode = st.mode;
+  out.fault = Fault::kNone;
   out.flags = st.flags;
   out.det_a = m.det_a;
   out.beta = beta;
@@ -482,12 +487,20 @@ FLEXARM_FLATTEN ControlOutput<S> control_step(const ArmParams<S>& arm, const Con
   out.s = pp.s;
   out.qdd_ref_rad_s2 = qdd;
   if constexpr (kIsFixed<S>) {
-    if (fx::status().overflow) return fault_output(st, Fault::kArithmeticOverflow, out);
+    if (fx::status().overflow) return set_fault_output(st, Fault::kArithmeticOverflow, out);
   }
   for (int i = 0; i < 3; ++i) {
-    if (!math::isfinite(out.tau_Nm[i])) return fault_output(st, Fault::kNonFiniteOutput, out);
-    if (cp.torque_limit_Nm < math::abs(out.tau_Nm[i])) return fault_output(st, Fault::kTorqueLimit, out);
+    if (!math::isfinite(out.tau_Nm[i])) return set_fault_output(st, Fault::kNonFiniteOutput, out);
+    if (cp.torque_limit_Nm < math::abs(out.tau_Nm[i])) return set_fault_output(st, Fault::kTorqueLimit, out);
   }
+}
+
+/// control_step_into, the output returned.
+template <class S>
+ControlOutput<S> control_step(const ArmParams<S>& arm, const ControlParams<S>& cp, ControllerState<S>& st,
+                              const Measurement<S>& meas, Time_s<S> t_s, const ModelTerms<S>& m) {
+  ControlOutput<S> out;
+  control_step_into(arm, cp, st, meas, t_s, m, out);
   return out;
 }
 

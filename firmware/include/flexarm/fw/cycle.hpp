@@ -323,18 +323,19 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
   void running(std::uint64_t now) {
     obs_.section(CycleSection::kEstimate);
     if constexpr (kIsFixed<S>) fx::clear_status();  // a saturation from here on faults this cycle
-    // The drives' feedback as received (raw CAN integers -> SI, fw/raw_units.hpp).
-    Vec3<Angle_rad<S>> q_meas;
-    Vec3<Rate_rad_s<S>> qd_meas;
+    // The drives' feedback as received (raw CAN integers -> SI, fw/raw_units.hpp), the
+    // measurement and the law's output: made in the report (it holds all of them), no
+    // copies per cycle.
+    Vec3<Angle_rad<S>>& q_meas = rep_.q_meas_rad;
+    Vec3<Rate_rad_s<S>>& qd_meas = rep_.qd_meas_rad_s;
     for (std::size_t i = 0; i < kDriveCount; ++i) {
       const auto& s = bus_.drive(i).latest();
       q_meas[static_cast<int>(i)] = position_rad<Angle_rad<S>>(s.position_counts);
       qd_meas[static_cast<int>(i)] = velocity_rad_s<Rate_rad_s<S>>(s.velocity_lsb);
     }
-    rep_.q_meas_rad = q_meas;
-    rep_.qd_meas_rad_s = qd_meas;
     // The joint observer, the model at the estimated joint state, the base estimator.
-    Measurement<S> m = est_.joints(rep_.arrived_mask, q_meas, qd_meas, cfg_.control.joint_speed_limit_rad_s);
+    Measurement<S>& m = rep_.meas;
+    est_.joints(rep_.arrived_mask, q_meas, qd_meas, cfg_.control.joint_speed_limit_rad_s, m);
     const auto& g = bus_.gauge().latest();
     const bool have_gauge = (rep_.arrived_mask & kGaugeArrivalBit) != 0;
     const Deflection_m<S> y = deflection_m<Deflection_m<S>>(g.deflection_lsb);
@@ -346,12 +347,11 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
     const Time_s<S> t_s = time_s<Time_s<S>>(t_start_ns_ - run_t0_ns_);
     // st_ was control_prepare'd at enable(); the model's tip: no second sincos.
     if (run_cycles_ == 0) control_start(st_, m, mt.tip_m);
-    const ControlOutput<S> out = control_step(cfg_.arm, cfg_.control, st_, m, t_s, mt);
+    ControlOutput<S>& out = rep_.out;
+    control_step_into(cfg_.arm, cfg_.control, st_, m, t_s, mt, out);
     ++run_cycles_;
     rep_.law_ran = true;
     rep_.t_s = t_s;
-    rep_.meas = m;
-    rep_.out = out;
     obs_.section(CycleSection::kTransmit);
     const bool law_fault = out.mode == Mode::kFault;
     est_.commanded(out.qdd_ref_rad_s2, law_fault);

@@ -23,18 +23,23 @@ template <class S> class CycleEstimator {
   /// The joint state from this cycle's feedback (arrived: bit i, joint i's TPDO1 of this
   /// SYNC is in): q and qd of the measurement. A measured speed beyond speed_limit reaches
   /// the law's check unfiltered (the observer would delay it): it is a safety check on what
-  /// the drives report.
-  Measurement<S> joints(std::uint8_t arrived, const Vec3<Angle_rad<S>>& q_meas, const Vec3<Rate_rad_s<S>>& qd_meas,
-                        Rate_rad_s<S> speed_limit) {
+  /// the drives report. m's base part is base()'s (joints() leaves it as it is).
+  void joints(std::uint8_t arrived, const Vec3<Angle_rad<S>>& q_meas, const Vec3<Rate_rad_s<S>>& qd_meas,
+              Rate_rad_s<S> speed_limit, Measurement<S>& m) {
     // Over the interval that just ended the drives applied the torque of cycle k-2, i.e.
     // its reference acceleration qdd_prev_.
     const JointEstimate<S> je = joints_.update(arrived, q_meas, qd_meas, qdd_prev_);
-    // The joint state from the observer, the base state zero until base() (built member
-    // by member: no zero fill of the whole struct first).
-    Measurement<S> m{je.q_rad, je.qd_rad_s};
+    m.q_rad = je.q_rad;
+    m.qd_rad_s = je.qd_rad_s;
     for (int i = 0; i < kJoints; ++i) {
       if (speed_limit < math::abs(qd_meas[i])) m.qd_rad_s[i] = qd_meas[i];
     }
+  }
+  /// The joint state as a measurement, the base state zero until base().
+  Measurement<S> joints(std::uint8_t arrived, const Vec3<Angle_rad<S>>& q_meas, const Vec3<Rate_rad_s<S>>& qd_meas,
+                        Rate_rad_s<S> speed_limit) {
+    Measurement<S> m{};
+    joints(arrived, q_meas, qd_meas, speed_limit, m);
     return m;
   }
   /// The base state into m (deflection, velocity, acceleration), from the gauge's
