@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "flexarm/fw/model.hpp"
 #include "flexarm/fw/params.hpp"
@@ -261,6 +262,18 @@ template <class S> void set_fault_output(ControllerState<S>& st, Fault f, Contro
   out.flags = st.flags;
 }
 
+/// Every x finite (math::isfinite of each). double and float: x - x is +0 for a finite x
+/// and NaN for an infinite or NaN one, so the sum of the differences is +0 exactly when
+/// all are finite: one compare instead of one test per value (control_law_test checks
+/// it against the tests one by one).
+template <class S, class... X> bool all_finite(X... xs) {
+  if constexpr (std::is_floating_point_v<S>) {
+    return ((xs - xs) + ...) == S(0);
+  } else {
+    return (math::isfinite(xs) && ...);
+  }
+}
+
 /// Tip feedback, eq. (14), one axis: a_d + K_d (v_d - v) + K_p (x_d - x).
 template <class S>
 TipAccel_m_s2<S> tip_feedback(TipAccel_m_s2<S> a_d, Gain_1_s<S> kd, TipVelocity_m_s<S> v_d, TipVelocity_m_s<S> v,
@@ -297,9 +310,9 @@ FLEXARM_FLATTEN void control_step_into(const ArmParams<S>& arm, const ControlPar
     if (fx::status().overflow) return fault_output(Fault::kArithmeticOverflow);
   }
 
-  bool finite = math::isfinite(meas.base_deflection_m) && math::isfinite(meas.base_velocity_m_s) &&
-                math::isfinite(meas.base_accel_m_s2) && math::isfinite(t_s);
-  for (int i = 0; i < 3; ++i) finite = finite && math::isfinite(meas.q_rad[i]) && math::isfinite(meas.qd_rad_s[i]);
+  const bool finite =
+      all_finite<S>(meas.base_deflection_m, meas.base_velocity_m_s, meas.base_accel_m_s2, t_s, meas.q_rad[0],
+                    meas.qd_rad_s[0], meas.q_rad[1], meas.qd_rad_s[1], meas.q_rad[2], meas.qd_rad_s[2]);
   if (!finite) return fault_output(Fault::kNonFiniteInput);
   for (int i = 0; i < 3; ++i) {
     if (cp.joint_speed_limit_rad_s < math::abs(meas.qd_rad_s[i])) return fault_output(Fault::kJointSpeedLimit);

@@ -207,10 +207,14 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
   // h_bm, hdot_bm qdot and the mass moment stay per-link sums in every scalar: in int64
   // they moved the fixed-point torque on the fig7 trace from 3 to 14 LSB of the double
   // one at most (a neighbourhood decision a cycle apart; docs/fixed-point.md "Link sums").
-  m.h_bm.setZero();
-  m.h_bm_dot_qd = Force_N<S>(0);
+  // The sums in locals, stored into m once at the end (each partial sum stored to m was
+  // a store per term: GCC keeps them, m might alias the parameters).
+  Row3<C> h_bm = Row3<C>::Zero();
+  Force_N<S> h_bm_dot_qd = Force_N<S>(0);
   C mass_moment_x = C(0);
   using I = Inertia_kgm2<S>;
+  Mat3<I> hm;
+  Vec3<Torque_Nm<S>> cm;
   using HmSum = decltype(C() * P());   // fixed: Q-63 in int64
   using CmSum = decltype(C() * PA());  // fixed: Q-59 in int64
   // Each sum starts with its first term (link k for H_m(i, k), link i for c_m(i)): the
@@ -248,7 +252,7 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
           hm_sum(i, k) = k == j ? term : hm_sum(i, k) + term;
         } else {
           const I term = I(I(mi.x() * ck.x() + mi.y() * ck.y()) + b.inertia_com_kgm2);
-          m.hm(i, k) = I((i == j || k == j ? I(0) : m.hm(i, k)) + term);
+          hm(i, k) = I((i == j || k == j ? I(0) : hm(i, k)) + term);
         }
       }
       // planar: no omega x I omega term
@@ -256,23 +260,27 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
         const CmSum term = mi.x() * com_vp.x() + mi.y() * com_vp.y();
         cm_sum[i] = i == j ? term : cm_sum[i] + term;
       } else {
-        m.cm[i] = Torque_Nm<S>((i == j ? Torque_Nm<S>(0) : m.cm[i]) + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
+        cm[i] = Torque_Nm<S>((i == j ? Torque_Nm<S>(0) : cm[i]) + (mi.x() * com_vp.x() + mi.y() * com_vp.y()));
       }
-      m.h_bm[i] = C(m.h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
+      h_bm[i] = C(h_bm[i] + b.mass_kg * jc[static_cast<std::size_t>(i)].x());
     }
-    m.h_bm_dot_qd = Force_N<S>(m.h_bm_dot_qd + b.mass_kg * com_vp.x());
+    h_bm_dot_qd = Force_N<S>(h_bm_dot_qd + b.mass_kg * com_vp.x());
     mass_moment_x = C(mass_moment_x + b.mass_kg * com.x());
   }
   if constexpr (kLinkSums) {
 #pragma GCC unroll 3
     for (int i = 0; i < 3; ++i) {
 #pragma GCC unroll 3
-      for (int k = i; k < 3; ++k) m.hm(i, k) = I(hm_sum(i, k));
+      for (int k = i; k < 3; ++k) hm(i, k) = I(hm_sum(i, k));
 #pragma GCC unroll 3
-      for (int k = 0; k < i; ++k) m.hm(i, k) = m.hm(k, i);
-      m.cm[i] = Torque_Nm<S>(cm_sum[i]);
+      for (int k = 0; k < i; ++k) hm(i, k) = hm(k, i);
+      cm[i] = Torque_Nm<S>(cm_sum[i]);
     }
   }
+  m.hm = hm;
+  m.cm = cm;
+  m.h_bm = h_bm;
+  m.h_bm_dot_qd = h_bm_dot_qd;
   m.m_tot = bodies.m_tot;  // the same sum, in the same order
   m.inv_m_tot = bodies.inv_m_tot;
   m.com_x_m = divide<P>(mass_moment_x, m.inv_m_tot);
@@ -282,9 +290,10 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
   // The null-space kernel of the 2x3 task Jacobian is the cross product of its rows:
   // that is what ties the law to three joints (fw::kJoints, one drive each: cycle_bus.hpp).
   static_assert(kJoints == 3, "the kernel of J_e as the cross product of its two rows needs three joints");
-  m.kernel = r0.cross(r1).template cast<Kernel_m2<S>>();
-  m.det_a = DetA_kgm3<S>(m.h_bm.dot(m.kernel.transpose()));
-  m.coupling_momentum_Ns = Momentum_Ns<S>(m.h_bm.dot(qd.transpose()));
+  const Vec3<Kernel_m2<S>> kernel = r0.cross(r1).template cast<Kernel_m2<S>>();
+  m.kernel = kernel;
+  m.det_a = DetA_kgm3<S>(h_bm.dot(kernel.transpose()));
+  m.coupling_momentum_Ns = Momentum_Ns<S>(h_bm.dot(qd.transpose()));
   return m;
 }
 

@@ -55,7 +55,7 @@ template <class S> S abs(S x) { return x < S(0) ? -x : x; }
 /// branch). It differs from the template above only in the sign of a zero or a NaN
 /// (fabs(-0) = +0, the template returns -0): every caller only compares the result
 /// (c < abs(x), abs(x) > c, abs(a) < abs(b)), where -0 == +0 and a NaN compares false
-/// either way, so the results are the same bits (tests/unit/model/abs_test.cpp).
+/// either way, so the results are the same bits (tests/unit/model/model_test.cpp, MathAbs...).
 inline float abs(float x) { return std::fabs(x); }
 inline double abs(double x) { return std::fabs(x); }
 template <class S> bool isfinite(S x) {
