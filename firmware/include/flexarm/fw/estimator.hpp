@@ -469,6 +469,11 @@ template <class S> class JointObserver {
       e.qd_rad_s = qd_meas;
       return e;
     }
+    // The gains in locals, loaded once for the three joints (GCC reloaded them per joint).
+    const Unit_1<S> l_qq = l_qq_;
+    const EstPhi01_s<S> l_qv = l_qv_;
+    const EstGainV_1_s<S> l_vq = l_vq_;
+    const Unit_1<S> l_vv = l_vv_;
     for (int i = 0; i < 3; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const JointAccel_rad_s2<S> u = qdd_applied[i];
@@ -477,8 +482,8 @@ template <class S> class JointObserver {
       if ((have_meas & (1U << static_cast<unsigned>(i))) != 0U) {
         const A eq = A(q_meas[i] - q);
         const R ev = R(qd_meas[i] - v);
-        q = A(q + A(A(l_qq_ * eq) + A(l_qv_ * ev)));
-        v = R(v + R(R(l_vq_ * eq) + R(l_vv_ * ev)));
+        q = A(q + A(A(l_qq * eq) + A(l_qv * ev)));
+        v = R(v + R(R(l_vq * eq) + R(l_vv * ev)));
       }
       q_[k] = q;
       v_[k] = v;

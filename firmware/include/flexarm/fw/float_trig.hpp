@@ -23,7 +23,7 @@ inline constexpr float kDp3 = 3.77489497744594108e-8f;
 /// |x| reduced to [-pi/4, pi/4]: r and the octant j (even) of |x|.
 inline float reduce(float ax, std::uint32_t& j) {
   j = static_cast<std::uint32_t>(ax * kFourOverPi);  // ax >= 0: truncation = floor
-  if ((j & 1U) != 0U) ++j;
+  j = (j + 1U) & ~1U;                                // odd: the next even one
   const float y = static_cast<float>(j);
   return ((ax - y * kDp1) - y * kDp2) - y * kDp3;
 }

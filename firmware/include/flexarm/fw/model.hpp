@@ -193,8 +193,10 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
   }
   m.tip_m = joint[3];
   m.je_dot_qd = jvp[3];
+  Mat23<P> je;  // stored into m once; the kernel below reads the local
 #pragma GCC unroll 3
-  for (int i = 0; i < 3; ++i) m.je.col(i) = detail::perp<P>(joint[3] - joint[i]);
+  for (int i = 0; i < 3; ++i) je.col(i) = detail::perp<P>(joint[3] - joint[i]);
+  m.je = je;
 
   // Fixed point: H_m and c_m summed over the links in the exact int64 formats of their
   // terms and rounded once at the end (H_m's upper triangle, mirrored: symmetric by
@@ -285,8 +287,8 @@ FLEXARM_FLATTEN ModelTerms<S> compute_model(const ArmParams<S>& p, const LinkBod
   m.inv_m_tot = bodies.inv_m_tot;
   m.com_x_m = divide<P>(mass_moment_x, m.inv_m_tot);
   m.hb = Mass_kg<S>(p.base_mass_kg + m.m_tot);
-  const Vec3<P> r0(m.je(0, 0), m.je(0, 1), m.je(0, 2));
-  const Vec3<P> r1(m.je(1, 0), m.je(1, 1), m.je(1, 2));
+  const Vec3<P> r0(je(0, 0), je(0, 1), je(0, 2));
+  const Vec3<P> r1(je(1, 0), je(1, 1), je(1, 2));
   // The null-space kernel of the 2x3 task Jacobian is the cross product of its rows:
   // that is what ties the law to three joints (fw::kJoints, one drive each: cycle_bus.hpp).
   static_assert(kJoints == 3, "the kernel of J_e as the cross product of its two rows needs three joints");
