@@ -116,6 +116,105 @@ TEST(RawUnits, FloatAgreesWithDoubleToFloatPrecision) {
   EXPECT_EQ(fw::torque_permille<float>(std::numeric_limits<float>::quiet_NaN()), 0);
 }
 
+namespace {
+/// torque_permille's former float/double branch (three range tests), the reference for
+/// the one-test form.
+template <class T> std::int16_t permille_three_tests(T tau_Nm) {
+  constexpr T kLsb = static_cast<T>(units::kTorqueNmPerLsb);
+  constexpr T kMax = static_cast<T>(units::kInt16Max);
+  const T x = tau_Nm / kLsb;
+  if (std::isnan(x)) return 0;
+  if (x >= kMax) return units::kInt16Max;
+  if (x <= -kMax) return static_cast<std::int16_t>(-units::kInt16Max);
+  const T r = x < T(0) ? x - T(0.5) : x + T(0.5);
+  return static_cast<std::int16_t>(r);
+}
+template <class T> void expect_permille_as_three_tests() {
+  constexpr T kInf = std::numeric_limits<T>::infinity();
+  const T lim = static_cast<T>(units::kInt16Max) * static_cast<T>(units::kTorqueNmPerLsb);
+  std::vector<T> taus{T(0),
+                      -T(0),
+                      kInf,
+                      -kInf,
+                      std::numeric_limits<T>::quiet_NaN(),
+                      -std::numeric_limits<T>::quiet_NaN(),
+                      std::numeric_limits<T>::max(),
+                      std::numeric_limits<T>::lowest(),
+                      std::numeric_limits<T>::denorm_min(),
+                      T(1),
+                      T(-1)};
+  for (const T edge : {lim, -lim, T(0)}) {  // the saturation edges, ulp by ulp
+    T up = edge;
+    T down = edge;
+    for (int i = 0; i < 200; ++i) {
+      taus.push_back(up);
+      taus.push_back(down);
+      up = std::nextafter(up, kInf);
+      down = std::nextafter(down, -kInf);
+    }
+  }
+  for (int i = -33000; i <= 33000; ++i) {
+    const T t = static_cast<T>(i) * static_cast<T>(units::kTorqueNmPerLsb);
+    taus.push_back(t);
+    taus.push_back(t + static_cast<T>(0.5e-5));  // near ties
+    taus.push_back(std::nextafter(t, kInf));
+  }
+  for (const T t : taus) ASSERT_EQ(fw::torque_permille<T>(t), permille_three_tests<T>(t)) << t;
+}
+}  // namespace
+
+TEST(RawUnits, TorquePermilleOneRangeTestIsTheThreeTests) {
+  expect_permille_as_three_tests<float>();
+  expect_permille_as_three_tests<double>();
+}
+
+TEST(RawUnits, FloatTimeConversionIsTheStaticCast) {
+  // to_float<float> (time_s' ns -> float without the library's int64 conversion) against
+  // static_cast<float>: every bit length, the 2^32 edge, values just off a rounding tie
+  // (the sticky bit decides), and a sample across the whole range.
+  std::vector<std::uint64_t> ns{0,
+                                1,
+                                0xFFFFFFFFU,
+                                std::uint64_t{1} << 32,
+                                (std::uint64_t{1} << 32) + 1,
+                                std::numeric_limits<std::uint64_t>::max()};
+  for (int b = 0; b < 64; ++b) {
+    const std::uint64_t p = std::uint64_t{1} << b;
+    for (const std::uint64_t d : {std::uint64_t{0}, std::uint64_t{1}, std::uint64_t{2}, std::uint64_t{3}}) {
+      ns.push_back(p + d);
+      ns.push_back(p - d);
+    }
+    if (b >= 25) {
+      // (2^24 + 1) * 2^k is a tie between two floats at b = 24 + k + 1 bits; one more
+      // low bit breaks it (upward), in any of the bits shifted out.
+      const int k = b - 24;
+      const std::uint64_t tie = ((std::uint64_t{1} << 24) + 1) << k;
+      ns.push_back(tie);
+      for (int j = 0; j < k; ++j) ns.push_back(tie | (std::uint64_t{1} << j));
+      const std::uint64_t tie_odd = ((std::uint64_t{1} << 24) + 3) << k;  // tie to even: up
+      ns.push_back(tie_odd);
+      ns.push_back(tie_odd - 1);
+    }
+  }
+  std::uint64_t x = 88172645463325252ULL;
+  for (int i = 0; i < 200000; ++i) {  // xorshift64, every magnitude (shifted right by 0..63)
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    ns.push_back(x >> (static_cast<unsigned>(i) % 64U));
+  }
+  for (std::uint64_t ms = 0; ms <= 100000; ms += 7) ns.push_back(ms * 1000000);
+  for (const std::uint64_t n : ns) {
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(fw::raw_detail::to_float<float>(n)),
+              std::bit_cast<std::uint32_t>(static_cast<float>(n)))
+        << n;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(fw::time_s<float>(n)),
+              std::bit_cast<std::uint32_t>(static_cast<float>(n) * static_cast<float>(1e-9)))
+        << n;
+    ASSERT_TRUE(same_bits(fw::time_s<double>(n), static_cast<double>(n) * 1e-9)) << n;
+  }
+}
+
 TEST(RawUnits, FixedTimeIsTheRoundedQuotientAndSaturatesBeyondItsFormat) {
   // time_s for the fixed family (Time_s: Q6.25) by the inline 64/32 division: the
   // rounded quotient (ns 2^16 + 5^9 / 2) / 5^9 of the plain 64-bit form, flag and all,

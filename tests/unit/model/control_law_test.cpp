@@ -2,7 +2,10 @@
 // beta = 1/det A, the neighbourhood entry/exit thresholds, faults, float vs double.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
 
@@ -205,6 +208,130 @@ TEST(ControlLaw, FaultsAreLatchedWithZeroTorque) {
   EXPECT_EQ(fw::control_step(kArm, cp, st4, meas_at(sc.q0_rad, V3::Zero(), 2 * cp.base_deflection_limit_m), 0.2).fault,
             fw::Fault::kBaseDeflectionLimit);
   EXPECT_STRNE(fw::fault_message(fw::Fault::kTorqueLimit), "unknown");
+}
+
+namespace {
+/// Every member of ControlOutput, with the bits of the floating-point ones.
+template <class S> void expect_same_output(const fw::ControlOutput<S>& a, const fw::ControlOutput<S>& b) {
+  const auto bits = [](S x) { return std::bit_cast<std::uint64_t>(static_cast<double>(x)); };
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(bits(a.tau_Nm[i]), bits(b.tau_Nm[i])) << i;
+    EXPECT_EQ(bits(a.qdd_ref_rad_s2[i]), bits(b.qdd_ref_rad_s2[i])) << i;
+  }
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(bits(a.tip_m[i]), bits(b.tip_m[i])) << i;
+    EXPECT_EQ(bits(a.tip_v_m_s[i]), bits(b.tip_v_m_s[i])) << i;
+    EXPECT_EQ(bits(a.tip_desired_m[i]), bits(b.tip_desired_m[i])) << i;
+  }
+  EXPECT_EQ(a.mode, b.mode);
+  EXPECT_EQ(a.fault, b.fault);
+  EXPECT_EQ(a.flags, b.flags);
+  EXPECT_EQ(bits(a.det_a), bits(b.det_a));
+  EXPECT_EQ(bits(a.beta), bits(b.beta));
+  EXPECT_EQ(bits(a.com_speed_m_s), bits(b.com_speed_m_s));
+  EXPECT_EQ(bits(a.base_accel_used_m_s2), bits(b.base_accel_used_m_s2));
+  EXPECT_EQ(bits(a.s), bits(b.s));
+}
+/// An output with no member at its default (what the report held from another cycle).
+template <class S> fw::ControlOutput<S> stale_output() {
+  fw::ControlOutput<S> o;
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  o.tau_Nm.setConstant(nan);
+  o.mode = fw::Mode::kNeighbourhood;
+  o.fault = fw::Fault::kTorqueLimit;
+  o.flags = 0xFFFFFFFFU;
+  o.det_a = o.beta = o.com_speed_m_s = o.base_accel_used_m_s2 = o.s = nan;
+  o.tip_m.setConstant(nan);
+  o.tip_v_m_s.setConstant(nan);
+  o.tip_desired_m.setConstant(nan);
+  o.qdd_ref_rad_s2.setConstant(nan);
+  return o;
+}
+}  // namespace
+
+namespace {
+template <class S> void expect_all_finite_is_each_isfinite() {
+  const S specials[] = {S(0),
+                        -S(0),
+                        S(1),
+                        S(-2.5),
+                        std::numeric_limits<S>::max(),
+                        std::numeric_limits<S>::lowest(),
+                        std::numeric_limits<S>::denorm_min(),
+                        std::numeric_limits<S>::infinity(),
+                        -std::numeric_limits<S>::infinity(),
+                        std::numeric_limits<S>::quiet_NaN(),
+                        -std::numeric_limits<S>::quiet_NaN()};
+  // Ten values as in control_step: each special in each slot, the others finite, and
+  // pairs of specials (an infinity of each sign, or one with a NaN, in two slots).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  for (int n = 0; n < 3000; ++n) {
+    std::array<S, 10> v{};
+    for (S& x : v) x = S(u(rng));
+    v[static_cast<std::size_t>(n % 10)] = specials[static_cast<std::size_t>(n % 11)];
+    if (n % 3 == 0) v[static_cast<std::size_t>((n / 10) % 10)] = specials[static_cast<std::size_t>((n / 7) % 11)];
+    bool want = true;
+    for (const S x : v) want = want && std::isfinite(x);
+    EXPECT_EQ(fw::all_finite<S>(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9]), want) << n;
+  }
+}
+}  // namespace
+
+TEST(ControlLaw, AllFiniteIsEachValueFinite) {
+  expect_all_finite_is_each_isfinite<float>();
+  expect_all_finite_is_each_isfinite<double>();
+}
+
+// control_step_into (the firmware cycle's form: the output made in its report) assigns
+// every member whatever the output held, in a normal step, an early fault (a zero
+// output) and a late one (the filled output, zero torque): the same as control_step.
+TEST(ControlLaw, InPlaceStepAssignsEveryMemberOfTheOutput) {
+  const fw::ControlParams<double> cp = fw::robust_profile<double>();
+  fw::ControlParams<double> tight = cp;
+  tight.torque_limit_Nm = 1e-9;
+  fw::ControlParams<double> loose = cp;
+  loose.torque_limit_Nm = 1e9;  // a state off the path: large feedback torques
+  const fw::ScenarioParams<double> sc{};
+  auto nan_meas = meas_at(sc.q0_rad, V3(V3::Zero()));
+  nan_meas.base_velocity_m_s = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    const fw::ControlParams<double>* cp;
+    fw::Measurement<double> meas;
+    fw::Fault fault;
+  };
+  const Case cases[] = {{&loose, meas_at(sc.q0_rad, V3(0.01, -0.02, 0.03), 1e-5, 1e-4), fw::Fault::kNone},
+                        {&cp, nan_meas, fw::Fault::kNonFiniteInput},
+                        {&tight, meas_at(sc.q0_rad, V3(0.5, 0.5, 0.5)), fw::Fault::kTorqueLimit}};
+  for (const Case& c : cases) {
+    auto st_a = fresh();
+    auto st_b = st_a;
+    const auto m = fw::compute_model(kArm, c.meas.q_rad, c.meas.qd_rad_s);
+    const fw::ControlOutput<double> want = fw::control_step(kArm, *c.cp, st_a, c.meas, 0.2, m);
+    fw::ControlOutput<double> got = stale_output<double>();
+    fw::control_step_into(kArm, *c.cp, st_b, c.meas, 0.2, m, got);
+    EXPECT_EQ(want.fault, c.fault);
+    expect_same_output(got, want);
+    EXPECT_EQ(st_a.mode, st_b.mode);
+    EXPECT_EQ(st_a.flags, st_b.flags);
+  }
+  // float too (the M4F image's scalar)
+  const fw::ArmParams<float> armf{};
+  fw::ControlParams<float> cpf = fw::robust_profile<float>();
+  cpf.torque_limit_Nm = 1e9F;
+  fw::ScenarioParams<float> scf{};
+  fw::Measurement<float> mf{};
+  mf.q_rad = scf.q0_rad;
+  mf.qd_rad_s = fw::Vec3<float>(0.01F, -0.02F, 0.03F);
+  mf.base_deflection_m = 1e-5F;
+  auto sf_a = fw::control_init(armf, scf, mf);
+  auto sf_b = sf_a;
+  const auto mtf = fw::compute_model(armf, mf.q_rad, mf.qd_rad_s);
+  const fw::ControlOutput<float> wantf = fw::control_step(armf, cpf, sf_a, mf, 0.2F, mtf);
+  fw::ControlOutput<float> gotf = stale_output<float>();
+  fw::control_step_into(armf, cpf, sf_b, mf, 0.2F, mtf, gotf);
+  EXPECT_EQ(wantf.fault, fw::Fault::kNone);
+  expect_same_output(gotf, wantf);
 }
 
 // Documented tolerance (docs/interpretation.md): float torques within 1e-3 relative of

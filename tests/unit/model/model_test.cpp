@@ -5,9 +5,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <random>
 #include <utility>
 #include <vector>
@@ -254,6 +256,50 @@ template <class S> void expect_matrix_form_bits() {
   }
 }
 }  // namespace
+
+namespace {
+/// fw::math::abs's generic form (compare and negate), the reference for the float and
+/// double overloads (fabs: +0 for -0, a NaN with its sign cleared).
+template <class S> S abs_branch(S x) { return x < S(0) ? -x : x; }
+template <class S> void expect_abs_compares_as_the_branch() {
+  constexpr S kInf = std::numeric_limits<S>::infinity();
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  std::vector<S> xs{S(0),
+                    -S(0),
+                    kInf,
+                    -kInf,
+                    nan,
+                    -nan,
+                    std::numeric_limits<S>::denorm_min(),
+                    -std::numeric_limits<S>::denorm_min(),
+                    std::numeric_limits<S>::max(),
+                    std::numeric_limits<S>::lowest(),
+                    S(1),
+                    S(-1),
+                    S(0.5),
+                    S(-0.5)};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  for (int i = 0; i < 200; ++i) xs.push_back(S(u(rng)));
+  for (const S x : xs) {
+    const S a = fw::math::abs(x);
+    const S b = abs_branch(x);
+    EXPECT_TRUE((a == b) || (std::isnan(a) && std::isnan(b))) << x;
+    EXPECT_FALSE(std::signbit(a)) << x;  // fabs, not the branch
+    for (const S c : xs) {               // every form the firmware uses: c < |x|, c <= |x|, |x| > c, |x| < |c|
+      EXPECT_EQ(c < a, c < b) << x << " " << c;
+      EXPECT_EQ(c <= a, c <= b) << x << " " << c;
+      EXPECT_EQ(a > c, b > c) << x << " " << c;
+      EXPECT_EQ(a < fw::math::abs(c), b < abs_branch(c)) << x << " " << c;
+    }
+  }
+}
+}  // namespace
+
+TEST(Model, MathAbsComparesAsTheBranchInFloatAndDouble) {
+  expect_abs_compares_as_the_branch<float>();
+  expect_abs_compares_as_the_branch<double>();
+}
 
 TEST(Model, HandLoopsGiveTheMatrixFormsBitsDouble) { expect_matrix_form_bits<double>(); }
 TEST(Model, HandLoopsGiveTheMatrixFormsBitsFloat) { expect_matrix_form_bits<float>(); }
