@@ -262,13 +262,13 @@ template <class S> void set_fault_output(ControllerState<S>& st, Fault f, Contro
   out.flags = st.flags;
 }
 
-/// Every x finite (math::isfinite of each). double and float: x - x is +0 for a finite x
-/// and NaN for an infinite or NaN one, so the sum of the differences is +0 exactly when
-/// all are finite: one compare instead of one test per value (control_law_test checks
-/// it against the tests one by one).
+/// Every x finite (math::isfinite of each). double and float: x * 0 is +-0 for a finite x
+/// and NaN for an infinite or NaN one, so the sum of the products is +-0 (== 0) exactly
+/// when all are finite: one compare instead of one test per value (control_law_test
+/// checks it against the tests one by one).
 template <class S, class... X> bool all_finite(X... xs) {
   if constexpr (std::is_floating_point_v<S>) {
-    return ((xs - xs) + ...) == S(0);
+    return ((xs * S(0)) + ...) == S(0);
   } else {
     return (math::isfinite(xs) && ...);
   }
