@@ -86,17 +86,7 @@ DecodeStatus decode_sync(const CanFrame& f, Sync& out) {
 }
 
 bool SyncProducer::poll_into(std::uint64_t now_ns, CanFrame& out) {
-  if (!started) {
-    started = true;
-    next_ns = now_ns;
-  }
-  if (now_ns < next_ns) return false;
-  // Whole periods missed; on time (the usual case) without the 64-bit division, a
-  // library call on a Cortex-M (docs/cross.md).
-  const std::uint64_t late_ns = now_ns - next_ns;
-  const std::uint64_t behind = late_ns < period_ns ? 0 : late_ns / period_ns;
-  next_ns += (behind + 1) * period_ns;
-  counter = next_sync_counter(counter);
+  if (!advance(now_ns)) return false;
   encode_sync_into(out, Sync{counter});
   return true;
 }

@@ -78,21 +78,32 @@ bool CanopenJointDrive::on_frame(const RxFrame& rx, const CobInfo& info, const m
   return true;
 }
 
-std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns) {
-  std::size_t n = 0;
-  if (n < out.size()) pdo::encode_into(out[n++], node_, target_);
-  const std::uint16_t c = sm_.next_controlword(st_.state);
+bool CanopenJointDrive::controlword_choice(std::uint64_t now_ns, std::uint16_t& c) {
+  const cia402::MasterStateMachine before = sm_;
+  c = sm_.next_controlword(st_.state);
   const std::uint64_t since = now_ns - controlword_t_ns_;
+  const bool settled_now = settled(sm_.goal, st_.state);
+  constexpr std::uint64_t kEventTimer_ns = kStatusEventTimer_ms * kNsPerMs;
   // Quick stop goes out in every batch: the safe state must reach the drive even if an
   // earlier batch was refused (interface down for a moment) or lost.
   const bool due = !controlword_sent_ || c != sent_controlword_ || sm_.goal == cia402::Goal::kQuickStop ||
-                   (!settled(sm_.goal, st_.state) && since >= kControlwordRetry_ns) ||
-                   since >= kStatusEventTimer_ms * kNsPerMs;
-  if (due && n < out.size()) {
+                   (!settled_now && since >= kControlwordRetry_ns) || since >= kEventTimer_ns;
+  // Not due at `since` in [0, quiet): not due for every time in [0, quiet) with the same
+  // inputs (the time terms are the only ones that change, and only upwards).
+  static_assert(kControlwordRetry_ns <= kEventTimer_ns);
+  cw_steady_ = !due && sm_ == before;
+  cw_steady_state_ = st_.state;
+  cw_quiet_ns_ = settled_now ? kEventTimer_ns : kControlwordRetry_ns;
+  return due;
+}
+
+std::size_t CanopenJointDrive::cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns) {
+  std::size_t n = 0;
+  if (n < out.size()) pdo::encode_into(out[n++], node_, target_);
+  std::uint16_t c = 0;
+  if (controlword_due(now_ns, c) && n < out.size()) {
     pdo::encode_into(out[n++], node_, pdo::Control{c});
-    sent_controlword_ = c;
-    controlword_t_ns_ = now_ns;
-    controlword_sent_ = true;
+    controlword_sent(c, now_ns);
   }
   return n;
 }
@@ -155,6 +166,9 @@ Master::Master(CanPort& port, std::uint64_t sync_period_ns)
     : port_(port), drives_(make_drives(std::make_index_sequence<kDriveCount>{})) {
   hb_.node = kMasterNodeId;
   sync_.period_ns = sync_period_ns;
+  encode_sync_into(sync_tx_[0], Sync{1});
+  sync_tx_[1] = encode_heartbeat({kMasterNodeId, NmtState::kBootUp});
+  build_commands(cmd_tx_, 0);
 }
 
 bool Master::nmt(NmtCommand c, NodeId node) {
@@ -211,17 +225,22 @@ std::size_t Master::receive() {
 }
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {
-  auto& frames = tx_buf_;
+  // The frames are built (constructor): only the SYNC counter and the heartbeat's state
+  // byte change. A heartbeat without a SYNC goes out alone (from sync_tx_[1]).
+  const bool sync = sync_.advance(t_ns);
+  sync_sent_ = sync;
   std::size_t n = 0;
-  sync_sent_ = false;
-  if (sync_.poll_into(t_ns, frames[n])) {  // in place: no 72-byte copy
-    ++n;
+  if (sync) {
+    sync_tx_[0].data[0] = sync_.counter;
     window_.on_sync(sync_.counter, t_ns);
-    sync_sent_ = true;
+    n = 1;
   }
-  if (const auto h = hb_.poll(nmt_state_, t_ns)) frames[n++] = *h;
+  if (const auto s = hb_.poll_state(nmt_state_, t_ns)) {
+    sync_tx_[1].data[0] = static_cast<std::uint8_t>(*s);
+    ++n;
+  }
   last_batch_ = n;
-  return port_.send(std::span<const CanFrame>(frames.data(), n));
+  return port_.send(std::span<const CanFrame>(sync_tx_.data() + (sync ? 0 : 1), n));
 }
 
 std::size_t Master::send_heartbeat(std::uint64_t t_ns) {
@@ -229,12 +248,37 @@ std::size_t Master::send_heartbeat(std::uint64_t t_ns) {
   return 0;
 }
 
-std::size_t Master::send_commands(std::uint64_t t_ns) {
-  auto& frames = tx_buf_;  // RPDO1 + RPDO2 per drive
+void Master::build_commands(CommandFrames& b, std::uint32_t layout) const {
   std::size_t n = 0;
-  for (auto& d : drives_) n += d.cycle_frames(std::span<CanFrame>(frames).subspan(n), t_ns);
+  for (std::size_t i = 0; i < kDriveCount; ++i) {
+    pdo::encode_into(b.frames[n++], drives_[i].node(), pdo::TorqueCommand{});
+    if (((layout >> i) & 1u) != 0) pdo::encode_into(b.frames[n++], drives_[i].node(), pdo::Control{});
+  }
+  b.layout = layout;
+}
+
+std::size_t Master::send_commands(std::uint64_t t_ns) {
+  // The same frames as the drives' cycle_frames, one after the other (the drives do not
+  // depend on each other), written into frames that are kept built: only the torques and
+  // controlwords change from one cycle to the next while the batch's layout stays.
+  std::array<std::uint16_t, kDriveCount> cw{};
+  std::uint32_t layout = 0;
+  for (std::size_t i = 0; i < kDriveCount; ++i) {
+    if (drives_[i].controlword_due(t_ns, cw[i])) layout |= 1u << i;
+  }
+  CommandFrames& b = layout == 0 ? cmd_tx_ : cmd_any_tx_;
+  if (b.layout != layout) build_commands(b, layout);
+  CanFrame* f = b.frames.data();
+  for (std::size_t i = 0; i < kDriveCount; ++i) {
+    le::put_i16((f++)->data.data(), drives_[i].target_torque_permille());
+    if (((layout >> i) & 1u) != 0) {
+      le::put_u16((f++)->data.data(), cw[i]);
+      drives_[i].controlword_sent(cw[i], t_ns);
+    }
+  }
+  const auto n = static_cast<std::size_t>(f - b.frames.data());
   last_batch_ = n;
-  return port_.send(std::span<const CanFrame>(frames.data(), n));
+  return port_.send(std::span<const CanFrame>(b.frames.data(), n));
 }
 
 bool Master::sdo_download(NodeId node, std::uint16_t index, std::uint8_t sub, std::uint32_t data, std::uint8_t size,

@@ -187,18 +187,20 @@ class SemihostingSink final : public hal::TxSink {
   void flush(bool print) {
     for (std::size_t i = 0; i < n_; ++i) {
       const Sent& f = pending_[i];
-      hash(f.id & 0xFFU);
-      hash((f.id >> 8U) & 0xFFU);
-      hash(f.len);
-      for (std::size_t k = 0; k < f.len && k < 8; ++k) hash(f.data[k]);
+      const std::uint32_t id = f.id();
+      const std::uint8_t len = f.len();
+      hash(id & 0xFFU);
+      hash((id >> 8U) & 0xFFU);
+      hash(len);
+      for (std::size_t k = 0; k < len && k < 8; ++k) hash(f.data(k));
       if (!print) continue;
       char* p = line_;
       *p++ = 'T';
       *p++ = 'X';
       *p++ = ' ';
-      p = flexarm::board::hex_text(p, f.id & 0x7FFU, 3, true);
+      p = flexarm::board::hex_text(p, id & 0x7FFU, 3, true);
       *p++ = '#';
-      for (std::size_t k = 0; k < f.len && k < 8; ++k) p = flexarm::board::hex_text(p, f.data[k], 2, true);
+      for (std::size_t k = 0; k < len && k < 8; ++k) p = flexarm::board::hex_text(p, f.data(k), 2, true);
       *p++ = '\n';
       *p = '\0';
       put(line_);
@@ -224,18 +226,23 @@ class SemihostingSink final : public hal::TxSink {
   static constexpr std::uint32_t kFnvBasis = 2166136261U;
   static constexpr std::uint32_t kFnvPrime = 16777619U;
   void hash(std::uint32_t byte) { fnv_ = (fnv_ ^ byte) * kFnvPrime; }
+  /// Classical frames only (the trace has no CAN FD): id, len and the 8 data bytes, as a
+  /// CAN controller's transmit mailbox would take them, kept as the CanFrame's first 16
+  /// bytes (id, len, fd, rtr, data bytes 0..8): one aligned 16-byte copy per frame (four
+  /// loads and stores), read back field by field in flush().
   struct Sent {
-    std::uint16_t id = 0;
-    std::uint8_t len = 0;
-    std::array<std::uint8_t, 8> data{};
+    alignas(hal::CanFrame) std::array<std::uint8_t, 16> raw{};
+    [[nodiscard]] std::uint32_t id() const {
+      std::uint32_t v = 0;
+      std::memcpy(&v, raw.data() + offsetof(hal::CanFrame, id), sizeof v);
+      return v;
+    }
+    [[nodiscard]] std::uint8_t len() const { return raw[offsetof(hal::CanFrame, len)]; }
+    [[nodiscard]] std::uint8_t data(std::size_t k) const { return raw[offsetof(hal::CanFrame, data) + k]; }
   };
-  /// Classical frames only (the trace has no CAN FD): id, len and 8 bytes, as a CAN
-  /// controller's transmit mailbox would take them.
-  static void keep(Sent& s, const hal::CanFrame& f) {
-    s.id = static_cast<std::uint16_t>(f.id);
-    s.len = f.len;
-    std::memcpy(s.data.data(), f.data.data(), s.data.size());
-  }
+  static_assert(offsetof(hal::CanFrame, data) + hal::CanFrame::kMaxClassicalLen <= sizeof(Sent::raw) &&
+                sizeof(Sent::raw) <= sizeof(hal::CanFrame));
+  static void keep(Sent& s, const hal::CanFrame& f) { std::memcpy(s.raw.data(), &f, sizeof s.raw); }
   std::array<Sent, 64> pending_{};
   std::size_t n_ = 0;
   std::uint32_t lost_ = 0;

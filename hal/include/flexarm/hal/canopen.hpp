@@ -302,6 +302,22 @@ struct SyncProducer {
   std::optional<CanFrame> poll(std::uint64_t now_ns);
   /// The same, writing the SYNC into out (encode_sync_into); true if one was due.
   bool poll_into(std::uint64_t now_ns, CanFrame& out);
+  /// The schedule part of poll(): true if a SYNC is due at now_ns, then `counter` is its
+  /// counter (never 0: DLC 1). Inline: the master's SYNC frame is built once and only its
+  /// counter byte is written per cycle (Master::send_sync).
+  bool advance(std::uint64_t now_ns) {
+    if (!started) {
+      started = true;
+      next_ns = now_ns;
+    }
+    if (now_ns < next_ns) return false;
+    // Whole periods missed; on time (the usual case) without the 64-bit division, a
+    // library call on a Cortex-M (docs/cross.md).
+    const std::uint64_t late_ns = now_ns - next_ns;
+    next_ns += late_ns < period_ns ? period_ns : (late_ns / period_ns + 1) * period_ns;
+    counter = next_sync_counter(counter);
+    return true;
+  }
 };
 
 // ---------------------------------------------------------------- EMCY (CiA 301 7.2.7)

@@ -38,11 +38,18 @@ class CanopenJointDrive {
   explicit CanopenJointDrive(NodeId node);
 
   bool set_target_torque(std::int16_t torque_permille) { return set_torque(torque_permille); }
-  void enable() { sm_.goal = cia402::Goal::kEnabled; }
-  void disable() { sm_.goal = cia402::Goal::kDisabled; }
-  void quick_stop() { sm_.goal = cia402::Goal::kQuickStop; }
-  void set_halt(bool halt) { sm_.halt = halt; }      ///< controlword bit 8; no state change
-  void fault_reset() { sm_.request_fault_reset(); }  ///< one rising edge of controlword bit 7 (15)
+  // Each of these ends a steady controlword (controlword_due).
+  void enable() { set_goal(cia402::Goal::kEnabled); }
+  void disable() { set_goal(cia402::Goal::kDisabled); }
+  void quick_stop() { set_goal(cia402::Goal::kQuickStop); }
+  void set_halt(bool halt) {  ///< controlword bit 8; no state change
+    sm_.halt = halt;
+    cw_steady_ = false;
+  }
+  void fault_reset() {  ///< one rising edge of controlword bit 7 (15)
+    sm_.request_fault_reset();
+    cw_steady_ = false;
+  }
 
   /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
   bool on_frame(const RxFrame& rx, const monitor::SyncWindow& window) {
@@ -52,6 +59,30 @@ class CanopenJointDrive {
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
   /// Appends this cycle's frames (RPDO1 always, RPDO2 when due) to out; returns count.
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
+  /// cycle_frames in two steps, for a sender that keeps the frames built (Master::
+  /// send_commands): this cycle's controlword (the CiA 402 choice, made every cycle) in
+  /// c, true if its RPDO2 is due; then, once it is in the batch, controlword_sent.
+  ///
+  /// Steady: the last full choice was "not due" and left the CiA 402 master state machine
+  /// as it found it (a fixed point: the same inputs give the same controlword and state).
+  /// While nothing it reads changed (the goal, halt and fault reset requests end it; the
+  /// drive's reported state is compared) and the time since the last RPDO2 stays below
+  /// the first resend deadline, the choice would be the same "not due" with the same
+  /// controlword: it is skipped (the running cycle, 99 of every 100 cycles; docs/cross.md
+  /// "q9tx"; the differential test ControlwordSteady.*).
+  bool controlword_due(std::uint64_t now_ns, std::uint16_t& c) {
+    if (cw_steady_ && st_.state == cw_steady_state_ && now_ns - controlword_t_ns_ < cw_quiet_ns_) {
+      c = sent_controlword_;
+      return false;
+    }
+    return controlword_choice(now_ns, c);
+  }
+  void controlword_sent(std::uint16_t c, std::uint64_t now_ns) {
+    sent_controlword_ = c;
+    controlword_t_ns_ = now_ns;
+    controlword_sent_ = true;
+    cw_steady_ = false;
+  }
 
   [[nodiscard]] NodeId node() const { return node_; }
   /// Heartbeat consumer time for this node (default 0x1016 250 ms).
@@ -89,6 +120,17 @@ class CanopenJointDrive {
   std::uint16_t sent_controlword_ = 0;
   std::uint64_t controlword_t_ns_ = 0;
   bool controlword_sent_ = false;
+  // The steady controlword (controlword_due): valid while cw_steady_, for the drive state
+  // cw_steady_state_, up to cw_quiet_ns_ after controlword_t_ns_.
+  bool cw_steady_ = false;
+  cia402::State cw_steady_state_ = cia402::State::kNotReadyToSwitchOn;
+  std::uint64_t cw_quiet_ns_ = 0;
+  /// The full choice (CiA 402 state machine and resend rules), and whether it is steady.
+  bool controlword_choice(std::uint64_t now_ns, std::uint16_t& c);
+  void set_goal(cia402::Goal g) {
+    sm_.goal = g;
+    cw_steady_ = false;
+  }
   RxStats stats_{};
   Emcy last_emcy_{};
   std::uint64_t emcy_count_ = 0;
@@ -220,7 +262,24 @@ class Master {
   // zero them (a CanFrame holds 64 data bytes: zeroing 16 RxFrames per receive() was
   // the largest single cost of the cycle on the target, docs/cross.md).
   std::array<RxFrame, 16> rx_buf_{};
-  std::array<CanFrame, 1 + 1 + kDriveCount * 2> tx_buf_{};  // SYNC, heartbeat | RPDO1 + RPDO2 per drive
+  /// The transmit frames, kept built: a cycle writes only the bytes that change (the SYNC
+  /// counter, the heartbeat's state, the torques and controlwords), docs/cross.md "q9tx".
+  /// [0] SYNC (COB-ID 0x080, DLC 1: the producer's counter is never 0), [1] the master
+  /// heartbeat (0x700 + kMasterNodeId, DLC 1).
+  std::array<CanFrame, 2> sync_tx_{};
+  /// The command batch: an RPDO1 per drive, each followed by its RPDO2 where due. layout:
+  /// bit i set = drive i's RPDO2 follows its RPDO1; the frames' ids and lengths in the
+  /// buffer are those of `layout`. cmd_tx_ holds layout 0 (no RPDO2: the running cycle),
+  /// built once; cmd_any_tx_ any other layout, rebuilt when the layout changes.
+  struct CommandFrames {
+    static constexpr std::uint32_t kNotBuilt = ~std::uint32_t{0};
+    std::array<CanFrame, kDriveCount * 2> frames{};
+    std::uint32_t layout = kNotBuilt;
+  };
+  /// b's frames for `layout`, with zero torques and controlwords (send_commands writes them).
+  void build_commands(CommandFrames& b, std::uint32_t layout) const;
+  CommandFrames cmd_tx_{};
+  CommandFrames cmd_any_tx_{};
 };
 
 }  // namespace flexarm::hal::canopen

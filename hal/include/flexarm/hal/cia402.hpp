@@ -121,6 +121,7 @@ struct MasterStateMachine {
   std::uint16_t last_controlword = 0;
 
   void request_fault_reset() { fault_reset_pending = true; }
+  friend constexpr bool operator==(const MasterStateMachine&, const MasterStateMachine&) = default;
   /// The controlword for this cycle, given the drive's last reported state. Inline: the
   /// master's command batch calls it for every drive every cycle.
   constexpr std::uint16_t next_controlword(State drive_state) {

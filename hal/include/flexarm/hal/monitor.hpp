@@ -98,15 +98,22 @@ struct HeartbeatProducer {
   bool booted = false;
 
   std::optional<CanFrame> poll(canopen::NmtState state, std::uint64_t now_ns) {
+    if (const auto s = poll_state(state, now_ns)) return canopen::encode_heartbeat({node, *s});
+    return std::nullopt;
+  }
+  /// The state the heartbeat due at now_ns announces (boot-up first), if one is due: the
+  /// schedule part of poll(), for a sender that keeps its heartbeat frame built and writes
+  /// only the state byte (Master::send_sync).
+  std::optional<canopen::NmtState> poll_state(canopen::NmtState state, std::uint64_t now_ns) {
     if (!booted) {
       booted = true;
       next_ns = now_ns + period_ns;
-      return canopen::encode_heartbeat({node, canopen::NmtState::kBootUp});
+      return canopen::NmtState::kBootUp;
     }
     if (period_ns == 0 || now_ns < next_ns) return std::nullopt;
     const std::uint64_t late_ns = now_ns - next_ns;  // as SyncProducer: no division when on time
-    next_ns += ((late_ns < period_ns ? 0 : late_ns / period_ns) + 1) * period_ns;
-    return canopen::encode_heartbeat({node, state});
+    next_ns += late_ns < period_ns ? period_ns : (late_ns / period_ns + 1) * period_ns;
+    return state;
   }
 };
 

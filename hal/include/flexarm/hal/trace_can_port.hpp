@@ -74,15 +74,19 @@ template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
       : groups_(groups), frames_(frames), sink_(sink) {}
 
   std::size_t send(std::span<const CanFrame> frames) override {
-    for (const auto& f : frames) {
-      if (is_sync_frame(f)) {
+    // The frames since (and including) the last SYNC: counted from the batch's last SYNC,
+    // or added to the count so far if the batch has none (the loop only finds SYNCs).
+    const std::size_t size = frames.size();
+    std::size_t last_sync = size;
+    for (std::size_t i = 0; i < size; ++i) {
+      if (is_sync_frame(frames[i])) {
         ++syncs_;
-        tx_since_sync_ = 1;
-      } else {
-        ++tx_since_sync_;
+        last_sync = i;
       }
     }
-    counters_.tx_frames += frames.size();
+    tx_since_sync_ = last_sync == size ? tx_since_sync_ + static_cast<std::uint32_t>(size)
+                                       : static_cast<std::uint32_t>(size - last_sync);
+    counters_.tx_frames += size;
     sink_.transmitted_all(frames);  // one call per batch, not per frame
     return frames.size();
   }
