@@ -91,8 +91,7 @@ bool CanopenJointDrive::controlword_choice(std::uint64_t now_ns, std::uint16_t& 
   // Not due at `since` in [0, quiet): not due for every time in [0, quiet) with the same
   // inputs (the time terms are the only ones that change, and only upwards).
   static_assert(kControlwordRetry_ns <= kEventTimer_ns);
-  cw_steady_ = !due && sm_ == before;
-  cw_steady_state_ = st_.state;
+  cw_steady_state_ = !due && sm_ == before ? static_cast<std::uint8_t>(st_.state) : kNotSteady;
   cw_quiet_ns_ = settled_now ? kEventTimer_ns : kControlwordRetry_ns;
   return due;
 }
@@ -263,12 +262,14 @@ std::size_t Master::send_commands(std::uint64_t t_ns) {
   // controlwords change from one cycle to the next while the batch's layout stays.
   std::array<std::uint16_t, kDriveCount> cw{};
   std::uint32_t layout = 0;
+#pragma GCC unroll 4
   for (std::size_t i = 0; i < kDriveCount; ++i) {
     if (drives_[i].controlword_due(t_ns, cw[i])) layout |= 1u << i;
   }
   CommandFrames& b = layout == 0 ? cmd_tx_ : cmd_any_tx_;
   if (b.layout != layout) build_commands(b, layout);
   CanFrame* f = b.frames.data();
+#pragma GCC unroll 4
   for (std::size_t i = 0; i < kDriveCount; ++i) {
     le::put_i16((f++)->data.data(), drives_[i].target_torque_permille());
     if (((layout >> i) & 1u) != 0) {

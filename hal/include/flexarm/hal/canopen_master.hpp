@@ -44,11 +44,11 @@ class CanopenJointDrive {
   void quick_stop() { set_goal(cia402::Goal::kQuickStop); }
   void set_halt(bool halt) {  ///< controlword bit 8; no state change
     sm_.halt = halt;
-    cw_steady_ = false;
+    cw_steady_state_ = kNotSteady;
   }
   void fault_reset() {  ///< one rising edge of controlword bit 7 (15)
     sm_.request_fault_reset();
-    cw_steady_ = false;
+    cw_steady_state_ = kNotSteady;
   }
 
   /// Offers a received frame; true if it belonged to this drive (accepted or rejected).
@@ -71,7 +71,7 @@ class CanopenJointDrive {
   /// controlword: it is skipped (the running cycle, 99 of every 100 cycles; docs/cross.md
   /// "q9tx"; the differential test ControlwordSteady.*).
   bool controlword_due(std::uint64_t now_ns, std::uint16_t& c) {
-    if (cw_steady_ && st_.state == cw_steady_state_ && now_ns - controlword_t_ns_ < cw_quiet_ns_) {
+    if (static_cast<std::uint8_t>(st_.state) == cw_steady_state_ && now_ns - controlword_t_ns_ < cw_quiet_ns_) {
       c = sent_controlword_;
       return false;
     }
@@ -81,7 +81,7 @@ class CanopenJointDrive {
     sent_controlword_ = c;
     controlword_t_ns_ = now_ns;
     controlword_sent_ = true;
-    cw_steady_ = false;
+    cw_steady_state_ = kNotSteady;
   }
 
   [[nodiscard]] NodeId node() const { return node_; }
@@ -120,16 +120,18 @@ class CanopenJointDrive {
   std::uint16_t sent_controlword_ = 0;
   std::uint64_t controlword_t_ns_ = 0;
   bool controlword_sent_ = false;
-  // The steady controlword (controlword_due): valid while cw_steady_, for the drive state
-  // cw_steady_state_, up to cw_quiet_ns_ after controlword_t_ns_.
-  bool cw_steady_ = false;
-  cia402::State cw_steady_state_ = cia402::State::kNotReadyToSwitchOn;
+  // The steady controlword (controlword_due): valid for the drive state cw_steady_state_
+  // (kNotSteady: no steady controlword; not a cia402::State value, so no reported state
+  // equals it), up to cw_quiet_ns_ after controlword_t_ns_.
+  static constexpr std::uint8_t kNotSteady = 0xFF;
+  static_assert(static_cast<std::uint8_t>(cia402::State::kUnknown) < kNotSteady);
+  std::uint8_t cw_steady_state_ = kNotSteady;
   std::uint64_t cw_quiet_ns_ = 0;
   /// The full choice (CiA 402 state machine and resend rules), and whether it is steady.
   bool controlword_choice(std::uint64_t now_ns, std::uint16_t& c);
   void set_goal(cia402::Goal g) {
     sm_.goal = g;
-    cw_steady_ = false;
+    cw_steady_state_ = kNotSteady;
   }
   RxStats stats_{};
   Emcy last_emcy_{};
