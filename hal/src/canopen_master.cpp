@@ -266,18 +266,26 @@ std::size_t Master::send_commands(std::uint64_t t_ns) {
   for (std::size_t i = 0; i < kDriveCount; ++i) {
     if (drives_[i].controlword_due(t_ns, cw[i])) layout |= 1u << i;
   }
-  CommandFrames& b = layout == 0 ? cmd_tx_ : cmd_any_tx_;
+  if (layout == 0) {
+    // No RPDO2 (the running cycle): the frames of cmd_tx_, built in the constructor.
+#pragma GCC unroll 4
+    for (std::size_t i = 0; i < kDriveCount; ++i) {
+      le::put_i16(cmd_tx_.frames[i].data.data(), drives_[i].target_torque_permille());
+    }
+    last_batch_ = kDriveCount;
+    return port_.send(std::span<const CanFrame>(cmd_tx_.frames.data(), kDriveCount));
+  }
+  CommandFrames& b = cmd_any_tx_;
   if (b.layout != layout) build_commands(b, layout);
-  CanFrame* f = b.frames.data();
+  std::size_t n = 0;
 #pragma GCC unroll 4
   for (std::size_t i = 0; i < kDriveCount; ++i) {
-    le::put_i16((f++)->data.data(), drives_[i].target_torque_permille());
+    le::put_i16(b.frames[n++].data.data(), drives_[i].target_torque_permille());
     if (((layout >> i) & 1u) != 0) {
-      le::put_u16((f++)->data.data(), cw[i]);
+      le::put_u16(b.frames[n++].data.data(), cw[i]);
       drives_[i].controlword_sent(cw[i], t_ns);
     }
   }
-  const auto n = static_cast<std::size_t>(f - b.frames.data());
   last_batch_ = n;
   return port_.send(std::span<const CanFrame>(b.frames.data(), n));
 }

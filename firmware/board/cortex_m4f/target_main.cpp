@@ -177,9 +177,12 @@ class SemihostingSink final : public hal::TxSink {
   /// The batch in one call (TraceCanPort::send), each frame kept raw until flush(): room
   /// checked once per batch (frames past it are counted lost), then one copy per frame.
   void transmitted_all(std::span<const hal::CanFrame> frames) override {
-    const std::size_t take = std::min(frames.size(), pending_.size() - n_);
-    lost_ += static_cast<std::uint32_t>(frames.size() - take);
-    Sent* out = pending_.data() + n_;
+    std::size_t take = frames.size();
+    if (take > pending_.size() - n_) {  // full (not in the replay: flush() empties it every cycle)
+      take = pending_.size() - n_;
+      lost_ += static_cast<std::uint32_t>(frames.size() - take);
+    }
+    Sent* const out = pending_.data() + n_;
     for (std::size_t k = 0; k < take; ++k) keep(out[k], frames[k]);
     n_ += take;
   }

@@ -110,8 +110,8 @@ struct HeartbeatProducer {
       next_ns = now_ns + period_ns;
       return canopen::NmtState::kBootUp;
     }
-    if (period_ns == 0 || now_ns < next_ns) return std::nullopt;
-    const std::uint64_t late_ns = now_ns - next_ns;  // as SyncProducer: no division when on time
+    if (now_ns < next_ns || period_ns == 0) return std::nullopt;  // the usual answer first
+    const std::uint64_t late_ns = now_ns - next_ns;               // as SyncProducer: no division when on time
     next_ns += late_ns < period_ns ? period_ns : (late_ns / period_ns + 1) * period_ns;
     return state;
   }

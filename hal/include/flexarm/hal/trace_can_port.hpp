@@ -77,15 +77,16 @@ template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
     // The frames since (and including) the last SYNC: counted from the batch's last SYNC,
     // or added to the count so far if the batch has none (the loop only finds SYNCs).
     const std::size_t size = frames.size();
-    std::size_t last_sync = size;
-    for (std::size_t i = 0; i < size; ++i) {
-      if (is_sync_frame(frames[i])) {
+    const CanFrame* const end = frames.data() + size;
+    const CanFrame* last_sync = nullptr;
+    for (const CanFrame* f = frames.data(); f != end; ++f) {
+      if (is_sync_frame(*f)) {
         ++syncs_;
-        last_sync = i;
+        last_sync = f;
       }
     }
-    tx_since_sync_ = last_sync == size ? tx_since_sync_ + static_cast<std::uint32_t>(size)
-                                       : static_cast<std::uint32_t>(size - last_sync);
+    tx_since_sync_ = last_sync == nullptr ? tx_since_sync_ + static_cast<std::uint32_t>(size)
+                                          : static_cast<std::uint32_t>(end - last_sync);
     counters_.tx_frames += size;
     sink_.transmitted_all(frames);  // one call per batch, not per frame
     return frames.size();
