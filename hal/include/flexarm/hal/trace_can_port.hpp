@@ -74,15 +74,20 @@ template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
       : groups_(groups), frames_(frames), sink_(sink) {}
 
   std::size_t send(std::span<const CanFrame> frames) override {
-    for (const auto& f : frames) {
-      if (is_sync_frame(f)) {
+    // The frames since (and including) the last SYNC: counted from the batch's last SYNC,
+    // or added to the count so far if the batch has none (the loop only finds SYNCs).
+    const std::size_t size = frames.size();
+    const CanFrame* const end = frames.data() + size;
+    const CanFrame* last_sync = nullptr;
+    for (const CanFrame* f = frames.data(); f != end; ++f) {
+      if (is_sync_frame(*f)) {
         ++syncs_;
-        tx_since_sync_ = 1;
-      } else {
-        ++tx_since_sync_;
+        last_sync = f;
       }
     }
-    counters_.tx_frames += frames.size();
+    tx_since_sync_ = last_sync == nullptr ? tx_since_sync_ + static_cast<std::uint32_t>(size)
+                                          : static_cast<std::uint32_t>(end - last_sync);
+    counters_.tx_frames += size;
     sink_.transmitted_all(frames);  // one call per batch, not per frame
     return frames.size();
   }
