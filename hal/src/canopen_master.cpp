@@ -163,51 +163,67 @@ bool Master::nmt(NmtCommand c, NodeId node) {
 }
 bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
 
-// Flattened: the devices' on_frame and the decoders are inlined into the loop (out of
-// line, each frame cost a call with its register saves: four more frames every 100th
-// cycle, the nodes' heartbeats, made that cycle the worst; docs/cross.md "q9fast").
+// One table access per frame (route: kind and node slot). A node's synchronous TPDO1,
+// most frames of a cycle, is decoded in place by its device's inline fast path
+// (on_feedback / on_deflection: the route proved the id); everything else goes the
+// general way (on_frame: out of line, as before; docs/cross.md "q9rx").
 std::size_t Master::receive() {
   auto& buf = rx_buf_;
   std::size_t total = 0;
   for (;;) {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
-      const CobInfo info = classify(buf[i].frame.id);
-      const CobKind kind = info.kind;
-      if (kind == CobKind::kSync) {
-        ++foreign_syncs_;
-        continue;
-      }
-      if (kind == CobKind::kNmt) {
-        ++foreign_nmt_;
-        NmtMessage m{};
-        foreign_nmt_node_ = decode_nmt(buf[i].frame, m) == DecodeStatus::kOk ? m.node : 0;
-        continue;
-      }
-      if (kind == CobKind::kSdoTx && sdo_.busy()) {
-        // An answer to the running transfer goes to the client (which counts it); SDO
-        // frames outside a transfer are counted as unknown below.
+      const RxFrame& rx = buf[i];
+      const Route r = route(rx.frame.id);
+      if (r.kind == CobKind::kTpdo1 && r.slot != 0) {
+        const NodeDef& nd = kNodes[r.slot - 1];
+        if (nd.role == NodeRole::kDrive)
+          drives_[nd.index].on_feedback(rx, window_);
+        else
+          gauge_.on_deflection(rx, window_);
         ++node_frames_;
-        if (const auto abort = sdo_.on_frame(buf[i].frame)) port_.send({&*abort, 1});
         continue;
       }
-      // A device claims only frames of its own node id: the node table says which one
-      // (kNodeSlot: no search, no call to the devices that would refuse it).
-      bool claimed = false;
-      if (const std::uint8_t slot = kNodeSlot[info.node & 0x7Fu]; slot != 0) {
-        const NodeDef& nd = kNodes[slot - 1];
-        claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(buf[i], info, window_)
-                                              : gauge_.on_frame(buf[i], info, window_);
-      }
-      if (claimed)
-        ++node_frames_;
-      else
-        count(unknown_, DecodeStatus::kWrongId);
+      dispatch(rx, r);
     }
     total += n;
     if (n < buf.size()) break;
   }
   return total;
+}
+
+void Master::dispatch(const RxFrame& rx, Route r) {
+  const CobKind kind = r.kind;
+  if (kind == CobKind::kSync) {
+    ++foreign_syncs_;
+    return;
+  }
+  if (kind == CobKind::kNmt) {
+    ++foreign_nmt_;
+    NmtMessage m{};
+    foreign_nmt_node_ = decode_nmt(rx.frame, m) == DecodeStatus::kOk ? m.node : 0;
+    return;
+  }
+  if (kind == CobKind::kSdoTx && sdo_.busy()) {
+    // An answer to the running transfer goes to the client (which counts it); SDO
+    // frames outside a transfer are counted as unknown below.
+    ++node_frames_;
+    if (const auto abort = sdo_.on_frame(rx.frame)) port_.send({&*abort, 1});
+    return;
+  }
+  // A device claims only frames of its own node id: the route says which one (slot 0:
+  // none of the table, no call to the devices that would refuse it).
+  bool claimed = false;
+  if (r.slot != 0) {
+    const NodeDef& nd = kNodes[r.slot - 1];
+    const CobInfo info{kind, static_cast<NodeId>(rx.frame.id & 0x7FU)};
+    claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(rx, info, window_)
+                                          : gauge_.on_frame(rx, info, window_);
+  }
+  if (claimed)
+    ++node_frames_;
+  else
+    count(unknown_, DecodeStatus::kWrongId);
 }
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {

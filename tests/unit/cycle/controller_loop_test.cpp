@@ -6,13 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "flexarm/fw/controller_loop.hpp"
 #include "flexarm/hal/memory_can_port.hpp"
+#include "flexarm/hal/trace_can_port.hpp"
 
 using namespace flexarm;
 
@@ -158,5 +161,96 @@ TEST(LoopPort, LossCountersAreTheInnerPortsCounters) {
   for (const hal::CanLossCounters lc : {inner.loss_counters(), port.loss_counters()}) {
     EXPECT_EQ(lc.rx_overflow, all.rx_overflow);
     EXPECT_EQ(lc.link_down_events, all.link_down_events);
+  }
+}
+
+namespace {
+struct NullSink final : hal::TxSink {
+  void transmitted(const hal::CanFrame& /*f*/) override {}
+};
+}  // namespace
+
+// LoopPort over the trace port stamps each frame as the port writes it (receive_stamped,
+// one pass): the same frames, stamps and counters as the general path (the port's receive()
+// through hal::CanPort, then the restamp loop), on random traces, reads and sends.
+TEST(LoopPort, StampingTracePortIsTheRestampedReceive) {
+  std::mt19937 rng(12345);
+  for (int trace = 0; trace < 50; ++trace) {
+    std::vector<hal::TraceGroup> groups;
+    std::vector<hal::TraceFrame> frames;
+    std::uint32_t sync = 0;
+    for (int g = 0; g < 60; ++g) {
+      sync += static_cast<std::uint32_t>(rng() % 2);
+      hal::TraceGroup tg{};
+      tg.sync = sync;
+      tg.tx = static_cast<std::uint16_t>(1 + rng() % 3);
+      tg.count = static_cast<std::uint8_t>(1 + rng() % 20);
+      tg.flags = rng() % 5 == 0 ? hal::TraceGroup::kAfterWait : 0;
+      groups.push_back(tg);
+      for (int k = 0; k < tg.count; ++k) {
+        hal::TraceFrame f{};
+        f.id = static_cast<std::uint16_t>(rng() % 0x800);
+        f.len = static_cast<std::uint8_t>(rng() % 9);
+        for (std::size_t b = 0; b < f.len; ++b) f.data[b] = static_cast<std::uint8_t>(rng());
+        frames.push_back(f);
+      }
+    }
+    NullSink sink_a;
+    NullSink sink_b;
+    hal::TraceCanPort a(groups, frames, sink_a);
+    hal::TraceCanPort b(groups, frames, sink_b);
+    fw::LoopClock ca;
+    fw::LoopClock cb;
+    fw::LoopPort<hal::TraceCanPort> fast(a, ca);  // receive_stamped
+    fw::LoopPort<hal::CanPort> general(b, cb);    // receive() + the restamp loop
+    std::array<hal::RxFrame, 16> ra{};
+    std::array<hal::RxFrame, 16> rb{};
+    std::uint64_t t = 0;
+    std::size_t got = 0;
+    while (!a.exhausted() && t < 100'000'000) {
+      t += 1 + rng() % 1'000'000;
+      ca.set_ns(t);
+      cb.set_ns(t);
+      const std::size_t len = 1 + rng() % 16;
+      // Poisoned buffers: every stamp and byte the fast path writes is checked.
+      for (auto* buf : {&ra, &rb}) {
+        for (auto& r : *buf) {
+          r.t_ns = 0xDEADBEEF;
+          r.frame.id = 0xFFFF;
+        }
+      }
+      const std::size_t na = fast.receive(std::span<hal::RxFrame>(ra.data(), len));
+      const std::size_t nb = general.receive(std::span<hal::RxFrame>(rb.data(), len));
+      ASSERT_EQ(na, nb);
+      got += na;
+      for (std::size_t i = 0; i < na; ++i) {
+        EXPECT_EQ(ra[i].t_ns, t);
+        EXPECT_EQ(ra[i].t_ns, rb[i].t_ns);
+        EXPECT_EQ(ra[i].frame.id, rb[i].frame.id);
+        EXPECT_EQ(ra[i].frame.len, rb[i].frame.len);
+        EXPECT_EQ(ra[i].frame.fd, rb[i].frame.fd);
+        EXPECT_EQ(ra[i].frame.rtr, rb[i].frame.rtr);
+        for (std::size_t k = 0; k < hal::CanFrame::kMaxClassicalLen; ++k)
+          EXPECT_EQ(ra[i].frame.data[k], rb[i].frame.data[k]);
+      }
+      if (na < ra.size()) {
+        EXPECT_EQ(ra[na].t_ns, 0xDEADBEEFU);  // nothing past the frames received
+      }
+      EXPECT_EQ(a.counters().rx_frames, b.counters().rx_frames);
+      // The controller's side: a SYNC or another frame now and then, a wait.
+      const std::uint32_t act = static_cast<std::uint32_t>(rng() % 4);
+      hal::CanFrame s{};
+      s.id = act == 0 ? 0x080 : 0x201;
+      if (act < 2) {
+        fast.send(std::span<const hal::CanFrame>(&s, 1));
+        general.send(std::span<const hal::CanFrame>(&s, 1));
+      } else if (act == 2) {
+        a.note_wait();
+        b.note_wait();
+      }
+      if (::testing::Test::HasFailure()) return;
+    }
+    EXPECT_EQ(a.groups_delivered(), b.groups_delivered());
+    EXPECT_GT(got, 0U);
   }
 }

@@ -8,7 +8,8 @@ add_executable(flexarm_hal_tests
   master_test.cpp
   budget_test.cpp
   device_files_test.cpp
-  random_frames_test.cpp)
+  random_frames_test.cpp
+  master_receive_test.cpp)
 target_link_libraries(flexarm_hal_tests PRIVATE flexarm_hal flexarm_canopen_slave GTest::gtest_main flexarm_warnings)
 target_compile_definitions(flexarm_hal_tests PRIVATE
   FLEXARM_PROTOCOL_DIR="${PROJECT_SOURCE_DIR}/can_bridge/protocol")

@@ -111,6 +111,10 @@ template <class Inner = hal::CanPort> class LoopPort final : public hal::CanPort
     return n;
   }
   std::size_t receive(std::span<hal::RxFrame> out) override {
+    if constexpr (requires(std::uint64_t t) { inner_.receive_stamped(out, t); }) {
+      // A port that stamps as it copies (hal::BasicTraceCanPort): one pass over the frames.
+      if (!clock_.real_time()) return inner_.receive_stamped(out, clock_.now_ns());
+    }
     const std::size_t n = inner_.receive(out);
     if (!clock_.real_time()) {
       if (n == 0) return 0;

@@ -177,6 +177,33 @@ constexpr CobInfo classify(std::uint32_t id) {
   return {kind, node};
 }
 
+/// classify and the node table in one load per frame (the master's receive path): for
+/// every 11-bit id, classify(id).kind in the low 4 bits and kNodeSlot of its node (0:
+/// not a node of the table, or not a node-addressed object) in the high 4 bits. 2 KiB of
+/// constant data instead of classify's compare chain and a second table access. Test
+/// `Cob.RouteOfEveryIdIsClassifyAndTheNodeSlot`.
+inline constexpr std::size_t kRouteKindBits = 4;
+inline constexpr std::uint8_t kRouteKindMask = (1U << kRouteKindBits) - 1U;
+static_assert(static_cast<unsigned>(CobKind::kHeartbeat) <= kRouteKindMask && kNodeCount < 16);
+inline constexpr std::array<std::uint8_t, cob::kMaxStdId + 1> kRoutes = [] {
+  std::array<std::uint8_t, cob::kMaxStdId + 1> t{};
+  for (std::uint32_t id = 0; id <= cob::kMaxStdId; ++id) {
+    const CobInfo info = classify(id);
+    const unsigned slot = info.node != 0 ? kNodeSlot[info.node & 0x7FU] : 0U;
+    t[id] = static_cast<std::uint8_t>(static_cast<unsigned>(info.kind) | (slot << kRouteKindBits));
+  }
+  return t;
+}();
+/// A frame's route: kind and node slot (kRoutes; ids above 0x7FF are kUnknown, slot 0).
+struct Route {
+  CobKind kind = CobKind::kUnknown;
+  std::uint8_t slot = 0;  ///< position in kNodes plus one; 0: no device of the table
+};
+constexpr Route route(std::uint32_t id) {
+  const std::uint8_t r = id <= cob::kMaxStdId ? kRoutes[id] : std::uint8_t{0};
+  return {static_cast<CobKind>(r & kRouteKindMask), static_cast<std::uint8_t>(r >> kRouteKindBits)};
+}
+
 // ---------------------------------------------------------------- timing (one place)
 inline constexpr std::uint32_t kCyclePeriod_us = 1000;       ///< 0x1006, 1 kHz control cycle
 inline constexpr std::uint32_t kSyncWindow_us = 900;         ///< 0x1007, synchronous window

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <span>
 
+#include "flexarm/hal/bytes.hpp"
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/cia402.hpp"
@@ -50,6 +51,38 @@ class CanopenJointDrive {
   }
   /// The same with info = classify(rx.frame.id) already known (Master::receive).
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
+  /// This drive's TPDO1 (the caller knows rx.frame.id == 0x180 + node(): Master::receive's
+  /// route), decoded in place: what on_frame does with it (the same checks in the same
+  /// order, the same counters; test `MasterReceive.FastPathIsTheGeneralPathOnRandomFrames`).
+  void on_feedback(const RxFrame& rx, const monitor::SyncWindow& window) {
+    const CanFrame& f = rx.frame;
+    if (f.rtr) {
+      ++stats_.rtr;
+      return;
+    }
+    if (f.len != pdo::kDriveTpdo1.dlc) {
+      ++stats_.wrong_len;
+      return;
+    }
+    const std::int16_t v = le::get_i16(&f.data[4]);
+    const std::int16_t t = le::get_i16(&f.data[6]);
+    if (v == units::kInt16Invalid || t == units::kInt16Invalid) {
+      ++stats_.out_of_range;
+      return;
+    }
+    if (!window.in_window(rx.t_ns)) {
+      ++stats_.late;  // sampled at a SYNC we no longer trust: discard (0x1007)
+      return;
+    }
+    st_.position_counts = le::get_i32(f.data.data());
+    st_.velocity_lsb = v;
+    st_.torque_permille = t;
+    st_.feedback_t_ns = rx.t_ns;
+    st_.has_feedback = true;
+    feedback_deadline_.feed(rx.t_ns);
+    ++feedback_count_;
+    ++stats_.accepted;
+  }
   /// Appends this cycle's frames (RPDO1 always, RPDO2 when due) to out; returns count.
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
 
@@ -110,6 +143,37 @@ class CanopenStrainGauge {
   }
   /// The same with info = classify(rx.frame.id) already known (Master::receive).
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
+  /// The gauge's TPDO1 (the caller knows rx.frame.id == 0x180 + node()), decoded in
+  /// place: what on_frame does with it (see CanopenJointDrive::on_feedback).
+  void on_deflection(const RxFrame& rx, const monitor::SyncWindow& window) {
+    const CanFrame& f = rx.frame;
+    if (f.rtr) {
+      ++stats_.rtr;
+      return;
+    }
+    if (f.len != pdo::kGaugeTpdo1.dlc) {
+      ++stats_.wrong_len;
+      return;
+    }
+    const std::int32_t d = le::get_i32(f.data.data());
+    if (d == units::kInt32Invalid) {
+      st_.sensor_fault = true;  // the gauge says it has no valid reading
+      ++sensor_faults_;
+      ++stats_.out_of_range;
+      return;
+    }
+    if (!window.in_window(rx.t_ns)) {
+      ++stats_.late;
+      return;
+    }
+    st_.deflection_lsb = d;
+    st_.t_ns = rx.t_ns;
+    st_.has_sample = true;
+    st_.sensor_fault = false;
+    deadline_.feed(rx.t_ns);
+    ++sample_count_;
+    ++stats_.accepted;
+  }
   [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
@@ -201,6 +265,9 @@ class Master {
   [[nodiscard]] NodeId foreign_nmt_node() const { return foreign_nmt_node_; }
 
  private:
+  /// Every frame but a node's TPDO1: SYNC, NMT, SDO answers, the devices' other objects.
+  void dispatch(const RxFrame& rx, Route r);
+
   CanPort& port_;
   std::array<CanopenJointDrive, kDriveCount> drives_;
   CanopenStrainGauge gauge_;

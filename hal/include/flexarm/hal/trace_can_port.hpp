@@ -88,25 +88,31 @@ template <class Sink = TxSink> class BasicTraceCanPort final : public CanPort {
   }
 
   /// Whole groups at a time: within a group the key test of ready() cannot change (the
-  /// controller sends nothing during a receive), so it is made once per group.
+  /// controller sends nothing during a receive), so it is made once per group. Frames get
+  /// t_ns = 0 (the lock-step platform restamps them: receive_stamped).
   /// Always inlined where the caller knows the class (fw::LoopPort<TraceCanPort>).
-  [[gnu::always_inline]] std::size_t receive(std::span<RxFrame> out) override {
+  [[gnu::always_inline]] std::size_t receive(std::span<RxFrame> out) override { return receive_stamped(out, 0); }
+
+  /// receive() with every frame stamped t_ns as it is written (fw::LoopPort in lock-step:
+  /// the simulated time, which does not move during a call), instead of a second pass over
+  /// the frames. Nothing due (the cycle's second poll): one key test, no frame touched.
+  [[gnu::always_inline]] std::size_t receive_stamped(std::span<RxFrame> out, std::uint64_t t_ns) {
     std::size_t n = 0;
     while (n < out.size() && ready()) {
       const std::size_t in_group = groups_[group_].count - in_group_;
       const std::size_t take = std::min({in_group, out.size() - n, frames_.size() - frame_});
+      const TraceFrame* t = frames_.data() + frame_;
+      RxFrame* r = out.data() + n;
       for (std::size_t k = 0; k < take; ++k) {
-        const TraceFrame& t = frames_[frame_ + k];
         // A classical frame: id, flags, len and the 8 data bytes (zero past len: a
         // TraceFrame's precondition); the CAN FD bytes 8..63 of out[n] are not touched
         // (len says they are not part of the frame; no decoder reads past len).
-        RxFrame& r = out[n + k];
-        r.frame.id = t.id;
-        r.frame.len = t.len;
-        r.frame.fd = false;
-        r.frame.rtr = false;
-        std::memcpy(r.frame.data.data(), t.data.data(), t.data.size());
-        r.t_ns = 0;  // the lock-step platform restamps with its simulated time
+        r[k].frame.id = t[k].id;
+        r[k].frame.len = t[k].len;
+        r[k].frame.fd = false;
+        r[k].frame.rtr = false;
+        std::memcpy(r[k].frame.data.data(), t[k].data.data(), t[k].data.size());
+        r[k].t_ns = t_ns;
       }
       waited_ = false;
       n += take;
