@@ -170,6 +170,7 @@ bool Master::start_all() { return nmt(NmtCommand::kStart, 0); }
 std::size_t Master::receive() {
   auto& buf = rx_buf_;
   std::size_t total = 0;
+  std::uint32_t node_frames = 0;  // added to node_frames_ once per call (< 2^32 frames)
   for (;;) {
     const std::size_t n = port_.receive(buf);
     for (std::size_t i = 0; i < n; ++i) {
@@ -181,35 +182,35 @@ std::size_t Master::receive() {
           drives_[nd.index].on_feedback(rx, window_);
         else
           gauge_.on_deflection(rx, window_);
-        ++node_frames_;
+        ++node_frames;
         continue;
       }
-      dispatch(rx, r);
+      node_frames += dispatch(rx, r) ? 1U : 0U;
     }
     total += n;
     if (n < buf.size()) break;
   }
+  node_frames_ += node_frames;
   return total;
 }
 
-void Master::dispatch(const RxFrame& rx, Route r) {
+bool Master::dispatch(const RxFrame& rx, Route r) {
   const CobKind kind = r.kind;
   if (kind == CobKind::kSync) {
     ++foreign_syncs_;
-    return;
+    return false;
   }
   if (kind == CobKind::kNmt) {
     ++foreign_nmt_;
     NmtMessage m{};
     foreign_nmt_node_ = decode_nmt(rx.frame, m) == DecodeStatus::kOk ? m.node : 0;
-    return;
+    return false;
   }
   if (kind == CobKind::kSdoTx && sdo_.busy()) {
     // An answer to the running transfer goes to the client (which counts it); SDO
     // frames outside a transfer are counted as unknown below.
-    ++node_frames_;
     if (const auto abort = sdo_.on_frame(rx.frame)) port_.send({&*abort, 1});
-    return;
+    return true;
   }
   // A device claims only frames of its own node id: the route says which one (slot 0:
   // none of the table, no call to the devices that would refuse it).
@@ -220,10 +221,8 @@ void Master::dispatch(const RxFrame& rx, Route r) {
     claimed = nd.role == NodeRole::kDrive ? drives_[nd.index].on_frame(rx, info, window_)
                                           : gauge_.on_frame(rx, info, window_);
   }
-  if (claimed)
-    ++node_frames_;
-  else
-    count(unknown_, DecodeStatus::kWrongId);
+  if (!claimed) count(unknown_, DecodeStatus::kWrongId);
+  return claimed;
 }
 
 std::size_t Master::send_sync(std::uint64_t t_ns) {

@@ -236,3 +236,20 @@ TEST(MasterReceive, RandomHistoriesReachEveryOutcomeOfTheFastPath) {
   EXPECT_GT(master.gauge().sensor_faults(), 0u);
   EXPECT_GT(master.unknown().wrong_id, 0u);
 }
+
+TEST(MasterReceive, InWindowIsTheSyncWindows) {
+  constexpr std::uint64_t kMax = ~std::uint64_t{0};
+  Lcg r;
+  for (int k = 0; k < 20000; ++k) {
+    flexarm::hal::monitor::SyncWindow w{};
+    w.have_sync = !r.one_in(8);
+    const std::uint32_t shape = r.next() % 4;
+    w.last_sync_ns = shape == 0 ? kMax - r.next() % 2'000'000 : shape == 1 ? r.next() % 3 : r.next() * 1000ull;
+    w.window_ns = r.one_in(16) ? kMax - r.next() % 3 : r.next() % 2'000'000;
+    // Around the SYNC and around the window's end, both sides, and the extremes.
+    for (const std::uint64_t t : {w.last_sync_ns - 1, w.last_sync_ns, w.last_sync_ns + 1, w.last_sync_ns + w.window_ns,
+                                  w.last_sync_ns + w.window_ns + 1, w.last_sync_ns + w.window_ns - 1, std::uint64_t{0},
+                                  kMax, std::uint64_t{r.next()} << 20U})
+      ASSERT_EQ(co::in_sync_window(w, t), w.in_window(t)) << w.last_sync_ns << " " << w.window_ns << " " << t;
+  }
+}

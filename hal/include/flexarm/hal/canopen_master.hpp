@@ -33,6 +33,15 @@ inline constexpr std::uint64_t kFeedbackDeadline_ns = kRpdoDeadline_ms * kNsPerM
 /// Master resends an unchanged controlword while the drive has not reached the goal.
 inline constexpr std::uint64_t kControlwordRetry_ns = 10 * kNsPerMs;
 
+/// monitor::SyncWindow::in_window(t_ns) with one 64-bit subtraction: its borrow is t_ns <
+/// last SYNC (the fast paths below; the window's own form compares and subtracts, which
+/// needs more registers than the receive loop has). Test `MasterReceive.InWindowIsTheSyncWindows`.
+inline bool in_sync_window(const monitor::SyncWindow& w, std::uint64_t t_ns) {
+  std::uint64_t since_ns = 0;
+  if (!w.have_sync || __builtin_sub_overflow(t_ns, w.last_sync_ns, &since_ns)) return false;
+  return since_ns <= w.window_ns;
+}
+
 /// A CiA 402 joint drive over CANopen (models hal::JointDrive).
 class CanopenJointDrive {
  public:
@@ -54,7 +63,7 @@ class CanopenJointDrive {
   /// This drive's TPDO1 (the caller knows rx.frame.id == 0x180 + node(): Master::receive's
   /// route), decoded in place: what on_frame does with it (the same checks in the same
   /// order, the same counters; test `MasterReceive.FastPathIsTheGeneralPathOnRandomFrames`).
-  void on_feedback(const RxFrame& rx, const monitor::SyncWindow& window) {
+  [[gnu::noinline]] void on_feedback(const RxFrame& rx, const monitor::SyncWindow& window) {
     const CanFrame& f = rx.frame;
     if (f.rtr) {
       ++stats_.rtr;
@@ -70,7 +79,7 @@ class CanopenJointDrive {
       ++stats_.out_of_range;
       return;
     }
-    if (!window.in_window(rx.t_ns)) {
+    if (!in_sync_window(window, rx.t_ns)) {
       ++stats_.late;  // sampled at a SYNC we no longer trust: discard (0x1007)
       return;
     }
@@ -145,7 +154,7 @@ class CanopenStrainGauge {
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
   /// The gauge's TPDO1 (the caller knows rx.frame.id == 0x180 + node()), decoded in
   /// place: what on_frame does with it (see CanopenJointDrive::on_feedback).
-  void on_deflection(const RxFrame& rx, const monitor::SyncWindow& window) {
+  [[gnu::noinline]] void on_deflection(const RxFrame& rx, const monitor::SyncWindow& window) {
     const CanFrame& f = rx.frame;
     if (f.rtr) {
       ++stats_.rtr;
@@ -162,7 +171,7 @@ class CanopenStrainGauge {
       ++stats_.out_of_range;
       return;
     }
-    if (!window.in_window(rx.t_ns)) {
+    if (!in_sync_window(window, rx.t_ns)) {
       ++stats_.late;
       return;
     }
@@ -266,7 +275,8 @@ class Master {
 
  private:
   /// Every frame but a node's TPDO1: SYNC, NMT, SDO answers, the devices' other objects.
-  void dispatch(const RxFrame& rx, Route r);
+  /// True if it was a node's frame (node_frames: receive() adds them up).
+  bool dispatch(const RxFrame& rx, Route r);
 
   CanPort& port_;
   std::array<CanopenJointDrive, kDriveCount> drives_;
