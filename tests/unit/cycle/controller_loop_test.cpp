@@ -168,11 +168,51 @@ namespace {
 struct NullSink final : hal::TxSink {
   void transmitted(const hal::CanFrame& /*f*/) override {}
 };
+
+/// The trace port's documented delivery (trace_can_port.hpp), one frame at a time: a
+/// group is due once the controller's (SYNCs, frames since) reached its key; a group
+/// flagged kAfterWait only after a wait with nothing delivered since.
+struct TraceModel {
+  const std::vector<hal::TraceGroup>& groups;
+  const std::vector<hal::TraceFrame>& frames;
+  std::size_t group = 0, in_group = 0, frame = 0;
+  std::uint32_t syncs = 0, tx = 0;
+  bool waited = false;
+
+  [[nodiscard]] bool due() const {
+    if (group >= groups.size() || frame >= frames.size()) return false;
+    const hal::TraceGroup& g = groups[group];
+    const bool reached = g.sync < syncs || (g.sync == syncs && g.tx <= tx);
+    const bool after_wait = in_group == 0 && (g.flags & hal::TraceGroup::kAfterWait) != 0;
+    return reached && (!after_wait || waited);
+  }
+  std::vector<hal::TraceFrame> receive(std::size_t len) {
+    std::vector<hal::TraceFrame> got;
+    while (got.size() < len && due()) {
+      got.push_back(frames[frame++]);
+      waited = false;
+      if (++in_group == groups[group].count) {
+        ++group;
+        in_group = 0;
+      }
+    }
+    return got;
+  }
+  void sent(const hal::CanFrame& f) {
+    if (hal::is_sync_frame(f)) {
+      ++syncs;
+      tx = 1;
+    } else {
+      ++tx;
+    }
+  }
+};
 }  // namespace
 
 // LoopPort over the trace port stamps each frame as the port writes it (receive_stamped,
 // one pass): the same frames, stamps and counters as the general path (the port's receive()
-// through hal::CanPort, then the restamp loop), on random traces, reads and sends.
+// through hal::CanPort, then the restamp loop), and the frames of the port's documented
+// delivery (TraceModel), on random traces, reads and sends.
 TEST(LoopPort, StampingTracePortIsTheRestampedReceive) {
   std::mt19937 rng(12345);
   for (int trace = 0; trace < 50; ++trace) {
@@ -203,6 +243,7 @@ TEST(LoopPort, StampingTracePortIsTheRestampedReceive) {
     fw::LoopClock cb;
     fw::LoopPort<hal::TraceCanPort> fast(a, ca);  // receive_stamped
     fw::LoopPort<hal::CanPort> general(b, cb);    // receive() + the restamp loop
+    TraceModel model{groups, frames};
     std::array<hal::RxFrame, 16> ra{};
     std::array<hal::RxFrame, 16> rb{};
     std::uint64_t t = 0;
@@ -222,21 +263,30 @@ TEST(LoopPort, StampingTracePortIsTheRestampedReceive) {
       const std::size_t na = fast.receive(std::span<hal::RxFrame>(ra.data(), len));
       const std::size_t nb = general.receive(std::span<hal::RxFrame>(rb.data(), len));
       ASSERT_EQ(na, nb);
+      const std::vector<hal::TraceFrame> want = model.receive(len);
+      ASSERT_EQ(na, want.size());
       got += na;
       for (std::size_t i = 0; i < na; ++i) {
         EXPECT_EQ(ra[i].t_ns, t);
         EXPECT_EQ(ra[i].t_ns, rb[i].t_ns);
         EXPECT_EQ(ra[i].frame.id, rb[i].frame.id);
+        EXPECT_EQ(ra[i].frame.id, want[i].id);
+        EXPECT_EQ(ra[i].frame.len, want[i].len);
         EXPECT_EQ(ra[i].frame.len, rb[i].frame.len);
         EXPECT_EQ(ra[i].frame.fd, rb[i].frame.fd);
         EXPECT_EQ(ra[i].frame.rtr, rb[i].frame.rtr);
         for (std::size_t k = 0; k < hal::CanFrame::kMaxClassicalLen; ++k)
           EXPECT_EQ(ra[i].frame.data[k], rb[i].frame.data[k]);
+        for (std::size_t k = 0; k < hal::CanFrame::kMaxClassicalLen; ++k)
+          EXPECT_EQ(ra[i].frame.data[k], want[i].data[k]);
       }
       if (na < ra.size()) {
         EXPECT_EQ(ra[na].t_ns, 0xDEADBEEFU);  // nothing past the frames received
       }
       EXPECT_EQ(a.counters().rx_frames, b.counters().rx_frames);
+      EXPECT_EQ(a.counters().rx_frames, model.frame);
+      EXPECT_EQ(a.groups_delivered(), model.group);
+      EXPECT_EQ(a.ready(), model.due());
       // The controller's side: a SYNC or another frame now and then, a wait.
       const std::uint32_t act = static_cast<std::uint32_t>(rng() % 4);
       hal::CanFrame s{};
@@ -244,9 +294,11 @@ TEST(LoopPort, StampingTracePortIsTheRestampedReceive) {
       if (act < 2) {
         fast.send(std::span<const hal::CanFrame>(&s, 1));
         general.send(std::span<const hal::CanFrame>(&s, 1));
+        model.sent(s);
       } else if (act == 2) {
         a.note_wait();
         b.note_wait();
+        model.waited = true;
       }
       if (::testing::Test::HasFailure()) return;
     }
