@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <span>
 
+#include "flexarm/hal/bytes.hpp"
 #include "flexarm/hal/can.hpp"
 #include "flexarm/hal/canopen.hpp"
 #include "flexarm/hal/cia402.hpp"
@@ -31,6 +32,15 @@ namespace flexarm::hal::canopen {
 inline constexpr std::uint64_t kFeedbackDeadline_ns = kRpdoDeadline_ms * kNsPerMs;
 /// Master resends an unchanged controlword while the drive has not reached the goal.
 inline constexpr std::uint64_t kControlwordRetry_ns = 10 * kNsPerMs;
+
+/// monitor::SyncWindow::in_window(t_ns) with one 64-bit subtraction: its borrow is t_ns <
+/// last SYNC (the fast paths below; the window's own form compares and subtracts, which
+/// needs more registers than the receive loop has). Test `MasterReceive.InWindowIsTheSyncWindows`.
+inline bool in_sync_window(const monitor::SyncWindow& w, std::uint64_t t_ns) {
+  std::uint64_t since_ns = 0;
+  if (!w.have_sync || __builtin_sub_overflow(t_ns, w.last_sync_ns, &since_ns)) return false;
+  return since_ns <= w.window_ns;
+}
 
 /// A CiA 402 joint drive over CANopen (models hal::JointDrive).
 class CanopenJointDrive {
@@ -57,6 +67,38 @@ class CanopenJointDrive {
   }
   /// The same with info = classify(rx.frame.id) already known (Master::receive).
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
+  /// This drive's TPDO1 (the caller knows rx.frame.id == 0x180 + node(): Master::receive's
+  /// route), decoded in place: what on_frame does with it (the same checks in the same
+  /// order, the same counters; test `MasterReceive.FastPathIsTheGeneralPathOnRandomFrames`).
+  [[gnu::noinline]] void on_feedback(const RxFrame& rx, const monitor::SyncWindow& window) {
+    const CanFrame& f = rx.frame;
+    if (f.rtr) {
+      ++stats_.rtr;
+      return;
+    }
+    if (f.len != pdo::kDriveTpdo1.dlc) {
+      ++stats_.wrong_len;
+      return;
+    }
+    const std::int16_t v = le::get_i16(&f.data[4]);
+    const std::int16_t t = le::get_i16(&f.data[6]);
+    if (v == units::kInt16Invalid || t == units::kInt16Invalid) {
+      ++stats_.out_of_range;
+      return;
+    }
+    if (!in_sync_window(window, rx.t_ns)) {
+      ++stats_.late;  // sampled at a SYNC we no longer trust: discard (0x1007)
+      return;
+    }
+    st_.position_counts = le::get_i32(f.data.data());
+    st_.velocity_lsb = v;
+    st_.torque_permille = t;
+    st_.feedback_t_ns = rx.t_ns;
+    st_.has_feedback = true;
+    feedback_deadline_.feed(rx.t_ns);
+    ++feedback_count_;
+    ++stats_.accepted;
+  }
   /// Appends this cycle's frames (RPDO1 always, RPDO2 when due) to out; returns count.
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
   /// cycle_frames in two steps, for a sender that keeps the frames built (Master::
@@ -154,6 +196,37 @@ class CanopenStrainGauge {
   }
   /// The same with info = classify(rx.frame.id) already known (Master::receive).
   bool on_frame(const RxFrame& rx, const CobInfo& info, const monitor::SyncWindow& window);
+  /// The gauge's TPDO1 (the caller knows rx.frame.id == 0x180 + node()), decoded in
+  /// place: what on_frame does with it (see CanopenJointDrive::on_feedback).
+  [[gnu::noinline]] void on_deflection(const RxFrame& rx, const monitor::SyncWindow& window) {
+    const CanFrame& f = rx.frame;
+    if (f.rtr) {
+      ++stats_.rtr;
+      return;
+    }
+    if (f.len != pdo::kGaugeTpdo1.dlc) {
+      ++stats_.wrong_len;
+      return;
+    }
+    const std::int32_t d = le::get_i32(f.data.data());
+    if (d == units::kInt32Invalid) {
+      st_.sensor_fault = true;  // the gauge says it has no valid reading
+      ++sensor_faults_;
+      ++stats_.out_of_range;
+      return;
+    }
+    if (!in_sync_window(window, rx.t_ns)) {
+      ++stats_.late;
+      return;
+    }
+    st_.deflection_lsb = d;
+    st_.t_ns = rx.t_ns;
+    st_.has_sample = true;
+    st_.sensor_fault = false;
+    deadline_.feed(rx.t_ns);
+    ++sample_count_;
+    ++stats_.accepted;
+  }
   [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
@@ -245,6 +318,10 @@ class Master {
   [[nodiscard]] NodeId foreign_nmt_node() const { return foreign_nmt_node_; }
 
  private:
+  /// Every frame but a node's TPDO1: SYNC, NMT, SDO answers, the devices' other objects.
+  /// True if it was a node's frame (node_frames: receive() adds them up).
+  bool dispatch(const RxFrame& rx, Route r);
+
   CanPort& port_;
   std::array<CanopenJointDrive, kDriveCount> drives_;
   CanopenStrainGauge gauge_;
