@@ -5,6 +5,7 @@ add_executable(flexarm_cycle_tests
   cycle_bus_test.cpp
   startup_test.cpp
   fault_test.cpp
+  monitor_quiet_test.cpp
   lockstep_test.cpp
   controller_loop_test.cpp
   estimator_test.cpp

@@ -121,9 +121,12 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
     // of these inputs), so skip them. A poll that returned true ended the wait, so the
     // answer of a repeated one is all_arrived (a fault found earlier is not new).
     if (got == 0 && polled_ && in == last_poll_) return rep_.all_arrived;
-    rep_.arrived_mask = sync_ok_ ? CycleMonitor::arrived_mask(bus_, t_start_ns_) : std::uint8_t{0};
-    rep_.all_arrived = rep_.arrived_mask == kAllArrived;
-    rep_.node_frames = monitor_.node_frames_this_cycle(bus_);
+    // Nothing received since this cycle's last poll: what arrived is the same.
+    if (got != 0 || !polled_) {
+      rep_.arrived_mask = sync_ok_ ? CycleMonitor::arrived_mask(bus_, t_start_ns_) : std::uint8_t{0};
+      rep_.all_arrived = rep_.arrived_mask == kAllArrived;
+      rep_.node_frames = monitor_.node_frames_this_cycle(bus_);
+    }
     const bool was_safe = phase_ == CyclePhase::kSafe;
     check_faults(in);
     polled_ = true;
@@ -280,7 +283,7 @@ template <class S, CycleBus Bus, class Observer = NoCycleObserver> class BasicCy
   /// in: poll_inputs() of this poll (time, bus state, port counters).
   void check_faults(const PollInputs& in) {
     if (!checks_run()) return;
-    const Detected d = monitor_.check(bus_, in, sync_ok_, cfg_);
+    const Detected d = monitor_.check(bus_, in, sync_ok_, rep_.arrived_mask, t_start_ns_, cfg_);
     if (d.cause != FaultCause::kNone) enter_safe(d.cause, d.node, in.now_ns, Fault::kNone, d.emcy_code);
   }
 

@@ -7,6 +7,20 @@
 // that left operational, (lock-step) a second TPDO1 for one SYNC; per drive EMCY, CiA 402
 // fault, (running) not enabled, feedback missing; the gauge's sensor fault or EMCY and
 // (running) its stale data.
+//
+// The quiet check: the per-node heartbeat, NMT, EMCY, CiA 402 state and gauge sensor
+// tests are functions of the devices' heartbeat consumers, EMCY counts and last EMCYs,
+// statusword states and sensor-fault counts, of the phase, of the time (the heartbeat
+// deadlines) and of what this monitor remembers. After a check that ran them all and
+// found nothing they cannot find anything, nor change what the monitor remembers, while
+// no such frame reached a device (node_frames() minus the accepted synchronous TPDOs is
+// the same), no heartbeat timeout was set, the phase is the same and no heartbeat
+// deadline passed (now <= the earliest Deadline::not_expired_until_ns()): such a poll
+// runs only the port checks and those of the synchronous feedback, in the same order.
+// The feedback deadline tests are skipped when every node's TPDO of this SYNC arrived
+// and the SYNC is younger than the deadline. Same fault, node and code as the full check
+// of every test in every poll (test CycleMonitor.QuietCheckIsTheFullCheck, docs/cross.md
+// "q9mon2").
 #pragma once
 
 #include <array>
@@ -38,6 +52,15 @@ struct Detected {
   std::uint16_t emcy_code = 0;
 };
 
+/// A bus whose node_frames() counts every frame that can change what the per-node checks
+/// read besides the synchronous feedback (heartbeat, EMCY, statusword and sensor-fault
+/// frames reach the devices only through its receive()), and that counts the heartbeat
+/// timeouts set (hal::canopen::Master): the quiet check needs it.
+template <class Bus>
+concept CountsDeviceChanges = Bus::kNodeFramesCountDeviceChanges && requires(const Bus& b) {
+  { b.heartbeat_timeout_sets() } -> std::convertible_to<std::uint64_t>;
+};
+
 /// What the checks compare with (their state between cycles), and the checks.
 class CycleMonitor {
  public:
@@ -54,6 +77,7 @@ class CycleMonitor {
     const hal::CanLossCounters pc = loss_counters(bus);
     rx_overflow_ = pc.rx_overflow;
     link_down_ = pc.link_down_events;
+    quiet_valid_ = false;  // new counters to compare with: the next check runs every test
   }
   /// At begin(): the counters one cycle compares with.
   template <CycleBus Bus> void begin_cycle(const Bus& bus) {
@@ -84,10 +108,50 @@ class CycleMonitor {
   }
 
   /// The checks of one poll (in: poll_inputs of this poll; sync_ok: this cycle's SYNC went
-  /// out). Updates what the checks remember (operational seen, EMCYs seen).
+  /// out; arrived: arrived_mask(bus, sync_t_ns) of this poll, sync_t_ns this cycle's SYNC
+  /// time). Updates what the checks remember (operational seen, EMCYs seen). The quiet
+  /// check (header): the per-node tests that cannot fire are skipped.
   template <CycleBus Bus, class S>
-  Detected check(const Bus& bus, const PollInputs& in, bool sync_ok, const CycleConfig<S>& cfg) {
-    const std::uint64_t now = in.now_ns;
+  Detected check(const Bus& bus, const PollInputs& in, bool sync_ok, std::uint8_t arrived, std::uint64_t sync_t_ns,
+                 const CycleConfig<S>& cfg) {
+    if (const Detected d = port_checks(bus, in, sync_ok, cfg); d.cause != FaultCause::kNone) return d;
+    // Every node's synchronous TPDO of this SYNC came at or after sync_t_ns: no feedback
+    // is older than the SYNC's age, so no feedback deadline test can fire.
+    const bool fresh =
+        arrived == hal::canopen::kAllArrivedMask && hal::age_ns(sync_t_ns, in.now_ns) <= cfg.feedback_deadline_ns;
+    if constexpr (CountsDeviceChanges<Bus>) {
+      const std::uint64_t changes = device_changes(bus);
+      if (quiet_valid_ && changes == quiet_changes_ && in.now_ns <= quiet_until_ns_ && in.phase == quiet_phase_) {
+        return feedback_checks(bus, in, fresh, cfg);
+      }
+      std::uint64_t until = 0;
+      const Detected d = node_checks(bus, in, fresh, cfg, until);
+      // Quiet from here on only if every per-node test ran and found nothing.
+      quiet_valid_ = d.cause == FaultCause::kNone;
+      quiet_changes_ = changes;
+      quiet_until_ns_ = until;
+      quiet_phase_ = in.phase;
+      return d;
+    } else {
+      std::uint64_t until = 0;
+      return node_checks(bus, in, fresh, cfg, until);
+    }
+  }
+  /// The next check would be a quiet one (tests: how often the quiet path is taken).
+  template <CycleBus Bus> [[nodiscard]] bool quiet(const Bus& bus, const PollInputs& in) const {
+    if constexpr (CountsDeviceChanges<Bus>) {
+      return quiet_valid_ && device_changes(bus) == quiet_changes_ && in.now_ns <= quiet_until_ns_ &&
+             in.phase == quiet_phase_;
+    } else {
+      return false;
+    }
+  }
+
+ private:
+  /// The port (interface down, bus-off, error passive), a refused SYNC, lost links or
+  /// received frames, another master.
+  template <CycleBus Bus, class S>
+  Detected port_checks(const Bus& bus, const PollInputs& in, bool sync_ok, const CycleConfig<S>& cfg) const {
     const hal::CanBusState bs = in.bus;
     if (bs == hal::CanBusState::kInterfaceDown) return {FaultCause::kInterfaceDown};
     if (bs == hal::CanBusState::kBusOff) return {FaultCause::kBusOff};
@@ -101,17 +165,31 @@ class CycleMonitor {
       const bool nmt = bus.foreign_nmt() != foreign_nmt_;
       return {FaultCause::kForeignMaster, nmt ? static_cast<std::uint8_t>(bus.foreign_nmt_node()) : std::uint8_t{0}};
     }
+    return {};
+  }
+
+  /// Every per-node test, in the order of the header. until: the earliest time at which
+  /// no heartbeat is lost yet (Deadline::not_expired_until_ns of every node; valid when
+  /// nothing was found). fresh: no feedback deadline test can fire (check()).
+  template <CycleBus Bus, class S>
+  Detected node_checks(const Bus& bus, const PollInputs& in, bool fresh, const CycleConfig<S>& cfg,
+                       std::uint64_t& until) {
+    const std::uint64_t now = in.now_ns;
     Detected d{};
     const auto found = [&d](FaultCause c, std::uint8_t node, std::uint16_t code = 0) {
       d = {c, node, code};
       return true;
     };
+    until = ~std::uint64_t{0};
     // Every node: heartbeat and NMT state, (lock-step) one TPDO1 per SYNC.
     if (any_node([&](auto k) {
           const std::uint8_t node = kNodes[k()].id;
           const auto& dev = node_device<k()>(bus);
           const auto& hb = dev.heartbeat();
-          if (hb.lost(now)) return found(FaultCause::kHeartbeatLost, node);
+          // hb.lost(now) == now > not_expired_until_ns() (test DeadlineNotExpiredUntilIsExpired).
+          const std::uint64_t hb_until = hb.deadline.not_expired_until_ns();
+          until = hb_until < until ? hb_until : until;
+          if (now > hb_until) return found(FaultCause::kHeartbeatLost, node);
           // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
           // operational, after one that did, means the node was stopped or sent to
           // pre-operational (one sent before the node processed NMT start may still arrive).
@@ -147,7 +225,7 @@ class CycleMonitor {
             }
             if (running) {
               if (s.state != hal::cia402::State::kOperationEnabled) return found(FaultCause::kDriveNotEnabled, node);
-              if (!s.has_feedback || hal::age_ns(s.feedback_t_ns, now) > cfg.feedback_deadline_ns) {
+              if (!fresh && feedback_late(s.has_feedback, s.feedback_t_ns, now, cfg)) {
                 return found(FaultCause::kPdoMissing, node);
               }
             }
@@ -170,11 +248,8 @@ class CycleMonitor {
         if (invalid || (emcy && gauge.last_emcy().error_code != hal::canopen::emcy_code::kNoError)) {
           return found(FaultCause::kGaugeSensorFault, node, emcy ? gauge.last_emcy().error_code : std::uint16_t{0});
         }
-        if (running) {
-          const auto& g = gauge.latest();
-          if (!g.has_sample || hal::age_ns(g.t_ns, now) > cfg.feedback_deadline_ns) {
-            return found(FaultCause::kGaugeStale, node);
-          }
+        if (running && !fresh && feedback_late(gauge.latest().has_sample, gauge.latest().t_ns, now, cfg)) {
+          return found(FaultCause::kGaugeStale, node);
         }
       }
       return false;
@@ -182,7 +257,53 @@ class CycleMonitor {
     return d;
   }
 
- private:
+  /// The quiet check's per-node tests: those of the synchronous feedback alone (the
+  /// others cannot fire, header), in node_checks' order: (lock-step) one TPDO1 per SYNC,
+  /// then (running) the drives' and the gauge's feedback deadlines.
+  template <CycleBus Bus, class S>
+  Detected feedback_checks(const Bus& bus, const PollInputs& in, bool fresh, const CycleConfig<S>& cfg) const {
+    Detected d{};
+    if (cfg.lockstep && any_node([&](auto k) {
+          if (node_device<k()>(bus).feedback_count() - feedback_at_begin_[k()] <= 1) return false;
+          d = {FaultCause::kDuplicateNode, kNodes[k()].id};
+          return true;
+        })) {
+      return d;
+    }
+    if (fresh || in.phase != CyclePhase::kRunning) return d;
+    any_node([&](auto k) {
+      const auto& s = node_device<k()>(bus).latest();
+      if constexpr (kNodes[k()].role == NodeRole::kDrive) {
+        if (!feedback_late(s.has_feedback, s.feedback_t_ns, in.now_ns, cfg)) return false;
+        d = {FaultCause::kPdoMissing, kNodes[k()].id};
+      } else {
+        if (!feedback_late(s.has_sample, s.t_ns, in.now_ns, cfg)) return false;
+        d = {FaultCause::kGaugeStale, kNodes[k()].id};
+      }
+      return true;
+    });
+    return d;
+  }
+  /// A drive's feedback or the gauge's sample (has: any yet; t_ns: its time) is missing or
+  /// older than the feedback deadline at now_ns.
+  template <class S>
+  [[nodiscard]] static bool feedback_late(bool has, std::uint64_t t_ns, std::uint64_t now_ns,
+                                          const CycleConfig<S>& cfg) {
+    return !has || hal::age_ns(t_ns, now_ns) > cfg.feedback_deadline_ns;
+  }
+
+  /// What changed a per-node test's input since the last check (header): the frames the
+  /// devices claimed other than accepted synchronous TPDOs, plus the heartbeat timeouts
+  /// set. Each term only grows, so the sum is unchanged exactly when none of them changed.
+  template <CycleBus Bus> [[nodiscard]] static std::uint64_t device_changes(const Bus& bus) {
+    std::uint64_t feedback = 0;
+    any_node([&](auto k) {
+      feedback += node_device<k()>(bus).feedback_count();
+      return false;
+    });
+    return bus.node_frames() - feedback + bus.heartbeat_timeout_sets();
+  }
+
   // At arm() (enable()):
   std::array<std::uint64_t, kNodeCount> boot_ups_{};
   std::array<std::uint64_t, kNodeCount> heartbeats_{};
@@ -197,6 +318,11 @@ class CycleMonitor {
   std::array<bool, kNodeCount> op_seen_{};  ///< an operational heartbeat arrived after enable()
   std::array<std::uint64_t, kNodeCount> emcy_seen_{};
   std::uint64_t gauge_faults_seen_ = 0;
+  // The last check that ran every per-node test (quiet check, header): what it saw.
+  bool quiet_valid_ = false;  ///< it found nothing (and arm() came before it)
+  CyclePhase quiet_phase_ = CyclePhase::kIdle;
+  std::uint64_t quiet_until_ns_ = 0;  ///< no heartbeat lost up to this time
+  std::uint64_t quiet_changes_ = 0;   ///< device_changes(bus) then
 };
 
 }  // namespace flexarm::fw

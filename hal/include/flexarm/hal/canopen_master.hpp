@@ -54,8 +54,6 @@ class CanopenJointDrive {
   std::size_t cycle_frames(std::span<CanFrame> out, std::uint64_t now_ns);
 
   [[nodiscard]] NodeId node() const { return node_; }
-  /// Heartbeat consumer time for this node (default 0x1016 250 ms).
-  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
   [[nodiscard]] std::uint64_t emcy_count() const { return emcy_count_; }
@@ -80,6 +78,10 @@ class CanopenJointDrive {
   }
 
  private:
+  friend class Master;  // the heartbeat timeout is set through it (Master::set_heartbeat_timeout_ns)
+  /// Heartbeat consumer time for this node (default 0x1016 250 ms).
+  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
+
   NodeId node_;
   pdo::TorqueCommand target_{};
   cia402::MasterStateMachine sm_{};
@@ -113,7 +115,6 @@ class CanopenStrainGauge {
   [[nodiscard]] NodeId node() const { return node_; }
   [[nodiscard]] const RxStats& stats() const { return stats_; }
   [[nodiscard]] const monitor::HeartbeatConsumer& heartbeat() const { return hb_; }
-  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
   /// Deflection TPDO1s accepted so far (lock-step: exactly one per SYNC).
   [[nodiscard]] std::uint64_t sample_count() const { return sample_count_; }
   [[nodiscard]] std::uint64_t feedback_count() const { return sample_count_; }  ///< = sample_count (MonitoredNode)
@@ -123,6 +124,9 @@ class CanopenStrainGauge {
   [[nodiscard]] const Emcy& last_emcy() const { return last_emcy_; }
 
  private:
+  friend class Master;  // see CanopenJointDrive
+  void set_heartbeat_timeout_ns(std::uint64_t ns) { hb_.deadline.timeout_ns = ns; }
+
   NodeId node_;
   std::uint64_t sample_count_ = 0;
   std::uint64_t sensor_faults_ = 0;
@@ -178,11 +182,19 @@ class Master {
   [[nodiscard]] CanPortCounters port_counters() const { return port_.counters(); }
   /// Only the port's two lost-frame counters (CanPort::loss_counters: no copy of the rest).
   [[nodiscard]] CanLossCounters loss_counters() const { return port_.loss_counters(); }
-  /// Heartbeat consumer time of all the devices (lock-step runs use a generous one).
+  /// Heartbeat consumer time of all the devices (0x1016; lock-step runs use a generous one).
   void set_heartbeat_timeout_ns(std::uint64_t ns) {
     for (auto& d : drives_) d.set_heartbeat_timeout_ns(ns);
     gauge_.set_heartbeat_timeout_ns(ns);
+    ++heartbeat_timeout_sets_;
   }
+  /// set_heartbeat_timeout_ns calls so far: a heartbeat deadline changed without a frame.
+  [[nodiscard]] std::uint64_t heartbeat_timeout_sets() const { return heartbeat_timeout_sets_; }
+  /// node_frames() counts every frame that reaches a device (receive() is the only way
+  /// a device's heartbeat, EMCY, statusword and sensor-fault state changes), so frames
+  /// other than accepted synchronous TPDOs are node_frames() minus the devices'
+  /// feedback_count(): fw::CycleMonitor's quiet check relies on it (CountsDeviceChanges).
+  static constexpr bool kNodeFramesCountDeviceChanges = true;
 
   [[nodiscard]] CanopenJointDrive& drive(std::size_t i) { return drives_[i]; }
   [[nodiscard]] CanopenStrainGauge& gauge() { return gauge_; }
@@ -209,6 +221,7 @@ class Master {
   monitor::HeartbeatProducer hb_{};
   RxStats unknown_{};  ///< frames no device claimed (wrong_id)
   std::uint64_t node_frames_ = 0;
+  std::uint64_t heartbeat_timeout_sets_ = 0;
   std::uint64_t foreign_syncs_ = 0;
   std::uint64_t foreign_nmt_ = 0;
   NodeId foreign_nmt_node_ = 0;

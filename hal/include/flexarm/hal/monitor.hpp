@@ -31,6 +31,15 @@ struct Deadline {
   [[nodiscard]] bool expired(std::uint64_t now_ns) const {
     return armed && now_ns > last_ns && now_ns - last_ns > timeout_ns;
   }
+  /// The last time at which the deadline has not expired: expired(now_ns) is exactly
+  /// now_ns > not_expired_until_ns() (UINT64_MAX, never, while disarmed or when
+  /// last_ns + timeout_ns does not fit: now_ns - last_ns can then not exceed timeout_ns).
+  /// What fw::CycleMonitor's quiet check skips the heartbeat tests until.
+  [[nodiscard]] std::uint64_t not_expired_until_ns() const {
+    constexpr std::uint64_t kNever = ~std::uint64_t{0};
+    if (!armed || timeout_ns > kNever - last_ns) return kNever;
+    return last_ns + timeout_ns;
+  }
   /// True exactly once per expiry (the event edge, e.g. to send EMCY 0x8250).
   bool poll(std::uint64_t now_ns) {
     if (!expired(now_ns) || reported) return false;
