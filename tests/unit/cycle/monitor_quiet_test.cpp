@@ -206,7 +206,9 @@ struct Pair {
   std::uint64_t sync_t_ns = 0;
   std::uint64_t polls = 0;
   std::uint64_t quiet_polls = 0;
-  std::uint64_t quiet_faults = 0;  ///< faults found by a quiet check (feedback checks)
+  std::uint64_t quiet_faults = 0;               ///< faults found by a quiet check (feedback checks)
+  std::uint64_t heartbeat_polls = 0;            ///< checks on the heartbeat path
+  std::set<fw::FaultCause> heartbeat_causes{};  ///< faults found on it
   std::set<fw::FaultCause> causes{};
 
   void arm() {
@@ -232,7 +234,9 @@ struct Pair {
     const hal::CanLossCounters pc = master.loss_counters();
     in.rx_overflow = pc.rx_overflow;
     in.link_down = pc.link_down_events;
-    const bool quiet = quick.quiet(master, in);
+    const fw::CycleMonitor::CheckPath path = quick.path(master, in);
+    const bool quiet = path == fw::CycleMonitor::CheckPath::kQuiet;
+    const bool beats = path == fw::CycleMonitor::CheckPath::kHeartbeats;
     const std::uint8_t arrived = sync_ok ? fw::CycleMonitor::arrived_mask(master, sync_t_ns) : std::uint8_t{0};
     const fw::Detected a = full.check(master, in, sync_ok, cfg);
     const fw::Detected b = quick.check(master, in, sync_ok, arrived, sync_t_ns, cfg);
@@ -240,6 +244,8 @@ struct Pair {
     if (quiet) ++quiet_polls;
     if (a.cause != fw::FaultCause::kNone) causes.insert(a.cause);
     if (quiet && b.cause != fw::FaultCause::kNone) ++quiet_faults;
+    if (beats) ++heartbeat_polls;
+    if (beats && b.cause != fw::FaultCause::kNone) heartbeat_causes.insert(b.cause);
     EXPECT_EQ(static_cast<int>(a.cause), static_cast<int>(b.cause)) << "poll " << polls << " t " << now_ns;
     EXPECT_EQ(a.node, b.node) << "poll " << polls;
     EXPECT_EQ(a.emcy_code, b.emcy_code) << "poll " << polls;
@@ -420,9 +426,14 @@ void random_history(std::uint64_t seed, int cycles) {
     EXPECT_TRUE(p.causes.contains(c)) << "seed " << seed << " never saw cause " << static_cast<int>(c);
   }
   std::cout << "seed " << seed << " polls " << p.polls << " quiet " << p.quiet_polls << " quiet_faults "
-            << p.quiet_faults << '\n';
+            << p.quiet_faults << " heartbeat path " << p.heartbeat_polls << '\n';
   EXPECT_GT(p.quiet_polls * 4, p.polls) << "seed " << seed;  // more than a quarter of the polls
   EXPECT_GT(p.quiet_faults, 0u) << "seed " << seed;
+  // The heartbeat path ran (the usual heartbeat cycle) and found heartbeat faults itself.
+  EXPECT_GT(p.heartbeat_polls * 100, p.polls) << "seed " << seed;
+  EXPECT_TRUE(p.heartbeat_causes.contains(fw::FaultCause::kHeartbeatLost) ||
+              p.heartbeat_causes.contains(fw::FaultCause::kNodeNotOperational))
+      << "seed " << seed;
 }
 
 TEST(CycleMonitor, QuietCheckIsTheFullCheck) {

@@ -112,8 +112,8 @@ class CycleMonitor {
   /// time). Updates what the checks remember (operational seen, EMCYs seen). The quiet
   /// check (header): the per-node tests that cannot fire are skipped.
   template <CycleBus Bus, class S>
-  Detected check(const Bus& bus, const PollInputs& in, bool sync_ok, std::uint8_t arrived, std::uint64_t sync_t_ns,
-                 const CycleConfig<S>& cfg) {
+  [[gnu::always_inline]] inline Detected check(const Bus& bus, const PollInputs& in, bool sync_ok, std::uint8_t arrived,
+                                               std::uint64_t sync_t_ns, const CycleConfig<S>& cfg) {
     if (const Detected d = port_checks(bus, in, sync_ok, cfg); d.cause != FaultCause::kNone) return d;
     // Every node's synchronous TPDO of this SYNC came at or after sync_t_ns: no feedback
     // is older than the SYNC's age, so no feedback deadline test can fire.
@@ -121,33 +121,71 @@ class CycleMonitor {
         arrived == hal::canopen::kAllArrivedMask && hal::age_ns(sync_t_ns, in.now_ns) <= cfg.feedback_deadline_ns;
     if constexpr (CountsDeviceChanges<Bus>) {
       const std::uint64_t changes = device_changes(bus);
-      if (quiet_valid_ && changes == quiet_changes_ && in.now_ns <= quiet_until_ns_ && in.phase == quiet_phase_) {
-        return feedback_checks(bus, in, fresh, cfg);
-      }
-      std::uint64_t until = 0;
-      const Detected d = node_checks(bus, in, fresh, cfg, until);
-      // Quiet from here on only if every per-node test ran and found nothing.
-      quiet_valid_ = d.cause == FaultCause::kNone;
-      quiet_changes_ = changes;
-      quiet_until_ns_ = until;
-      quiet_phase_ = in.phase;
-      return d;
+      if (quiet_at(in, changes)) return feedback_checks(bus, in, fresh, cfg);
+      return changed_checks(bus, in, fresh, cfg, changes);
     } else {
       std::uint64_t until = 0;
       return node_checks(bus, in, fresh, cfg, until);
     }
   }
-  /// The next check would be a quiet one (tests: how often the quiet path is taken).
-  template <CycleBus Bus> [[nodiscard]] bool quiet(const Bus& bus, const PollInputs& in) const {
+  /// How a check runs its per-node tests (header).
+  enum class CheckPath : std::uint8_t {
+    kFull,        ///< every test
+    kHeartbeats,  ///< the heartbeat, NMT and duplicate tests and the feedback deadlines
+    kQuiet,       ///< the duplicate tests and the feedback deadlines
+  };
+  /// The path the next check at in takes (tests: how often each is taken).
+  template <CycleBus Bus> [[nodiscard]] CheckPath path(const Bus& bus, const PollInputs& in) const {
     if constexpr (CountsDeviceChanges<Bus>) {
-      return quiet_valid_ && device_changes(bus) == quiet_changes_ && in.now_ns <= quiet_until_ns_ &&
-             in.phase == quiet_phase_;
+      const std::uint64_t changes = device_changes(bus);
+      if (quiet_at(in, changes)) return CheckPath::kQuiet;
+      return heartbeats_only(in, changes, heartbeats(bus)) ? CheckPath::kHeartbeats : CheckPath::kFull;
     } else {
-      return false;
+      return CheckPath::kFull;
     }
   }
 
  private:
+  /// check() after a change (changes: device_changes(bus)) or a heartbeat deadline: the
+  /// heartbeat path or every per-node test; remembers what the quiet check compares.
+  template <CycleBus Bus, class S>
+  [[gnu::noinline]] Detected changed_checks(const Bus& bus, const PollInputs& in, bool fresh, const CycleConfig<S>& cfg,
+                                            std::uint64_t changes) {
+    const std::uint64_t beats = heartbeats(bus);
+    std::uint64_t until = 0;
+    Detected d{};
+    if (heartbeats_only(in, changes, beats)) {
+      // Only heartbeats came (or a heartbeat deadline passed) since a check that found
+      // nothing, in the same phase: the drives' and the gauge's EMCY, CiA 402 and sensor
+      // tests would find nothing again (header); the heartbeat tests and the feedback
+      // deadlines run, in node_checks' order.
+      d = heartbeat_checks(bus, in, cfg, until);
+      if (d.cause == FaultCause::kNone && !fresh && in.phase == CyclePhase::kRunning) {
+        d = feedback_deadlines(bus, in, cfg);
+      }
+    } else {
+      d = node_checks(bus, in, fresh, cfg, until);
+    }
+    // Quiet from here on only if every per-node test ran (or was known to find nothing)
+    // and found nothing.
+    quiet_valid_ = d.cause == FaultCause::kNone;
+    quiet_changes_ = changes;
+    quiet_beats_ = beats;
+    quiet_until_ns_ = until;
+    quiet_phase_ = in.phase;
+    return d;
+  }
+  /// After a check that found nothing, in the same phase: nothing changed (changes:
+  /// device_changes(bus)) and no heartbeat deadline passed.
+  [[nodiscard]] bool quiet_at(const PollInputs& in, std::uint64_t changes) const {
+    return quiet_valid_ && changes == quiet_changes_ && in.now_ns <= quiet_until_ns_ && in.phase == quiet_phase_;
+  }
+  /// After a check that found nothing, in the same phase: every change was an accepted
+  /// heartbeat (beats: heartbeats(bus)).
+  [[nodiscard]] bool heartbeats_only(const PollInputs& in, std::uint64_t changes, std::uint64_t beats) const {
+    return quiet_valid_ && in.phase == quiet_phase_ && changes - quiet_changes_ == beats - quiet_beats_;
+  }
+
   /// The port (interface down, bus-off, error passive), a refused SYNC, lost links or
   /// received frames, another master.
   template <CycleBus Bus, class S>
@@ -168,6 +206,44 @@ class CycleMonitor {
     return {};
   }
 
+  /// Every node: heartbeat and NMT state, (lock-step) one TPDO1 per SYNC (the first
+  /// tests of node_checks). until: as node_checks'.
+  template <CycleBus Bus, class S>
+  Detected heartbeat_checks(const Bus& bus, const PollInputs& in, const CycleConfig<S>& cfg, std::uint64_t& until) {
+    const std::uint64_t now = in.now_ns;
+    Detected d{};
+    const auto found = [&d](FaultCause c, std::uint8_t node) {
+      d = {c, node};
+      return true;
+    };
+    std::uint64_t first = ~std::uint64_t{0};  // a local: no store through `until` per node
+    any_node([&](auto k) {
+      const std::uint8_t node = kNodes[k()].id;
+      const auto& dev = node_device<k()>(bus);
+      const auto& hb = dev.heartbeat();
+      // hb.lost(now) == now > not_expired_until_ns() (test DeadlineNotExpiredUntilIsExpired).
+      const std::uint64_t hb_until = hb.deadline.not_expired_until_ns();
+      first = hb_until < first ? hb_until : first;
+      if (now > hb_until) return found(FaultCause::kHeartbeatLost, node);
+      // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
+      // operational, after one that did, means the node was stopped or sent to
+      // pre-operational (one sent before the node processed NMT start may still arrive).
+      // (op_seen_ first: once set it stays, and the 64-bit compare is skipped.)
+      if (!op_seen_[k()] && hb.count != heartbeats_[k()] && hb.state == hal::canopen::NmtState::kOperational) {
+        op_seen_[k()] = true;
+      }
+      const bool reset = hb.boot_ups != boot_ups_[k()];
+      const bool left = op_seen_[k()] && hb.state != hal::canopen::NmtState::kOperational;
+      if (reset || left) return found(FaultCause::kNodeNotOperational, node);
+      if (cfg.lockstep && dev.feedback_count() - feedback_at_begin_[k()] > 1) {
+        return found(FaultCause::kDuplicateNode, node);
+      }
+      return false;
+    });
+    until = first;
+    return d;
+  }
+
   /// Every per-node test, in the order of the header. until: the earliest time at which
   /// no heartbeat is lost yet (Deadline::not_expired_until_ns of every node; valid when
   /// nothing was found). fresh: no feedback deadline test can fire (check()).
@@ -180,33 +256,8 @@ class CycleMonitor {
       d = {c, node, code};
       return true;
     };
-    until = ~std::uint64_t{0};
-    // Every node: heartbeat and NMT state, (lock-step) one TPDO1 per SYNC.
-    if (any_node([&](auto k) {
-          const std::uint8_t node = kNodes[k()].id;
-          const auto& dev = node_device<k()>(bus);
-          const auto& hb = dev.heartbeat();
-          // hb.lost(now) == now > not_expired_until_ns() (test DeadlineNotExpiredUntilIsExpired).
-          const std::uint64_t hb_until = hb.deadline.not_expired_until_ns();
-          until = hb_until < until ? hb_until : until;
-          if (now > hb_until) return found(FaultCause::kHeartbeatLost, node);
-          // After NMT start (enable()): a boot-up is a reset; a heartbeat that does not say
-          // operational, after one that did, means the node was stopped or sent to
-          // pre-operational (one sent before the node processed NMT start may still arrive).
-          // (op_seen_ first: once set it stays, and the 64-bit compare is skipped.)
-          if (!op_seen_[k()] && hb.count != heartbeats_[k()] && hb.state == hal::canopen::NmtState::kOperational) {
-            op_seen_[k()] = true;
-          }
-          const bool reset = hb.boot_ups != boot_ups_[k()];
-          const bool left = op_seen_[k()] && hb.state != hal::canopen::NmtState::kOperational;
-          if (reset || left) return found(FaultCause::kNodeNotOperational, node);
-          if (cfg.lockstep && dev.feedback_count() - feedback_at_begin_[k()] > 1) {
-            return found(FaultCause::kDuplicateNode, node);
-          }
-          return false;
-        })) {
-      return d;
-    }
+    d = heartbeat_checks(bus, in, cfg, until);
+    if (d.cause != FaultCause::kNone) return d;
     const bool stopping = in.phase == CyclePhase::kStopping;
     const bool running = in.phase == CyclePhase::kRunning;
     // The drives: EMCY, CiA 402 state, (running) feedback within the deadline.
@@ -271,6 +322,12 @@ class CycleMonitor {
       return d;
     }
     if (fresh || in.phase != CyclePhase::kRunning) return d;
+    return feedback_deadlines(bus, in, cfg);
+  }
+  /// (running) The drives' and the gauge's feedback deadlines, in node_checks' order.
+  template <CycleBus Bus, class S>
+  static Detected feedback_deadlines(const Bus& bus, const PollInputs& in, const CycleConfig<S>& cfg) {
+    Detected d{};
     any_node([&](auto k) {
       const auto& s = node_device<k()>(bus).latest();
       if constexpr (kNodes[k()].role == NodeRole::kDrive) {
@@ -303,6 +360,16 @@ class CycleMonitor {
     });
     return bus.node_frames() - feedback + bus.heartbeat_timeout_sets();
   }
+  /// Heartbeats (boot-ups included) the devices accepted: each is one of the frames
+  /// device_changes counts.
+  template <CycleBus Bus> [[nodiscard]] static std::uint64_t heartbeats(const Bus& bus) {
+    std::uint64_t n = 0;
+    any_node([&](auto k) {
+      n += node_device<k()>(bus).heartbeat().count;
+      return false;
+    });
+    return n;
+  }
 
   // At arm() (enable()):
   std::array<std::uint64_t, kNodeCount> boot_ups_{};
@@ -323,6 +390,7 @@ class CycleMonitor {
   CyclePhase quiet_phase_ = CyclePhase::kIdle;
   std::uint64_t quiet_until_ns_ = 0;  ///< no heartbeat lost up to this time
   std::uint64_t quiet_changes_ = 0;   ///< device_changes(bus) then
+  std::uint64_t quiet_beats_ = 0;     ///< heartbeats(bus) then
 };
 
 }  // namespace flexarm::fw

@@ -36,9 +36,8 @@ struct Deadline {
   /// last_ns + timeout_ns does not fit: now_ns - last_ns can then not exceed timeout_ns).
   /// What fw::CycleMonitor's quiet check skips the heartbeat tests until.
   [[nodiscard]] std::uint64_t not_expired_until_ns() const {
-    constexpr std::uint64_t kNever = ~std::uint64_t{0};
-    if (!armed || timeout_ns > kNever - last_ns) return kNever;
-    return last_ns + timeout_ns;
+    const std::uint64_t until = last_ns + timeout_ns;  // wraps exactly when it does not fit
+    return armed && until >= last_ns ? until : ~std::uint64_t{0};
   }
   /// True exactly once per expiry (the event edge, e.g. to send EMCY 0x8250).
   bool poll(std::uint64_t now_ns) {
